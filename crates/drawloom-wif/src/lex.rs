@@ -1,0 +1,239 @@
+//! From bytes to sections of `key=value` entries, with line numbers.
+//!
+//! Decoding: a UTF-8 BOM is dropped; UTF-8 is tried first, and bytes that are not UTF-8 are read
+//! as Latin-1 (every byte is a character there, so this never fails). Lines end at CRLF, LF or a
+//! lone CR. Section and key names are matched case-insensitively: they are kept upper-cased with
+//! runs of blanks folded to one space. Keys and values are trimmed; a line splits at its first
+//! `=`. Comments (`;` at the start of a line) are dropped here; a `;` after a value is kept,
+//! since only the reader knows whether the value is text (where `;` is text) or a number
+//! (where it starts a comment).
+
+use crate::diag::{Diagnostics, WarningKind};
+
+/// One `key=value` line.
+#[derive(Clone, Debug)]
+pub(crate) struct Entry {
+    /// Upper-cased, blank-folded key.
+    pub key: String,
+    /// The value, trimmed, comment not yet stripped.
+    pub value: String,
+    /// 1-based line number.
+    pub line: usize,
+}
+
+/// One `[section]` and its entries (duplicate sections already merged).
+#[derive(Clone, Debug)]
+pub(crate) struct Section {
+    /// Upper-cased, blank-folded name.
+    pub name: String,
+    /// Line of the (first) header; 0 for the implied `[WIF]` of a header-less file.
+    pub line: usize,
+    pub entries: Vec<Entry>,
+}
+
+impl Section {
+    /// Last entry with this key (later duplicates win).
+    pub fn get(&self, key: &str) -> Option<&Entry> {
+        self.entries.iter().rev().find(|e| e.key == key)
+    }
+}
+
+/// Decode the file's bytes to text.
+pub(crate) fn decode(bytes: &[u8], diag: &mut Diagnostics) -> String {
+    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+    match std::str::from_utf8(bytes) {
+        Ok(s) => s.to_string(),
+        Err(e) => {
+            let line = 1 + bytes[..e.valid_up_to()]
+                .iter()
+                .filter(|&&b| b == b'\n')
+                .count();
+            diag.warn(
+                line,
+                WarningKind::Latin1Fallback,
+                "the file is not UTF-8; read as Latin-1",
+            );
+            bytes.iter().map(|&b| char::from(b)).collect()
+        }
+    }
+}
+
+/// Fold a name: upper case, trimmed, inner runs of white space as one space.
+pub(crate) fn fold_name(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for word in s.split_whitespace() {
+        if !out.is_empty() {
+            out.push(' ');
+        }
+        out.push_str(&word.to_uppercase());
+    }
+    out
+}
+
+/// Split text into lines at CRLF, LF or CR.
+pub(crate) fn lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
+    let mut rest = text;
+    let mut number = 0usize;
+    std::iter::from_fn(move || {
+        if rest.is_empty() {
+            return None;
+        }
+        number += 1;
+        let end = rest.find(['\r', '\n']).unwrap_or(rest.len());
+        let line = &rest[..end];
+        let tail = &rest[end..];
+        rest = if let Some(t) = tail.strip_prefix("\r\n") {
+            t
+        } else if let Some(t) = tail.strip_prefix('\r').or_else(|| tail.strip_prefix('\n')) {
+            t
+        } else {
+            tail
+        };
+        Some((number, line))
+    })
+}
+
+/// Whether a section's lines are skipped unread (private data of other programs).
+fn is_private(name: &str) -> bool {
+    name.starts_with("PRIVATE") || name.starts_with("TW ")
+}
+
+/// Split the text into sections. Private sections are kept as empty sections (their names
+/// matter for reporting; their lines are not ours to read).
+pub(crate) fn sections(text: &str, diag: &mut Diagnostics) -> Vec<Section> {
+    let mut out: Vec<Section> = Vec::new();
+    let mut current: Option<usize> = None;
+    let mut private = false;
+    let mut saw_wif = false;
+    let mut warned_before = false;
+    for (number, raw) in lines(text) {
+        let line = raw.trim();
+        if line.is_empty() || line.starts_with(';') {
+            continue;
+        }
+        if let Some(rest) = line.strip_prefix('[') {
+            let (name, after) = match rest.find(']') {
+                Some(close) => (&rest[..close], rest[close + 1..].trim()),
+                None => (rest, ""),
+            };
+            let name = fold_name(name);
+            if !after.is_empty() {
+                diag.warn(
+                    number,
+                    WarningKind::TextAfterHeader,
+                    format!("text after the header of [{name}] ignored: {after:?}"),
+                );
+            }
+            private = is_private(&name);
+            saw_wif |= name == "WIF";
+            current = Some(match out.iter().position(|s| s.name == name) {
+                Some(existing) => {
+                    if !private {
+                        diag.warn(
+                            number,
+                            WarningKind::DuplicateSection,
+                            format!(
+                                "section [{name}] appears again (first at line {}); merged, later keys win",
+                                out[existing].line
+                            ),
+                        );
+                    }
+                    existing
+                }
+                None => {
+                    out.push(Section {
+                        name,
+                        line: number,
+                        entries: Vec::new(),
+                    });
+                    out.len() - 1
+                }
+            });
+            continue;
+        }
+        if private {
+            continue;
+        }
+        let Some((key, value)) = line.split_once('=') else {
+            diag.warn_folded(
+                &format!("junk@{current:?}"),
+                number,
+                WarningKind::JunkLine,
+                format!("line ignored, it is neither a header nor key=value: {line:?}"),
+            );
+            continue;
+        };
+        let index = match current {
+            Some(i) => i,
+            None => {
+                // Keys before any header: the WarpEngine files start with `Version=` etc.
+                if !warned_before {
+                    warned_before = true;
+                    diag.warn(
+                        number,
+                        WarningKind::KeysBeforeSection,
+                        "key lines before the first section header; read as part of [WIF]",
+                    );
+                }
+                match out.iter().position(|s| s.name == "WIF") {
+                    Some(i) => i,
+                    None => {
+                        out.push(Section {
+                            name: "WIF".to_string(),
+                            line: 0,
+                            entries: Vec::new(),
+                        });
+                        out.len() - 1
+                    }
+                }
+            }
+        };
+        out[index].entries.push(Entry {
+            key: fold_name(key),
+            value: value.trim().to_string(),
+            line: number,
+        });
+    }
+    if !saw_wif {
+        diag.warn(
+            0,
+            WarningKind::MissingWifHeader,
+            "the file has no [WIF] section header",
+        );
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_endings_all_split() {
+        let got: Vec<_> = lines("a\r\nb\nc\rd").collect();
+        assert_eq!(got, vec![(1, "a"), (2, "b"), (3, "c"), (4, "d")]);
+        let got: Vec<_> = lines("a\r\rb").collect();
+        assert_eq!(got, vec![(1, "a"), (2, ""), (3, "b")]);
+    }
+
+    #[test]
+    fn names_fold() {
+        assert_eq!(fold_name("  Color   table "), "COLOR TABLE");
+    }
+
+    #[test]
+    fn latin1_is_read_when_not_utf8() {
+        let mut d = Diagnostics::default();
+        let text = decode(b"[TEXT]\nTitle=Caf\xe9\n", &mut d);
+        assert!(text.contains("Café"));
+        let w = d.finish();
+        assert_eq!(w[0].kind, WarningKind::Latin1Fallback);
+        assert_eq!(w[0].line, 2);
+    }
+
+    #[test]
+    fn bom_is_dropped() {
+        let mut d = Diagnostics::default();
+        assert_eq!(decode(b"\xEF\xBB\xBF[WIF]", &mut d), "[WIF]");
+    }
+}

@@ -1,0 +1,86 @@
+//! The real-file corpus in `../shared/corpus/wif`: every file loads (with warnings) or fails
+//! with a clear error; the deliberately broken `bad_wif/` fixtures fail, the rest load. None
+//! panics or takes more than a second. Skipped, with a message, where the corpus is absent.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use drawloom_wif::{Limits, read_file};
+
+fn corpus_dir() -> Option<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpus/wif");
+    dir.is_dir().then_some(dir)
+}
+
+fn wif_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    let mut entries: Vec<_> = entries.flatten().map(|e| e.path()).collect();
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            wif_files(&p, out);
+        } else if p
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("wif"))
+        {
+            out.push(p);
+        }
+    }
+}
+
+#[test]
+fn every_corpus_file_loads_or_fails_clearly() {
+    let Some(dir) = corpus_dir() else {
+        eprintln!("skipped: ../shared/corpus/wif is not here");
+        return;
+    };
+    let mut files = Vec::new();
+    wif_files(&dir, &mut files);
+    assert!(files.len() >= 200, "found only {} files", files.len());
+    let (mut clean, mut warned, mut failed) = (0, 0, 0);
+    let mut wrong = Vec::new();
+    for path in &files {
+        let rel = path.strip_prefix(&dir).unwrap_or(path).display().to_string();
+        let expect_failure = rel.contains("/bad_wif/");
+        let start = Instant::now();
+        let result = std::panic::catch_unwind(|| read_file(path, &Limits::default()));
+        let took = start.elapsed();
+        assert!(took < Duration::from_secs(1), "{rel} took {took:?}");
+        match result {
+            Err(_) => wrong.push(format!("{rel}: PANIC")),
+            Ok(Ok(read)) => {
+                if read.warnings.is_empty() {
+                    clean += 1;
+                } else {
+                    warned += 1;
+                }
+                for w in &read.warnings {
+                    assert!(!w.message.is_empty());
+                }
+                if expect_failure {
+                    wrong.push(format!("{rel}: loaded, but it is a broken fixture"));
+                }
+                let d = &read.draft;
+                assert_eq!(d.threading.len(), d.ends(), "{rel}");
+                assert!(d.ends() > 0 && d.picks() > 0, "{rel}");
+            }
+            Ok(Err(e)) => {
+                failed += 1;
+                let msg = e.to_string();
+                assert!(msg.contains(&path.display().to_string()), "{msg}");
+                assert!(e.line > 0 || !e.message.is_empty());
+                eprintln!("fails (as it should: {expect_failure}): {msg}");
+                if !expect_failure {
+                    wrong.push(format!("{rel}: {msg}"));
+                }
+            }
+        }
+    }
+    eprintln!(
+        "corpus: {} files: {clean} load cleanly, {warned} load with warnings, {failed} fail",
+        files.len()
+    );
+    assert!(wrong.is_empty(), "unexpected outcomes:\n{}", wrong.join("\n"));
+}
