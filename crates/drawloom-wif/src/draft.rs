@@ -40,9 +40,7 @@ impl Units {
         match s.trim().to_ascii_lowercase().as_str() {
             "decipoints" | "decipoint" => Some(Units::Decipoints),
             "inches" | "inch" => Some(Units::Inches),
-            "centimeters" | "centimetres" | "centimeter" | "centimetre" => {
-                Some(Units::Centimeters)
-            }
+            "centimeters" | "centimetres" | "centimeter" | "centimetre" => Some(Units::Centimeters),
             _ => None,
         }
     }
@@ -91,7 +89,10 @@ impl ColorTable {
 
     /// Whether the 1-based index names a row.
     pub fn has(&self, index: u32) -> bool {
-        self.rgb8(index).is_some()
+        (index as usize)
+            .checked_sub(1)
+            .and_then(|k| self.rows.get(k))
+            .is_some_and(Option::is_some)
     }
 }
 
@@ -325,6 +326,13 @@ impl Draft {
     /// description in [`Draft::lifting`].
     pub fn shafts_on_pick(&self, j: usize) -> Vec<u32> {
         let mut out = Vec::new();
+        self.shafts_on_pick_into(j, &mut out);
+        out
+    }
+
+    /// [`Draft::shafts_on_pick`] into a buffer that is reused (cleared first).
+    pub fn shafts_on_pick_into(&self, j: usize, out: &mut Vec<u32>) {
+        out.clear();
         match self.lifting {
             Lifting::Liftplan => {
                 if let Some(row) = self.liftplan.as_ref().and_then(|l| l.get(j)) {
@@ -334,7 +342,9 @@ impl Draft {
             Lifting::TieupTreadling => {
                 if let Some(row) = self.treadling.as_ref().and_then(|t| t.get(j)) {
                     for &t in row {
-                        if let Some(tied) = (t as usize).checked_sub(1).and_then(|k| self.tieup.get(k)) {
+                        if let Some(tied) =
+                            (t as usize).checked_sub(1).and_then(|k| self.tieup.get(k))
+                        {
                             out.extend_from_slice(tied);
                         }
                     }
@@ -343,7 +353,6 @@ impl Draft {
         }
         out.sort_unstable();
         out.dedup();
-        out
     }
 
     /// Colour of end `i` (0-based), 8-bit sRGB.

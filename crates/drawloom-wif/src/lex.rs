@@ -8,41 +8,43 @@
 //! since only the reader knows whether the value is text (where `;` is text) or a number
 //! (where it starts a comment).
 
+use std::borrow::Cow;
+
 use crate::diag::{Diagnostics, WarningKind};
 
 /// One `key=value` line.
 #[derive(Clone, Debug)]
-pub(crate) struct Entry {
+pub(crate) struct Entry<'a> {
     /// Upper-cased, blank-folded key.
-    pub key: String,
+    pub key: Cow<'a, str>,
     /// The value, trimmed, comment not yet stripped.
-    pub value: String,
+    pub value: &'a str,
     /// 1-based line number.
     pub line: usize,
 }
 
 /// One `[section]` and its entries (duplicate sections already merged).
 #[derive(Clone, Debug)]
-pub(crate) struct Section {
+pub(crate) struct Section<'a> {
     /// Upper-cased, blank-folded name.
     pub name: String,
     /// Line of the (first) header; 0 for the implied `[WIF]` of a header-less file.
     pub line: usize,
-    pub entries: Vec<Entry>,
+    pub entries: Vec<Entry<'a>>,
 }
 
-impl Section {
+impl<'a> Section<'a> {
     /// Last entry with this key (later duplicates win).
-    pub fn get(&self, key: &str) -> Option<&Entry> {
+    pub fn get(&self, key: &str) -> Option<&Entry<'a>> {
         self.entries.iter().rev().find(|e| e.key == key)
     }
 }
 
 /// Decode the file's bytes to text.
-pub(crate) fn decode(bytes: &[u8], diag: &mut Diagnostics) -> String {
+pub(crate) fn decode<'a>(bytes: &'a [u8], diag: &mut Diagnostics) -> Cow<'a, str> {
     let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
     match std::str::from_utf8(bytes) {
-        Ok(s) => s.to_string(),
+        Ok(s) => Cow::Borrowed(s),
         Err(e) => {
             let line = 1 + bytes[..e.valid_up_to()]
                 .iter()
@@ -53,8 +55,22 @@ pub(crate) fn decode(bytes: &[u8], diag: &mut Diagnostics) -> String {
                 WarningKind::Latin1Fallback,
                 "the file is not UTF-8; read as Latin-1",
             );
-            bytes.iter().map(|&b| char::from(b)).collect()
+            Cow::Owned(bytes.iter().map(|&b| char::from(b)).collect())
         }
+    }
+}
+
+/// Fold a key: as [`fold_name`], without copying the keys that need no change (numbers, the
+/// great majority).
+pub(crate) fn fold_key(s: &str) -> Cow<'_, str> {
+    let s = s.trim();
+    let plain = s
+        .bytes()
+        .all(|b| b.is_ascii_digit() || b.is_ascii_uppercase());
+    if plain {
+        Cow::Borrowed(s)
+    } else {
+        Cow::Owned(fold_name(s))
     }
 }
 
@@ -79,7 +95,10 @@ pub(crate) fn lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
             return None;
         }
         number += 1;
-        let end = rest.find(['\r', '\n']).unwrap_or(rest.len());
+        let end = rest
+            .bytes()
+            .position(|b| b == b'\r' || b == b'\n')
+            .unwrap_or(rest.len());
         let line = &rest[..end];
         let tail = &rest[end..];
         rest = if let Some(t) = tail.strip_prefix("\r\n") {
@@ -100,7 +119,7 @@ fn is_private(name: &str) -> bool {
 
 /// Split the text into sections. Private sections are kept as empty sections (their names
 /// matter for reporting; their lines are not ours to read).
-pub(crate) fn sections(text: &str, diag: &mut Diagnostics) -> Vec<Section> {
+pub(crate) fn sections<'a>(text: &'a str, diag: &mut Diagnostics) -> Vec<Section<'a>> {
     let mut out: Vec<Section> = Vec::new();
     let mut current: Option<usize> = None;
     let mut private = false;
@@ -189,8 +208,8 @@ pub(crate) fn sections(text: &str, diag: &mut Diagnostics) -> Vec<Section> {
             }
         };
         out[index].entries.push(Entry {
-            key: fold_name(key),
-            value: value.trim().to_string(),
+            key: fold_key(key),
+            value: value.trim(),
             line: number,
         });
     }

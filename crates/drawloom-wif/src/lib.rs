@@ -136,7 +136,8 @@ pub fn read_file(path: impl AsRef<Path>, limits: &Limits) -> Result<ReadDraft, W
         )
         .with_path(path));
     }
-    let bytes = std::fs::read(path)
-        .map_err(|e| WifError::new(0, ErrorKind::Io(e.to_string()), e.to_string()).with_path(path))?;
+    let bytes = std::fs::read(path).map_err(|e| {
+        WifError::new(0, ErrorKind::Io(e.to_string()), e.to_string()).with_path(path)
+    })?;
     read_bytes(&bytes, limits).map_err(|e| e.with_path(path))
 }

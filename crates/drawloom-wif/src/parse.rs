@@ -34,10 +34,10 @@
 
 use std::collections::BTreeMap;
 
+use crate::Limits;
 use crate::diag::{Diagnostics, ErrorKind, WarningKind, WifError};
 use crate::draft::{ColorTable, Draft, Lifting, Text, ThreadSet, Units};
 use crate::lex::{Entry, Section};
-use crate::Limits;
 
 type Result<T> = std::result::Result<T, WifError>;
 
@@ -91,7 +91,7 @@ fn numeric(value: &str) -> &str {
     value.split(';').next().unwrap_or("").trim()
 }
 
-fn bad(entry: &Entry, what: &str) -> WifError {
+fn bad(entry: &Entry<'_>, what: &str) -> WifError {
     WifError::new(
         entry.line,
         ErrorKind::BadValue,
@@ -103,18 +103,18 @@ fn bad(entry: &Entry, what: &str) -> WifError {
     )
 }
 
-fn parse_u64(entry: &Entry) -> Result<u64> {
-    let v = numeric(&entry.value);
+fn parse_u64(entry: &Entry<'_>) -> Result<u64> {
+    let v = numeric(entry.value);
     let v = v.strip_prefix('+').unwrap_or(v);
     v.parse::<u64>().map_err(|_| bad(entry, "a whole number"))
 }
 
-fn parse_u32(entry: &Entry) -> Result<u32> {
+fn parse_u32(entry: &Entry<'_>) -> Result<u32> {
     u32::try_from(parse_u64(entry)?).map_err(|_| bad(entry, "a whole number below 2^32"))
 }
 
-fn parse_real(entry: &Entry) -> Result<f64> {
-    let v = numeric(&entry.value);
+fn parse_real(entry: &Entry<'_>) -> Result<f64> {
+    let v = numeric(entry.value);
     match v.parse::<f64>() {
         Ok(x) if x.is_finite() => Ok(x),
         _ => Err(bad(entry, "a number")),
@@ -129,38 +129,63 @@ fn parse_bool_str(v: &str) -> Option<bool> {
     }
 }
 
-fn parse_bool(entry: &Entry) -> Result<bool> {
-    parse_bool_str(&entry.value).ok_or_else(|| bad(entry, "true or false"))
+fn parse_bool(entry: &Entry<'_>) -> Result<bool> {
+    parse_bool_str(entry.value).ok_or_else(|| bad(entry, "true or false"))
 }
 
 /// A comma-separated list of whole numbers. Empty items (`1,,2`, a trailing comma) are
-/// skipped; the list length is bounded by `limit`.
-fn parse_list(entry: &Entry, limit: usize) -> Result<Vec<u32>> {
-    let v = numeric(&entry.value);
-    let mut out = Vec::new();
-    for item in v.split(',') {
-        let item = item.trim();
-        if item.is_empty() {
-            continue;
+/// skipped; the list length is bounded by `limit`. Parsed byte by byte: lists are most of a
+/// WIF file.
+fn parse_list(entry: &Entry<'_>, limit: usize) -> Result<Vec<u32>> {
+    // Most lists hold one to four numbers: one allocation, no regrowth.
+    let mut out = Vec::with_capacity(4);
+    let mut current: Option<u32> = None;
+    let mut ended = false; // blanks after the digits of an item
+    let push = |n: Option<u32>, out: &mut Vec<u32>| -> Result<()> {
+        if let Some(n) = n {
+            if out.len() >= limit {
+                return Err(WifError::new(
+                    entry.line,
+                    ErrorKind::TooLarge,
+                    format!("a list longer than {limit} numbers"),
+                ));
+            }
+            out.push(n);
         }
-        let n = item
-            .parse::<u32>()
-            .map_err(|_| bad(entry, "a comma-separated list of whole numbers"))?;
-        if out.len() >= limit {
-            return Err(WifError::new(
-                entry.line,
-                ErrorKind::TooLarge,
-                format!("a list longer than {limit} numbers"),
-            ));
+        Ok(())
+    };
+    let not_list = || bad(entry, "a comma-separated list of whole numbers");
+    for b in entry.value.bytes() {
+        match b {
+            b'0'..=b'9' => {
+                if ended {
+                    return Err(not_list());
+                }
+                let d = u32::from(b - b'0');
+                current = Some(
+                    current
+                        .unwrap_or(0)
+                        .checked_mul(10)
+                        .and_then(|n| n.checked_add(d))
+                        .ok_or_else(not_list)?,
+                );
+            }
+            b',' => {
+                push(current.take(), &mut out)?;
+                ended = false;
+            }
+            b' ' | b'\t' => ended = current.is_some(),
+            b';' => break,
+            _ => return Err(not_list()),
         }
-        out.push(n);
     }
+    push(current, &mut out)?;
     Ok(out)
 }
 
 /// The first whole number of a value (colour lines may carry an obsolete `,R,G,B`).
-fn parse_first_u32(entry: &Entry, diag: &mut Diagnostics, scope: &str) -> Result<u32> {
-    let v = numeric(&entry.value);
+fn parse_first_u32(entry: &Entry<'_>, diag: &mut Diagnostics, scope: &str) -> Result<u32> {
+    let v = numeric(entry.value);
     let (first, rest) = match v.split_once(',') {
         Some((a, b)) => (a.trim(), Some(b)),
         None => (v, None),
@@ -173,12 +198,14 @@ fn parse_first_u32(entry: &Entry, diag: &mut Diagnostics, scope: &str) -> Result
             "colour line with an obsolete R,G,B part; only the index is read",
         );
     }
-    first.parse::<u32>().map_err(|_| bad(entry, "a colour index"))
+    first
+        .parse::<u32>()
+        .map_err(|_| bad(entry, "a colour index"))
 }
 
 /// A WIF symbol: a numeral or bare character, a quoted character, or `#code`.
-fn parse_symbol(entry: &Entry) -> Result<u8> {
-    let v = numeric(&entry.value);
+fn parse_symbol(entry: &Entry<'_>) -> Result<u8> {
+    let v = numeric(entry.value);
     let bytes = v.as_bytes();
     if let Some(code) = v.strip_prefix('#').filter(|c| !c.is_empty()) {
         return code
@@ -202,7 +229,10 @@ fn parse_symbol(entry: &Entry) -> Result<u8> {
 
 /// The data lines of a section as `(index, entry)` with a 0-based index, skipping lines whose
 /// key is not a number (with a warning) and shifting 0-based sections.
-fn keyed<'a>(section: &'a Section, diag: &mut Diagnostics) -> (Vec<(usize, &'a Entry)>, bool) {
+fn keyed<'a, 't>(
+    section: &'a Section<'t>,
+    diag: &mut Diagnostics,
+) -> (Vec<(usize, &'a Entry<'t>)>, bool) {
     let mut out = Vec::with_capacity(section.entries.len());
     let mut zero_based = false;
     for e in &section.entries {
@@ -235,7 +265,11 @@ fn keyed<'a>(section: &'a Section, diag: &mut Diagnostics) -> (Vec<(usize, &'a E
             *k -= 1;
         }
     }
-    // Later duplicates win: keep the last entry of each key, warn for the others.
+    // Later duplicates win: keep the last entry of each key, warn for the others. Most files
+    // number their lines in order, which rules duplicates out at once.
+    if out.windows(2).all(|w| w[0].0 < w[1].0) {
+        return (out, zero_based);
+    }
     let mut seen: BTreeMap<usize, usize> = BTreeMap::new();
     let mut keep = vec![true; out.len()];
     for (pos, (k, e)) in out.iter().enumerate() {
@@ -261,7 +295,7 @@ fn keyed<'a>(section: &'a Section, diag: &mut Diagnostics) -> (Vec<(usize, &'a E
 }
 
 /// Warn once for each key of a key=value section that appears twice.
-fn warn_duplicate_keys(section: &Section, diag: &mut Diagnostics) {
+fn warn_duplicate_keys(section: &Section<'_>, diag: &mut Diagnostics) {
     for (i, e) in section.entries.iter().enumerate() {
         if let Some(first) = section.entries[..i].iter().find(|p| p.key == e.key) {
             diag.warn(
@@ -279,18 +313,18 @@ fn warn_duplicate_keys(section: &Section, diag: &mut Diagnostics) {
 }
 
 struct Reader<'a> {
-    sections: &'a [Section],
+    sections: &'a [Section<'a>],
     limits: &'a Limits,
     diag: Diagnostics,
 }
 
 impl<'a> Reader<'a> {
-    fn section(&self, name: &str) -> Option<&'a Section> {
+    fn section(&self, name: &str) -> Option<&'a Section<'a>> {
         self.sections.iter().find(|s| s.name == name)
     }
 
     /// A data section that exists and holds at least one line.
-    fn data(&self, name: &str) -> Option<&'a Section> {
+    fn data(&self, name: &str) -> Option<&'a Section<'a>> {
         self.section(name).filter(|s| !s.entries.is_empty())
     }
 
@@ -308,7 +342,7 @@ impl<'a> Reader<'a> {
     fn string(&self, section: &str, key: &str) -> Option<String> {
         self.section(section)
             .and_then(|s| s.get(key))
-            .map(|e| e.value.clone())
+            .map(|e| e.value.to_string())
             .filter(|v| !v.is_empty())
     }
 
@@ -346,7 +380,10 @@ impl<'a> Reader<'a> {
                 let (lines, _) = keyed(s, &mut self.diag);
                 let mut lines: Vec<_> = lines;
                 lines.sort_by_key(|(k, _)| *k);
-                lines.into_iter().map(|(_, e)| e.value.clone()).collect()
+                lines
+                    .into_iter()
+                    .map(|(_, e)| e.value.to_string())
+                    .collect()
             }
             None => Vec::new(),
         };
@@ -447,8 +484,8 @@ impl<'a> Reader<'a> {
         };
         if let Some(w) = weaving {
             for e in &w.entries {
-                if !matches!(e.key.as_str(), "SHAFTS" | "TREADLES" | "RISING SHED")
-                    && !OBSOLETE_KEYS.contains(&e.key.as_str())
+                if !matches!(e.key.as_ref(), "SHAFTS" | "TREADLES" | "RISING SHED")
+                    && !OBSOLETE_KEYS.contains(&e.key.as_ref())
                 {
                     self.diag.warn(
                         e.line,
@@ -482,8 +519,7 @@ impl<'a> Reader<'a> {
                             ErrorKind::Inconsistent,
                             format!(
                                 "pick {} presses treadle {t}, but there are {} treadles and the tie-up has no treadle {t}",
-                                e.key,
-                                declared
+                                e.key, declared
                             ),
                         ));
                     }
@@ -537,7 +573,8 @@ impl<'a> Reader<'a> {
         warp.fit();
         weft.fit();
 
-        let threading = threading.map_or_else(|| vec![Vec::new(); warp.count], |t| t.dense(warp.count));
+        let threading =
+            threading.map_or_else(|| vec![Vec::new(); warp.count], |t| t.dense(warp.count));
         let treadling = treadling.map(|t| t.dense(weft.count));
         let liftplan = liftplan.map(|t| t.dense(weft.count));
         let tieup_rows = tieup.map_or_else(Vec::new, |t| {
@@ -643,7 +680,7 @@ impl<'a> Reader<'a> {
             return;
         };
         for e in &contents.entries {
-            let listed = parse_bool_str(&e.value).unwrap_or(false);
+            let listed = parse_bool_str(e.value).unwrap_or(false);
             let present = self.data(&e.key).is_some();
             if listed && !present && !e.key.starts_with("PRIVATE") {
                 self.diag.warn(
@@ -666,7 +703,7 @@ impl<'a> Reader<'a> {
         };
         let mut threads_given = false;
         for e in &s.entries {
-            match e.key.as_str() {
+            match e.key.as_ref() {
                 "THREADS" => {
                     let n = parse_u64(e)?;
                     set.count = self.check_count(
@@ -678,12 +715,12 @@ impl<'a> Reader<'a> {
                     threads_given = true;
                 }
                 "COLOR" => {
-                    if !numeric(&e.value).is_empty() {
+                    if !numeric(e.value).is_empty() {
                         set.color = Some(parse_first_u32(e, &mut self.diag, name)?);
                     }
                 }
                 "UNITS" => {
-                    let v = numeric(&e.value);
+                    let v = numeric(e.value);
                     match Units::parse(v) {
                         Some(u) => set.units = Some(u),
                         None => self.diag.warn(
@@ -718,8 +755,8 @@ impl<'a> Reader<'a> {
         Ok(set)
     }
 
-    fn measure(&mut self, e: &Entry, scope: &str) -> Result<Option<f64>> {
-        if numeric(&e.value).is_empty() {
+    fn measure(&mut self, e: &Entry<'_>, scope: &str) -> Result<Option<f64>> {
+        if numeric(e.value).is_empty() {
             return Ok(None);
         }
         let x = parse_real(e)?;
@@ -762,6 +799,12 @@ impl<'a> Reader<'a> {
             );
             set.count = from_data;
         }
+        self.check_count(
+            line,
+            &format!("the number of {what}"),
+            set.count as u64,
+            self.limits.max_threads,
+        )?;
         Ok(())
     }
 
@@ -810,14 +853,21 @@ impl<'a> Reader<'a> {
         let (rows, zero_based) = keyed(s, &mut self.diag);
         let mut out = Vec::with_capacity(rows.len());
         for (k, e) in rows {
-            if k >= self.limits.max_threads.max(self.limits.max_treadles as usize) {
+            if k >= self
+                .limits
+                .max_threads
+                .max(self.limits.max_treadles as usize)
+            {
                 return Err(WifError::new(
                     e.line,
                     ErrorKind::TooLarge,
-                    format!("[{name}] key {} is over the limit of {}", e.key, self.limits.max_threads),
+                    format!(
+                        "[{name}] key {} is over the limit of {}",
+                        e.key, self.limits.max_threads
+                    ),
                 ));
             }
-            if numeric(&e.value).is_empty() {
+            if numeric(e.value).is_empty() {
                 self.diag.warn_folded(
                     &format!("empty@{name}"),
                     e.line,
@@ -848,7 +898,10 @@ impl<'a> Reader<'a> {
                 return Err(WifError::new(
                     e.line,
                     ErrorKind::TooLarge,
-                    format!("colour index {} is over the limit of {}", e.key, self.limits.max_colors),
+                    format!(
+                        "colour index {} is over the limit of {}",
+                        e.key, self.limits.max_colors
+                    ),
                 ));
             }
             let list = parse_list(e, 4)?;
@@ -858,7 +911,11 @@ impl<'a> Reader<'a> {
             max_index = max_index.max(k + 1);
             parsed.push((k, e.line, [list[0], list[1], list[2]]));
         }
-        let largest = parsed.iter().flat_map(|(_, _, c)| c.iter().copied()).max().unwrap_or(0);
+        let largest = parsed
+            .iter()
+            .flat_map(|(_, _, c)| c.iter().copied())
+            .max()
+            .unwrap_or(0);
         let fitted = if largest <= 255 {
             (0, 255)
         } else if largest <= 999 {
@@ -870,7 +927,7 @@ impl<'a> Reader<'a> {
         let mut entries = None;
         if let Some(p) = palette {
             for e in &p.entries {
-                match e.key.as_str() {
+                match e.key.as_ref() {
                     "RANGE" => {
                         let r = parse_list(e, 3)?;
                         if r.len() == 2 && r[1] > r[0] {
@@ -879,7 +936,10 @@ impl<'a> Reader<'a> {
                             self.diag.warn(
                                 e.line,
                                 WarningKind::PaletteIncomplete,
-                                format!("Range {:?} is not min,max with max > min; {}..{} assumed", e.value, fitted.0, fitted.1),
+                                format!(
+                                    "Range {:?} is not min,max with max > min; {}..{} assumed",
+                                    e.value, fitted.0, fitted.1
+                                ),
                             );
                         }
                     }
@@ -893,11 +953,15 @@ impl<'a> Reader<'a> {
                 }
             }
         }
-        if range.is_none() && palette.is_some_and(|p| p.get("RANGE").is_none()) || palette.is_none() {
+        if range.is_none() && palette.is_some_and(|p| p.get("RANGE").is_none()) || palette.is_none()
+        {
             self.diag.warn(
                 palette.map_or(table.line, |p| p.line),
                 WarningKind::PaletteIncomplete,
-                format!("no colour Range; {}..{} assumed from the values", fitted.0, fitted.1),
+                format!(
+                    "no colour Range; {}..{} assumed from the values",
+                    fitted.0, fitted.1
+                ),
             );
         }
         let range = range.unwrap_or(fitted);
@@ -920,7 +984,12 @@ impl<'a> Reader<'a> {
                     "color-range",
                     line,
                     WarningKind::ColorOutOfRange,
-                    format!("colour {} outside Range {}..{}; clamped", k + 1, range.0, range.1),
+                    format!(
+                        "colour {} outside Range {}..{}; clamped",
+                        k + 1,
+                        range.0,
+                        range.1
+                    ),
                 );
                 for v in &mut c {
                     *v = (*v).clamp(range.0, range.1);
@@ -936,10 +1005,18 @@ impl<'a> Reader<'a> {
     }
 
     fn measures(&mut self, set: &mut ThreadSet, name: &str) -> Result<()> {
-        let units_ok = self.section(name).and_then(|s| s.get("UNITS")).is_none() || set.units.is_some();
-        for (suffix, kind) in [("SPACING", 0), ("THICKNESS", 1), ("SPACING ZOOM", 2), ("THICKNESS ZOOM", 3)] {
+        let units_ok =
+            self.section(name).and_then(|s| s.get("UNITS")).is_none() || set.units.is_some();
+        for (suffix, kind) in [
+            ("SPACING", 0),
+            ("THICKNESS", 1),
+            ("SPACING ZOOM", 2),
+            ("THICKNESS ZOOM", 3),
+        ] {
             let sec_name = format!("{name} {suffix}");
-            let Some(s) = self.section(&sec_name) else { continue };
+            let Some(s) = self.section(&sec_name) else {
+                continue;
+            };
             let (rows, _) = keyed(s, &mut self.diag);
             for (k, e) in rows {
                 if k >= set.count {
@@ -947,7 +1024,10 @@ impl<'a> Reader<'a> {
                         &format!("beyond@{sec_name}"),
                         e.line,
                         WarningKind::ThreadBeyondCount,
-                        format!("[{sec_name}] thread {} is past Threads={}; ignored", e.key, set.count),
+                        format!(
+                            "[{sec_name}] thread {} is past Threads={}; ignored",
+                            e.key, set.count
+                        ),
                     );
                     continue;
                 }
@@ -991,11 +1071,14 @@ impl<'a> Reader<'a> {
                         &format!("beyond@{sec_name}"),
                         e.line,
                         WarningKind::ThreadBeyondCount,
-                        format!("[{sec_name}] thread {} is past Threads={}; ignored", e.key, set.count),
+                        format!(
+                            "[{sec_name}] thread {} is past Threads={}; ignored",
+                            e.key, set.count
+                        ),
                     );
                     continue;
                 }
-                if numeric(&e.value).is_empty() {
+                if numeric(e.value).is_empty() {
                     continue;
                 }
                 // WarpEngine writes `406=NaN` for threads it lost the colour of: the thread
@@ -1024,7 +1107,11 @@ impl<'a> Reader<'a> {
                 return Err(WifError::new(
                     lines[i],
                     ErrorKind::Missing,
-                    format!("{what} {} has colour {}, but the file has no [COLOR TABLE]", i + 1, set.colors[i].unwrap_or(0)),
+                    format!(
+                        "{what} {} has colour {}, but the file has no [COLOR TABLE]",
+                        i + 1,
+                        set.colors[i].unwrap_or(0)
+                    ),
                 ));
             }
             if let Some(c) = set.color {
@@ -1036,27 +1123,48 @@ impl<'a> Reader<'a> {
             }
             return Ok(());
         };
-        let describe = |i: u32| format!("colour {i}, which is not in the colour table (1..{})", table.rows.len());
+        let describe = |i: u32| {
+            format!(
+                "colour {i}, which is not in the colour table (1..{})",
+                table.rows.len()
+            )
+        };
+        // `i` indexes the thread set and the line numbers alike.
+        #[allow(clippy::needless_range_loop)]
         for i in 0..set.count {
-            let Some(index) = set.color_index(i) else { continue };
+            let Some(index) = set.color_index(i) else {
+                continue;
+            };
             if table.has(index) {
                 continue;
             }
             let explicit = set.colors[i].is_some();
             let line = if explicit { lines[i] } else { default_line };
             if i < woven {
-                let source = if explicit { format!("[{sec_name}]") } else { format!("the [{name}] default") };
+                let source = if explicit {
+                    format!("[{sec_name}]")
+                } else {
+                    format!("the [{name}] default")
+                };
                 return Err(WifError::new(
                     line,
                     ErrorKind::Inconsistent,
-                    format!("{what} {} is woven in {}, from {source}", i + 1, describe(index)),
+                    format!(
+                        "{what} {} is woven in {}, from {source}",
+                        i + 1,
+                        describe(index)
+                    ),
                 ));
             }
             self.diag.warn_folded(
                 &sec_name,
                 line,
                 WarningKind::BadColorIndex,
-                format!("{what} {} has {}; it is past the last woven {what}, default colour used", i + 1, describe(index)),
+                format!(
+                    "{what} {} has {}; it is past the last woven {what}, default colour used",
+                    i + 1,
+                    describe(index)
+                ),
             );
             set.colors[i] = None;
         }
@@ -1083,7 +1191,11 @@ impl<'a> Reader<'a> {
             let (rows, _) = keyed(s, &mut self.diag);
             for (k, e) in rows {
                 if k >= self.limits.max_colors {
-                    return Err(WifError::new(e.line, ErrorKind::TooLarge, "symbol index over the limit"));
+                    return Err(WifError::new(
+                        e.line,
+                        ErrorKind::TooLarge,
+                        "symbol index over the limit",
+                    ));
                 }
                 if set.symbol_table.len() <= k {
                     set.symbol_table.resize(k + 1, None);
@@ -1118,7 +1230,10 @@ impl<'a> Reader<'a> {
                 self.diag.warn(
                     line,
                     WarningKind::LiftplanTreadlingDisagree,
-                    format!("the lift plan and the treadling differ first at pick {}", j + 1),
+                    format!(
+                        "the lift plan and the treadling differ first at pick {}",
+                        j + 1
+                    ),
                 );
                 return;
             }
@@ -1128,7 +1243,7 @@ impl<'a> Reader<'a> {
 
 /// A data section read as `(0-based key, entry, list)` rows.
 struct Lists<'a> {
-    rows: Vec<(usize, &'a Entry, Vec<u32>)>,
+    rows: Vec<(usize, &'a Entry<'a>, Vec<u32>)>,
     zero_based: bool,
 }
 
@@ -1145,7 +1260,10 @@ impl Lists<'_> {
                     &format!("zero@{name}"),
                     e.line,
                     WarningKind::ZeroInList,
-                    format!("[{name}] {} lists 0 among other numbers; the 0 is dropped", e.key),
+                    format!(
+                        "[{name}] {} lists 0 among other numbers; the 0 is dropped",
+                        e.key
+                    ),
                 );
             }
             list.retain(|&v| v != 0);
@@ -1167,7 +1285,7 @@ impl Lists<'_> {
 
 /// Read a draft from sections.
 pub(crate) fn read(
-    sections: &[Section],
+    sections: &[Section<'_>],
     limits: &Limits,
     diag: Diagnostics,
 ) -> Result<(Draft, Vec<crate::Warning>)> {

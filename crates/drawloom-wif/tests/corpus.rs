@@ -21,10 +21,7 @@ fn wif_files(dir: &Path, out: &mut Vec<PathBuf>) {
     for p in entries {
         if p.is_dir() {
             wif_files(&p, out);
-        } else if p
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("wif"))
-        {
+        } else if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("wif")) {
             out.push(p);
         }
     }
@@ -42,7 +39,11 @@ fn every_corpus_file_loads_or_fails_clearly() {
     let (mut clean, mut warned, mut failed) = (0, 0, 0);
     let mut wrong = Vec::new();
     for path in &files {
-        let rel = path.strip_prefix(&dir).unwrap_or(path).display().to_string();
+        let rel = path
+            .strip_prefix(&dir)
+            .unwrap_or(path)
+            .display()
+            .to_string();
         let expect_failure = rel.contains("/bad_wif/");
         let start = Instant::now();
         let result = std::panic::catch_unwind(|| read_file(path, &Limits::default()));
@@ -82,5 +83,9 @@ fn every_corpus_file_loads_or_fails_clearly() {
         "corpus: {} files: {clean} load cleanly, {warned} load with warnings, {failed} fail",
         files.len()
     );
-    assert!(wrong.is_empty(), "unexpected outcomes:\n{}", wrong.join("\n"));
+    assert!(
+        wrong.is_empty(),
+        "unexpected outcomes:\n{}",
+        wrong.join("\n")
+    );
 }

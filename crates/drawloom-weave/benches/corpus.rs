@@ -1,0 +1,102 @@
+//! Read the whole WIF corpus (`../shared/corpus/wif`) and derive every drawdown, on one core.
+//!
+//! `cargo bench -p drawloom-weave --bench corpus` prints the throughput, and, as a baseline
+//! measured in the same run, the time to merely split the same bytes into lines and find each
+//! line's `=` (the least any reader must do), so the figure can be compared across noisy runs.
+
+use std::hint::black_box;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use drawloom_weave::{Side, Weave, WeaveOptions};
+use drawloom_wif::{Limits, read_bytes};
+
+fn files(dir: &Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            files(&p, out);
+        } else if p.extension().is_some_and(|x| x.eq_ignore_ascii_case("wif")) {
+            out.push(p);
+        }
+    }
+}
+
+fn best_of(rounds: usize, mut f: impl FnMut()) -> f64 {
+    (0..rounds)
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn main() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpus/wif");
+    let mut paths = Vec::new();
+    files(&dir, &mut paths);
+    if paths.is_empty() {
+        println!("skipped: no corpus at {}", dir.display());
+        return;
+    }
+    let data: Vec<Vec<u8>> = paths.iter().map(|p| std::fs::read(p).unwrap()).collect();
+    let bytes: usize = data.iter().map(Vec::len).sum();
+    let limits = Limits::default();
+    let options = WeaveOptions::default();
+
+    let read_and_weave = best_of(15, || {
+        for d in &data {
+            if let Ok(read) = read_bytes(d, &limits) {
+                let w = Weave::from_draft(&read.draft, &options);
+                black_box(w.warp_up(0, 0));
+            }
+        }
+    });
+    let read_only = best_of(15, || {
+        for d in &data {
+            black_box(read_bytes(d, &limits).ok());
+        }
+    });
+    let floats = best_of(5, || {
+        for d in &data {
+            if let Ok(read) = read_bytes(d, &limits) {
+                let w = Weave::from_draft(&read.draft, &options);
+                black_box(w.longest_floats(Side::Front));
+            }
+        }
+    });
+    let baseline = best_of(15, || {
+        let mut n = 0usize;
+        for d in &data {
+            let text = String::from_utf8_lossy(d);
+            for line in text.lines() {
+                n += line.find('=').unwrap_or(0);
+            }
+        }
+        black_box(n);
+    });
+    let mb = bytes as f64 / 1e6;
+    println!("corpus: {} files, {:.2} MB", data.len(), mb);
+    println!(
+        "read + drawdown:           {:7.2} ms  {:7.1} MB/s  ({:.1}× the line-split baseline)",
+        read_and_weave * 1e3,
+        mb / read_and_weave,
+        read_and_weave / baseline
+    );
+    println!(
+        "read only:                 {:7.2} ms  {:7.1} MB/s",
+        read_only * 1e3,
+        mb / read_only
+    );
+    println!(
+        "read + drawdown + floats:  {:7.2} ms  {:7.1} MB/s",
+        floats * 1e3,
+        mb / floats
+    );
+    println!(
+        "baseline (split lines):    {:7.2} ms  {:7.1} MB/s",
+        baseline * 1e3,
+        mb / baseline
+    );
+}

@@ -1,0 +1,340 @@
+//! [`Weave`]: the interlacing a draft describes, with every thread's colour and geometry.
+//!
+//! ## Drawdown
+//!
+//! The shafts of pick `j` are the lift plan's list, or the union of the tie-ups of the treadles
+//! pressed (as [`Draft::lifting`] says; the reader documents which it chooses when a file has
+//! both). With a **rising shed** end `i` is up (warp on the front) when its threading shares a
+//! shaft with that set. With a **sinking shed** the listed shafts go down: a threaded end is up
+//! when none of its shafts is listed. An **unthreaded end** (no shaft) is never lifted, so it
+//! lies under every pick on the front, in both sheds: on a real loom it hangs below the shed.
+//!
+//! ## Geometry
+//!
+//! End `i` sits in a slot of width `s_i` (its spacing) centred at `x_i = s_0 + … + s_{i−1} +
+//! s_i/2`, picks likewise in `y`; one repeat is `W × H` millimetres. Spacing and thickness come
+//! from the draft (`Units` converted); where it gives no spacing, [`WeaveOptions`] supplies one;
+//! where it gives no thickness, the thread is as thick as its spacing (the WIF rule: a program
+//! that knows only one of the two writes it as spacing). The options can override both.
+//! Thickness is clamped to spacing: threads that overlap in the draft are drawn side by side.
+//!
+//! ## Colour
+//!
+//! Thread colours are kept as the draft's 8-bit sRGB and as linear Rec. 709 RGB, which is what
+//! everything downstream averages and shades with.
+
+use drawloom_wif::{Draft, Rgb8};
+
+use crate::color::srgb8_to_linear;
+
+/// Which face of the cloth.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Side {
+    /// The face the draft shows (the side the geometric normal points to).
+    Front,
+    /// The other face: every crossing shows the other thread.
+    Back,
+}
+
+impl Side {
+    /// The other side.
+    pub fn flip(self) -> Side {
+        match self {
+            Side::Front => Side::Back,
+            Side::Back => Side::Front,
+        }
+    }
+}
+
+/// How to fill in what the draft does not say, or override what it does.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WeaveOptions {
+    /// Spacing (mm) for threads whose draft gives none. Default 0.5 mm (20 threads per cm).
+    pub default_spacing_mm: f64,
+    /// Every end's spacing (mm), overriding the draft.
+    pub warp_spacing_mm: Option<f64>,
+    /// Every pick's spacing (mm), overriding the draft.
+    pub weft_spacing_mm: Option<f64>,
+    /// Every end's thickness as a fraction of its spacing, overriding the draft.
+    pub warp_thickness_ratio: Option<f64>,
+    /// Every pick's thickness as a fraction of its spacing, overriding the draft.
+    pub weft_thickness_ratio: Option<f64>,
+}
+
+impl Default for WeaveOptions {
+    fn default() -> Self {
+        WeaveOptions {
+            default_spacing_mm: 0.5,
+            warp_spacing_mm: None,
+            weft_spacing_mm: None,
+            warp_thickness_ratio: None,
+            weft_thickness_ratio: None,
+        }
+    }
+}
+
+/// One thread of the cloth.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Thread {
+    /// The draft's colour, 8-bit sRGB.
+    pub rgb8: Rgb8,
+    /// The same colour in linear RGB.
+    pub color: [f32; 3],
+    /// Width of the thread's slot, mm.
+    pub spacing_mm: f32,
+    /// Visual width of the thread, mm (at most `spacing_mm`).
+    pub thickness_mm: f32,
+    /// Start of the slot along the axis across the thread, mm.
+    pub start_mm: f32,
+}
+
+impl Thread {
+    /// Centre of the slot, mm.
+    pub fn center_mm(&self) -> f32 {
+        self.start_mm + 0.5 * self.spacing_mm
+    }
+
+    /// Thickness over spacing, in `[0, 1]`.
+    pub fn cover(&self) -> f32 {
+        if self.spacing_mm > 0.0 {
+            self.thickness_mm / self.spacing_mm
+        } else {
+            1.0
+        }
+    }
+}
+
+/// Longest floats, in threads crossed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Floats {
+    /// Longest run of one end over consecutive picks.
+    pub warp: usize,
+    /// Longest run of one pick over consecutive ends.
+    pub weft: usize,
+}
+
+/// The woven structure of a draft: which thread is on top at every crossing, and the threads.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Weave {
+    ends: usize,
+    picks: usize,
+    /// 64-bit words per pick row.
+    words: usize,
+    /// Bit rows by pick: bit `i` of row `j` is set when end `i` is over pick `j` on the front.
+    up: Vec<u64>,
+    /// Ends, left to right on the front.
+    pub warp: Vec<Thread>,
+    /// Picks, pick 1 first.
+    pub weft: Vec<Thread>,
+}
+
+fn threads(
+    count: usize,
+    rgb: impl Fn(usize) -> Rgb8,
+    spacing: impl Fn(usize) -> Option<f64>,
+    thickness: impl Fn(usize) -> Option<f64>,
+    options_spacing: Option<f64>,
+    ratio: Option<f64>,
+    default_spacing: f64,
+) -> Vec<Thread> {
+    let mut start = 0.0f64;
+    (0..count)
+        .map(|i| {
+            let s = options_spacing
+                .or_else(|| spacing(i).filter(|&s| s > 0.0))
+                .unwrap_or(default_spacing);
+            let t = match ratio {
+                Some(r) => r.clamp(0.0, 1.0) * s,
+                None => thickness(i).filter(|&t| t > 0.0).unwrap_or(s).min(s),
+            };
+            let rgb8 = rgb(i);
+            let thread = Thread {
+                rgb8,
+                color: srgb8_to_linear(rgb8),
+                spacing_mm: s as f32,
+                thickness_mm: t as f32,
+                start_mm: start as f32,
+            };
+            start += s;
+            thread
+        })
+        .collect()
+}
+
+impl Weave {
+    /// The weave of a draft.
+    pub fn from_draft(draft: &Draft, options: &WeaveOptions) -> Weave {
+        let ends = draft.ends();
+        let picks = draft.picks();
+        let words = ends.div_ceil(64);
+        // For every shaft, the set of ends drawn through it, as a bit row; a pick's row is then
+        // the OR of the rows of its shafts: 64 ends per operation.
+        let shafts = draft.shafts as usize;
+        let mut on_shaft = vec![0u64; (shafts + 1) * words];
+        let mut threaded = vec![0u64; words];
+        for (i, list) in draft.threading.iter().enumerate() {
+            for &s in list {
+                let s = s as usize;
+                if s <= shafts {
+                    on_shaft[s * words + i / 64] |= 1 << (i % 64);
+                    threaded[i / 64] |= 1 << (i % 64);
+                }
+            }
+        }
+        let mut up = vec![0u64; words * picks];
+        let mut lifted: Vec<u32> = Vec::new();
+        for (j, row) in up.chunks_exact_mut(words.max(1)).enumerate().take(picks) {
+            draft.shafts_on_pick_into(j, &mut lifted);
+            for &s in &lifted {
+                let s = s as usize;
+                if s <= shafts {
+                    let src = &on_shaft[s * words..(s + 1) * words];
+                    row.iter_mut().zip(src).for_each(|(r, m)| *r |= m);
+                }
+            }
+            if !draft.rising_shed {
+                row.iter_mut()
+                    .zip(&threaded)
+                    .for_each(|(r, t)| *r = !*r & t);
+            }
+        }
+        let warp = threads(
+            ends,
+            |i| draft.warp_rgb8(i),
+            |i| draft.warp.spacing_mm(i),
+            |i| draft.warp.thickness_mm(i),
+            options.warp_spacing_mm,
+            options.warp_thickness_ratio,
+            options.default_spacing_mm,
+        );
+        let weft = threads(
+            picks,
+            |j| draft.weft_rgb8(j),
+            |j| draft.weft.spacing_mm(j),
+            |j| draft.weft.thickness_mm(j),
+            options.weft_spacing_mm,
+            options.weft_thickness_ratio,
+            options.default_spacing_mm,
+        );
+        Weave {
+            ends,
+            picks,
+            words,
+            up,
+            warp,
+            weft,
+        }
+    }
+
+    /// A weave from a drawdown given directly (`up[j][i]`: end `i` over pick `j` on the front),
+    /// with uniform threads. For tests and procedural patterns.
+    pub fn from_drawdown(
+        up: &[Vec<bool>],
+        warp_color: Rgb8,
+        weft_color: Rgb8,
+        spacing_mm: f64,
+        cover: f64,
+    ) -> Weave {
+        let picks = up.len();
+        let ends = up.first().map_or(0, Vec::len);
+        let words = ends.div_ceil(64);
+        let mut flat = vec![0u64; words * picks];
+        for (j, row) in up.iter().enumerate() {
+            for (i, &on) in row.iter().enumerate().take(ends) {
+                if on {
+                    flat[j * words + i / 64] |= 1 << (i % 64);
+                }
+            }
+        }
+        let mk = |n, c| {
+            threads(
+                n,
+                |_| c,
+                |_| None,
+                |_| None,
+                Some(spacing_mm),
+                Some(cover),
+                spacing_mm,
+            )
+        };
+        Weave {
+            ends,
+            picks,
+            words,
+            up: flat,
+            warp: mk(ends, warp_color),
+            weft: mk(picks, weft_color),
+        }
+    }
+
+    /// Number of ends.
+    pub fn ends(&self) -> usize {
+        self.ends
+    }
+
+    /// Number of picks.
+    pub fn picks(&self) -> usize {
+        self.picks
+    }
+
+    /// Width of one repeat, mm.
+    pub fn width_mm(&self) -> f32 {
+        self.warp.last().map_or(0.0, |t| t.start_mm + t.spacing_mm)
+    }
+
+    /// Height of one repeat, mm.
+    pub fn height_mm(&self) -> f32 {
+        self.weft.last().map_or(0.0, |t| t.start_mm + t.spacing_mm)
+    }
+
+    /// Whether end `i` lies over pick `j` on the front.
+    #[inline]
+    pub fn warp_up(&self, i: usize, j: usize) -> bool {
+        self.up[j * self.words + i / 64] >> (i % 64) & 1 != 0
+    }
+
+    /// Whether the end is the thread on top at crossing `(i, j)` seen from `side`.
+    #[inline]
+    pub fn warp_on_top(&self, side: Side, i: usize, j: usize) -> bool {
+        self.warp_up(i, j) == (side == Side::Front)
+    }
+
+    /// The colour (linear RGB) seen at crossing `(i, j)` from `side`.
+    pub fn top_color(&self, side: Side, i: usize, j: usize) -> [f32; 3] {
+        if self.warp_on_top(side, i, j) {
+            self.warp[i].color
+        } else {
+            self.weft[j].color
+        }
+    }
+
+    /// The longest floats seen from `side`, counted around the repeat (the cloth repeats the
+    /// draft), and capped at the repeat when a thread never interlaces.
+    pub fn longest_floats(&self, side: Side) -> Floats {
+        let (ends, picks) = (self.ends, self.picks);
+        let top = |i: usize, j: usize| self.warp_on_top(side, i, j);
+        // Warp floats: one run counter per end, over two passes of the picks so that a float
+        // crossing the edge of the repeat counts whole.
+        let mut run = vec![0usize; ends];
+        let mut warp = 0;
+        for jj in 0..2 * picks {
+            let j = jj % picks;
+            for (i, r) in run.iter_mut().enumerate() {
+                *r = if top(i, j) { *r + 1 } else { 0 };
+                warp = warp.max(*r);
+            }
+        }
+        let mut weft = 0;
+        for j in 0..picks {
+            let mut r = 0;
+            for ii in 0..2 * ends {
+                r = if top(ii % ends, j) { 0 } else { r + 1 };
+                weft = weft.max(r);
+            }
+        }
+        Floats {
+            warp: warp.min(picks),
+            weft: weft.min(ends),
+        }
+    }
+}

@@ -1,0 +1,133 @@
+//! The weaver's draft as weaving programs draw it.
+//!
+//! ```text
+//!  warp colours
+//!  threading (shaft 1 at the bottom)        tie-up
+//!  drawdown (pick 1 at the top,             treadling   weft
+//!  end 1 at the left, in thread colours)    or lift plan colours
+//! ```
+//!
+//! `--back` draws the draft of the back of the cloth as the weaver sees it after turning the
+//! cloth over left to right: ends in mirror order, every crossing showing the other thread,
+//! and the tie-up (or lift plan) inverted, which is the draft that weaves that face up.
+
+use drawloom_weave::{Side, Weave};
+use drawloom_wif::{Draft, Lifting};
+
+use crate::output::Image;
+
+const PAPER: [u8; 3] = [255, 255, 255];
+const GRID: [u8; 3] = [190, 190, 190];
+const INK: [u8; 3] = [24, 24, 24];
+
+/// Options of the drawing.
+pub struct DraftStyle {
+    /// Pixels per cell; `None` picks one that keeps the image legible and bounded.
+    pub cell: Option<usize>,
+    /// Draw the back of the cloth.
+    pub side: Side,
+}
+
+/// The cell size that fits `cells_w × cells_h` cells into about 1600 pixels, 2 to 16 each
+/// (1 for drafts too large for 2).
+pub fn auto_cell(cells_w: usize, cells_h: usize) -> usize {
+    let longest = cells_w.max(cells_h).max(1);
+    (1600 / longest).clamp(1, 16)
+}
+
+/// Draw `draft` (woven as `weave`).
+pub fn draw(draft: &Draft, weave: &Weave, style: &DraftStyle) -> Image {
+    let ends = weave.ends();
+    let picks = weave.picks();
+    let shafts = draft.shafts as usize;
+    let lifting_cols = match draft.lifting {
+        Lifting::TieupTreadling => draft.treadles as usize,
+        Lifting::Liftplan => shafts,
+    };
+    let cols = ends + 1 + lifting_cols + 1 + 1;
+    let rows = 1 + 1 + shafts + 1 + picks;
+    let c = style.cell.unwrap_or_else(|| auto_cell(cols, rows)).max(1);
+    let mut img = Image::new(cols * c, rows * c, PAPER);
+    let grid = c >= 5;
+    let back = style.side == Side::Back;
+    let end_at = |col: usize| if back { ends - 1 - col } else { col };
+
+    let cell = |img: &mut Image, col: usize, row: usize, color: Option<[u8; 3]>| {
+        let (x, y) = (col * c, row * c);
+        if grid {
+            img.fill_rect(x, y, c, c, GRID);
+            img.fill_rect(x + 1, y + 1, c - 1, c - 1, color.unwrap_or(PAPER));
+        } else if let Some(color) = color {
+            img.fill_rect(x, y, c, c, color);
+        }
+    };
+
+    let threading_top = 2;
+    let drawdown_top = 2 + shafts + 1;
+    let side_left = ends + 1;
+    // Warp colour bar and threading.
+    for col in 0..ends {
+        let i = end_at(col);
+        cell(&mut img, col, 0, Some(weave.warp[i].rgb8.0));
+        for s in 1..=shafts {
+            let on = draft.threading[i].contains(&(s as u32));
+            cell(&mut img, col, threading_top + shafts - s, on.then_some(INK));
+        }
+    }
+    // Tie-up (shafts × treadles) or, for a lift plan, the identity that lift plans imply.
+    for s in 1..=shafts {
+        for t in 1..=lifting_cols {
+            let tied = match draft.lifting {
+                Lifting::TieupTreadling => draft
+                    .tieup
+                    .get(t - 1)
+                    .is_some_and(|row| row.contains(&(s as u32))),
+                Lifting::Liftplan => s == t,
+            };
+            let mark = tied != (back && draft.lifting == Lifting::TieupTreadling);
+            cell(
+                &mut img,
+                side_left + t - 1,
+                threading_top + shafts - s,
+                mark.then_some(INK),
+            );
+        }
+    }
+    // Drawdown, treadling or lift plan, weft colours.
+    for j in 0..picks {
+        let row = drawdown_top + j;
+        for col in 0..ends {
+            let i = end_at(col);
+            let color = if weave.warp_on_top(style.side, i, j) {
+                weave.warp[i].rgb8.0
+            } else {
+                weave.weft[j].rgb8.0
+            };
+            cell(&mut img, col, row, Some(color));
+        }
+        let pressed: &[u32] = match draft.lifting {
+            Lifting::TieupTreadling => draft
+                .treadling
+                .as_ref()
+                .and_then(|t| t.get(j))
+                .map_or(&[], Vec::as_slice),
+            Lifting::Liftplan => draft
+                .liftplan
+                .as_ref()
+                .and_then(|l| l.get(j))
+                .map_or(&[], Vec::as_slice),
+        };
+        for t in 1..=lifting_cols {
+            let on = pressed.contains(&(t as u32));
+            let mark = on != (back && draft.lifting == Lifting::Liftplan);
+            cell(&mut img, side_left + t - 1, row, mark.then_some(INK));
+        }
+        cell(
+            &mut img,
+            side_left + lifting_cols + 1,
+            row,
+            Some(weave.weft[j].rgb8.0),
+        );
+    }
+    img
+}
