@@ -4,6 +4,8 @@
 //!
 //! - [`Weave`]: for every end and pick, which thread is on top, front and back; every thread's
 //!   colour (linear RGB), spacing and thickness in millimetres.
+//! - [`WeaveMaps`]: area fractions and fraction-weighted colours per cell, front and back, their
+//!   exact area-weighted mip pyramid, filtered lookups, and the close-up point query.
 //!
 //! It knows nothing of files beyond the [`drawloom_wif::Draft`] it starts from, and nothing of
 //! light.
@@ -11,6 +13,8 @@
 #![warn(missing_docs)]
 
 pub mod color;
+mod maps;
 mod weave;
 
+pub use maps::{Level, PointQuery, Region, Texel, ThreadKind, Visible, WeaveMaps};
 pub use weave::{Floats, Side, Thread, Weave, WeaveOptions};

@@ -213,7 +213,8 @@ pub(crate) fn sections<'a>(text: &'a str, diag: &mut Diagnostics) -> Vec<Section
             line: number,
         });
     }
-    if !saw_wif {
+    // A file that starts with keys already said so (the keys-before-section warning).
+    if !saw_wif && !warned_before {
         diag.warn(
             0,
             WarningKind::MissingWifHeader,

@@ -1,0 +1,717 @@
+//! [`WeaveMaps`]: the weave as area fractions per cell, their mip pyramid, and the point query.
+//!
+//! This is the paper's §4.1 (its grammar map, front and back colour maps and gaps map), stored
+//! so that every view of it can be drawn and every coarser level is exact.
+//!
+//! ## Level 0
+//!
+//! One texel per cell (the paper's "one pixel per thread"). Cell `(i, j)` is the `s_i × s_j`
+//! rectangle where end `i` crosses pick `j`. With `a = t_i/s_i` and `b = t_j/s_j` (thickness over
+//! spacing), the front's area fractions are
+//!
+//! ```text
+//! f_warp = a(1 − b) + ab·[end up]      f_weft = (1 − a)b + ab·[end down]      f_gap = (1 − a)(1 − b)
+//! ```
+//!
+//! and the back swaps `[end up]` and `[end down]`. Each texel stores what averages linearly:
+//! `f_warp`, `f_weft`, `f_gap` and the fraction-weighted colours `f_warp·c_warp`, `f_weft·c_weft`
+//! (linear RGB). The paper's maps are views: grammar `f_warp/(f_warp + f_weft)`, colour
+//! `f_warp·c_warp + f_weft·c_weft`, gaps `f_gap`.
+//!
+//! ## The pyramid
+//!
+//! Level `k + 1` texel `(c, r)` covers level-`k` texels `2c, 2c + 1` × `2r, 2r + 1` (those that
+//! exist: an odd size leaves the last texel of a row covering one), so level-`k` column `c`
+//! covers level-0 columns `c·2^k … (c+1)·2^k − 1`, and one search at level 0 finds the texel at
+//! every level. A texel's value is the **area-weighted** average of what it covers, with each
+//! cell's physical area `s_i·s_j`: the area-weighted mean of every level is the mean of level 0,
+//! for any sett, even or uneven, any size, down to one texel.
+//!
+//! ## Lookups
+//!
+//! [`WeaveMaps::lookup`] takes a point and a footprint radius in millimetres, picks the level
+//! whose texels match the footprint's diameter, interpolates bilinearly in space (wrapping: the
+//! pattern is periodic) and linearly between the two nearest levels. [`WeaveMaps::lookup_aniso`]
+//! takes the footprint's two axes (ray differentials in fabric millimetres) and averages up to
+//! eight trilinear probes along the longer one, at the level of the shorter.
+//!
+//! ## The point query
+//!
+//! [`WeaveMaps::query`] says what is at a point for the close-up model: the cell, the region
+//! (two threads, one thread, a gap), the visible thread and its colour, the offset across the
+//! thread in its own half-widths, the position along its float, the float's length in cells,
+//! and whether the float dives under the crossing thread at its ends.
+
+use crate::weave::{Side, Weave};
+
+/// What one texel holds, for one side of the cloth. Everything here averages linearly.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Texel {
+    /// Area fraction where the warp is seen.
+    pub warp: f32,
+    /// Area fraction where the weft is seen.
+    pub weft: f32,
+    /// Area fraction of open gap.
+    pub gap: f32,
+    /// `f_warp · c_warp`, linear RGB.
+    pub warp_color: [f32; 3],
+    /// `f_weft · c_weft`, linear RGB.
+    pub weft_color: [f32; 3],
+}
+
+impl Texel {
+    /// `self + w · other`, component by component.
+    #[inline]
+    fn add_scaled(&mut self, other: &Texel, w: f32) {
+        self.warp += w * other.warp;
+        self.weft += w * other.weft;
+        self.gap += w * other.gap;
+        for k in 0..3 {
+            self.warp_color[k] += w * other.warp_color[k];
+            self.weft_color[k] += w * other.weft_color[k];
+        }
+    }
+
+    #[inline]
+    fn scaled(&self, w: f32) -> Texel {
+        let mut t = Texel::default();
+        t.add_scaled(self, w);
+        t
+    }
+
+    /// The paper's grammar map: the share of warp among the threads seen (0.5 where no
+    /// thread is seen at all).
+    pub fn grammar(&self) -> f32 {
+        let threads = self.warp + self.weft;
+        if threads > 0.0 {
+            self.warp / threads
+        } else {
+            0.5
+        }
+    }
+
+    /// The paper's colour map: the area-weighted colour of the threads seen (gaps add none).
+    pub fn color(&self) -> [f32; 3] {
+        [0, 1, 2].map(|k| self.warp_color[k] + self.weft_color[k])
+    }
+
+    /// Mean colour of the warp seen in this texel (black when none is seen).
+    pub fn mean_warp_color(&self) -> [f32; 3] {
+        if self.warp > 0.0 {
+            self.warp_color.map(|c| c / self.warp)
+        } else {
+            [0.0; 3]
+        }
+    }
+
+    /// Mean colour of the weft seen in this texel (black when none is seen).
+    pub fn mean_weft_color(&self) -> [f32; 3] {
+        if self.weft > 0.0 {
+            self.weft_color.map(|c| c / self.weft)
+        } else {
+            [0.0; 3]
+        }
+    }
+}
+
+/// One level of the pyramid.
+#[derive(Clone, Debug)]
+pub struct Level {
+    /// Texels across (columns).
+    pub width: usize,
+    /// Texels down (rows).
+    pub height: usize,
+    /// Physical width of each column, mm.
+    pub col_width: Vec<f32>,
+    /// Physical height of each row, mm.
+    pub row_height: Vec<f32>,
+    col_start: Vec<f32>,
+    row_start: Vec<f32>,
+    front: Vec<Texel>,
+    back: Vec<Texel>,
+}
+
+impl Level {
+    /// Texel `(c, r)` of `side`.
+    #[inline]
+    pub fn texel(&self, side: Side, c: usize, r: usize) -> &Texel {
+        let data = match side {
+            Side::Front => &self.front,
+            Side::Back => &self.back,
+        };
+        &data[r * self.width + c]
+    }
+
+    /// The area-weighted mean over the level.
+    pub fn mean(&self, side: Side) -> Texel {
+        let mut sum = [0f64; 9];
+        let mut area = 0f64;
+        for r in 0..self.height {
+            for c in 0..self.width {
+                let w = f64::from(self.col_width[c]) * f64::from(self.row_height[r]);
+                let t = self.texel(side, c, r);
+                let v = [
+                    t.warp,
+                    t.weft,
+                    t.gap,
+                    t.warp_color[0],
+                    t.warp_color[1],
+                    t.warp_color[2],
+                    t.weft_color[0],
+                    t.weft_color[1],
+                    t.weft_color[2],
+                ];
+                for k in 0..9 {
+                    sum[k] += w * f64::from(v[k]);
+                }
+                area += w;
+            }
+        }
+        let m = sum.map(|s| (s / area) as f32);
+        Texel {
+            warp: m[0],
+            weft: m[1],
+            gap: m[2],
+            warp_color: [m[3], m[4], m[5]],
+            weft_color: [m[6], m[7], m[8]],
+        }
+    }
+}
+
+/// Which region of a cell a point falls in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Region {
+    /// Both threads are there; the one on top is seen.
+    TwoThreads,
+    /// Only the end (beside the pick, next to a gap).
+    WarpOnly,
+    /// Only the pick (beside the end, next to a gap).
+    WeftOnly,
+    /// Neither: light passes.
+    Gap,
+}
+
+/// Which thread system.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ThreadKind {
+    /// An end.
+    Warp,
+    /// A pick.
+    Weft,
+}
+
+/// The thread seen at a point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Visible {
+    /// Warp or weft.
+    pub kind: ThreadKind,
+    /// The end's or pick's index.
+    pub index: usize,
+    /// Its colour, linear RGB.
+    pub color: [f32; 3],
+    /// Offset across the thread, in half-widths: −1 at one edge, 0 on its axis, 1 at the other.
+    /// For a warp it is along `x`, for a weft along `y`.
+    pub across: f32,
+    /// Position along the float, 0 where it rises from under the last crossing thread, 1 where
+    /// it dives under the next. Where the thread is seen in its dip between two crossings (it
+    /// lies under the crossing thread of this cell), the position across that dip.
+    pub along: f32,
+    /// Length of the float in cells (0 where the thread is seen in a dip).
+    pub float_cells: usize,
+    /// Whether the float goes under a crossing thread at its ends (false only for a thread that
+    /// floats over the whole repeat; true for a dip, which rises at both ends).
+    pub dives_at_ends: bool,
+}
+
+/// What is at a point of the cloth.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PointQuery {
+    /// The cell `(end, pick)`.
+    pub cell: (usize, usize),
+    /// The region of the cell.
+    pub region: Region,
+    /// Offset from the cell centre, mm.
+    pub offset_mm: (f32, f32),
+    /// The thread seen; `None` in a gap.
+    pub visible: Option<Visible>,
+}
+
+/// Per cell and side: where the float of the thread on top starts (cells back along its
+/// direction) and how many cells it covers.
+#[derive(Clone, Copy, Debug, Default)]
+struct Run {
+    back: u32,
+    len: u32,
+}
+
+/// Finds the slot holding a coordinate in O(1): a bucket table over uneven slot widths.
+#[derive(Clone, Debug)]
+struct SlotIndex {
+    start: Vec<f32>, // n + 1 boundaries, start[n] = period
+    bucket: Vec<u32>,
+    scale: f32,
+}
+
+impl SlotIndex {
+    fn new(widths: impl Iterator<Item = f32>) -> SlotIndex {
+        let mut start = vec![0.0f32];
+        let mut acc = 0.0f64;
+        for w in widths {
+            acc += f64::from(w);
+            start.push(acc as f32);
+        }
+        let n = start.len() - 1;
+        let period = start[n].max(f32::MIN_POSITIVE);
+        let buckets = (2 * n).max(1);
+        let scale = buckets as f32 / period;
+        let mut bucket = Vec::with_capacity(buckets);
+        let mut slot = 0usize;
+        for b in 0..buckets {
+            let x = b as f32 / scale;
+            while slot + 1 < n && start[slot + 1] <= x {
+                slot += 1;
+            }
+            bucket.push(slot as u32);
+        }
+        SlotIndex {
+            start,
+            bucket,
+            scale,
+        }
+    }
+
+    fn period(&self) -> f32 {
+        self.start[self.start.len() - 1]
+    }
+
+    /// Wrap `x` into the period and find its slot.
+    #[inline]
+    fn find(&self, x: f32) -> (usize, f32) {
+        let p = self.period();
+        let mut x = x - p * (x / p).floor();
+        if !(x < p) {
+            x = 0.0; // rounding at the top edge, or a NaN input
+        }
+        let n = self.start.len() - 1;
+        let b = ((x * self.scale) as usize).min(self.bucket.len() - 1);
+        let mut s = self.bucket[b] as usize;
+        while s + 1 < n && self.start[s + 1] <= x {
+            s += 1;
+        }
+        (s, x)
+    }
+}
+
+/// The weave maps of a [`Weave`], front and back, with their pyramid and the data the point
+/// query needs.
+#[derive(Clone, Debug)]
+pub struct WeaveMaps {
+    levels: Vec<Level>,
+    cols: SlotIndex,
+    rows: SlotIndex,
+    /// Geometric mean cell size, mm: the footprint that level 0 matches.
+    cell_mm: f32,
+    ends: usize,
+    picks: usize,
+    up: Vec<bool>,
+    warp: Vec<(f32, f32, [f32; 3])>, // centre, half thickness, colour
+    weft: Vec<(f32, f32, [f32; 3])>,
+    runs: [Vec<Run>; 2],
+}
+
+fn side_index(side: Side) -> usize {
+    match side {
+        Side::Front => 0,
+        Side::Back => 1,
+    }
+}
+
+impl WeaveMaps {
+    /// Build the maps and the whole pyramid.
+    pub fn new(weave: &Weave) -> WeaveMaps {
+        let (ends, picks) = (weave.ends(), weave.picks());
+        let up: Vec<bool> = (0..picks)
+            .flat_map(|j| (0..ends).map(move |i| (i, j)))
+            .map(|(i, j)| weave.warp_up(i, j))
+            .collect();
+        let level0 = Self::level0(weave, &up);
+        let mut levels = vec![level0];
+        while levels.last().is_some_and(|l| l.width > 1 || l.height > 1) {
+            let next = Self::downsample(levels.last().expect("a level"));
+            levels.push(next);
+        }
+        let cols = SlotIndex::new(weave.warp.iter().map(|t| t.spacing_mm));
+        let rows = SlotIndex::new(weave.weft.iter().map(|t| t.spacing_mm));
+        let cell_mm = ((cols.period() / ends.max(1) as f32)
+            * (rows.period() / picks.max(1) as f32))
+            .sqrt()
+            .max(f32::MIN_POSITIVE);
+        let thread = |t: &crate::weave::Thread| (t.center_mm(), 0.5 * t.thickness_mm, t.color);
+        let runs = [
+            Self::runs(ends, picks, &up, Side::Front),
+            Self::runs(ends, picks, &up, Side::Back),
+        ];
+        WeaveMaps {
+            levels,
+            cols,
+            rows,
+            cell_mm,
+            ends,
+            picks,
+            up,
+            warp: weave.warp.iter().map(thread).collect(),
+            weft: weave.weft.iter().map(thread).collect(),
+            runs,
+        }
+    }
+
+    fn level0(weave: &Weave, up: &[bool]) -> Level {
+        let (ends, picks) = (weave.ends(), weave.picks());
+        let mut front = Vec::with_capacity(ends * picks);
+        let mut back = Vec::with_capacity(ends * picks);
+        for j in 0..picks {
+            let pick = &weave.weft[j];
+            let b = pick.cover();
+            for i in 0..ends {
+                let end = &weave.warp[i];
+                let a = end.cover();
+                let both = a * b;
+                let warp_alone = a * (1.0 - b);
+                let weft_alone = (1.0 - a) * b;
+                let gap = (1.0 - a) * (1.0 - b);
+                let texel = |warp_on_top: bool| {
+                    let fw = warp_alone + if warp_on_top { both } else { 0.0 };
+                    let ff = weft_alone + if warp_on_top { 0.0 } else { both };
+                    Texel {
+                        warp: fw,
+                        weft: ff,
+                        gap,
+                        warp_color: end.color.map(|c| c * fw),
+                        weft_color: pick.color.map(|c| c * ff),
+                    }
+                };
+                let u = up[j * ends + i];
+                front.push(texel(u));
+                back.push(texel(!u));
+            }
+        }
+        let col_width: Vec<f32> = weave.warp.iter().map(|t| t.spacing_mm).collect();
+        let row_height: Vec<f32> = weave.weft.iter().map(|t| t.spacing_mm).collect();
+        Level {
+            width: ends,
+            height: picks,
+            col_start: prefix(&col_width),
+            row_start: prefix(&row_height),
+            col_width,
+            row_height,
+            front,
+            back,
+        }
+    }
+
+    fn downsample(fine: &Level) -> Level {
+        let width = fine.width.div_ceil(2);
+        let height = fine.height.div_ceil(2);
+        let pair = |v: &[f32], k: usize| v[2 * k] + v.get(2 * k + 1).copied().unwrap_or(0.0);
+        let col_width: Vec<f32> = (0..width).map(|c| pair(&fine.col_width, c)).collect();
+        let row_height: Vec<f32> = (0..height).map(|r| pair(&fine.row_height, r)).collect();
+        let mut front = Vec::with_capacity(width * height);
+        let mut back = Vec::with_capacity(width * height);
+        for r in 0..height {
+            for c in 0..width {
+                let (mut f, mut b) = (Texel::default(), Texel::default());
+                let area = col_width[c] * row_height[r];
+                for rr in [2 * r, 2 * r + 1] {
+                    if rr >= fine.height {
+                        continue;
+                    }
+                    for cc in [2 * c, 2 * c + 1] {
+                        if cc >= fine.width {
+                            continue;
+                        }
+                        let w = fine.col_width[cc] * fine.row_height[rr] / area;
+                        f.add_scaled(fine.texel(Side::Front, cc, rr), w);
+                        b.add_scaled(fine.texel(Side::Back, cc, rr), w);
+                    }
+                }
+                front.push(f);
+                back.push(b);
+            }
+        }
+        Level {
+            width,
+            height,
+            col_start: prefix(&col_width),
+            row_start: prefix(&row_height),
+            col_width,
+            row_height,
+            front,
+            back,
+        }
+    }
+
+    /// For each cell, the float of the thread on top of `side`, around the repeat.
+    fn runs(ends: usize, picks: usize, up: &[bool], side: Side) -> Vec<Run> {
+        let mut out = vec![Run::default(); ends * picks];
+        let warp_top = |i: usize, j: usize| up[j * ends + i] == (side == Side::Front);
+        // Runs of one predicate along a cyclic line of `n` cells, written through `cell(k)`.
+        let mut line = |n: usize, on: &dyn Fn(usize) -> bool, cell: &dyn Fn(usize) -> usize| {
+            let Some(off) = (0..n).find(|&k| !on(k)) else {
+                for k in 0..n {
+                    out[cell(k)] = Run {
+                        back: k as u32,
+                        len: n as u32,
+                    };
+                }
+                return;
+            };
+            let mut k = 1;
+            while k <= n {
+                let start = (off + k) % n;
+                if !on(start) {
+                    k += 1;
+                    continue;
+                }
+                let mut len = 0;
+                while len < n && on((start + len) % n) {
+                    len += 1;
+                }
+                for d in 0..len {
+                    out[cell((start + d) % n)] = Run {
+                        back: d as u32,
+                        len: len as u32,
+                    };
+                }
+                k += len;
+            }
+        };
+        for i in 0..ends {
+            line(picks, &|j| warp_top(i, j), &|j| j * ends + i);
+        }
+        for j in 0..picks {
+            line(ends, &|i| !warp_top(i, j), &|i| j * ends + i);
+        }
+        out
+    }
+
+    /// The levels, finest first; the last is one texel.
+    pub fn levels(&self) -> &[Level] {
+        &self.levels
+    }
+
+    /// Width of one repeat, mm.
+    pub fn width_mm(&self) -> f32 {
+        self.cols.period()
+    }
+
+    /// Height of one repeat, mm.
+    pub fn height_mm(&self) -> f32 {
+        self.rows.period()
+    }
+
+    /// The geometric-mean cell size, mm.
+    pub fn cell_mm(&self) -> f32 {
+        self.cell_mm
+    }
+
+    /// The level (fractional) whose texels match a footprint of radius `radius_mm`.
+    #[inline]
+    pub fn level_for(&self, radius_mm: f32) -> f32 {
+        let top = (self.levels.len() - 1) as f32;
+        let ratio = (2.0 * radius_mm / self.cell_mm).max(1.0);
+        ratio.log2().clamp(0.0, top)
+    }
+
+    /// Bilinear at one level, wrapping.
+    #[inline]
+    fn bilinear(&self, side: Side, level: usize, c0: usize, x: f32, r0: usize, y: f32) -> Texel {
+        let l = &self.levels[level];
+        let c = c0 >> level;
+        let r = r0 >> level;
+        let u = (x - l.col_start[c]) / l.col_width[c] - 0.5;
+        let v = (y - l.row_start[r]) / l.row_height[r] - 0.5;
+        let (ca, cb, fu) = neighbours(c, u, l.width);
+        let (ra, rb, fv) = neighbours(r, v, l.height);
+        let mut t = l.texel(side, ca, ra).scaled((1.0 - fu) * (1.0 - fv));
+        t.add_scaled(l.texel(side, cb, ra), fu * (1.0 - fv));
+        t.add_scaled(l.texel(side, ca, rb), (1.0 - fu) * fv);
+        t.add_scaled(l.texel(side, cb, rb), fu * fv);
+        t
+    }
+
+    fn trilinear_at(&self, side: Side, x: f32, y: f32, level: f32) -> Texel {
+        let (c0, x) = self.cols.find(x);
+        let (r0, y) = self.rows.find(y);
+        let lo = level.floor() as usize;
+        let f = level - lo as f32;
+        let mut t = self.bilinear(side, lo, c0, x, r0, y);
+        if f > 0.0 && lo + 1 < self.levels.len() {
+            t = t.scaled(1.0 - f);
+            t.add_scaled(&self.bilinear(side, lo + 1, c0, x, r0, y), f);
+        }
+        t
+    }
+
+    /// The maps filtered over a round footprint of radius `radius_mm` at `(x, y)` mm.
+    pub fn lookup(&self, side: Side, x: f32, y: f32, radius_mm: f32) -> Texel {
+        self.trilinear_at(side, x, y, self.level_for(radius_mm))
+    }
+
+    /// The maps filtered over an elliptical footprint with axes `a` and `b` (mm vectors in the
+    /// fabric plane), by up to eight probes along the longer axis.
+    pub fn lookup_aniso(&self, side: Side, x: f32, y: f32, a: [f32; 2], b: [f32; 2]) -> Texel {
+        let la = a[0].hypot(a[1]);
+        let lb = b[0].hypot(b[1]);
+        let (major, lmaj, lmin) = if la >= lb { (a, la, lb) } else { (b, lb, la) };
+        let minor = lmin.max(lmaj / 8.0);
+        let probes = ((lmaj / minor.max(f32::MIN_POSITIVE)).ceil() as usize).clamp(1, 8);
+        let level = self.level_for(minor);
+        if probes == 1 {
+            return self.trilinear_at(side, x, y, level);
+        }
+        let mut sum = Texel::default();
+        let w = 1.0 / probes as f32;
+        for k in 0..probes {
+            let s = (k as f32 + 0.5) / probes as f32 * 2.0 - 1.0;
+            let t = self.trilinear_at(side, x + s * major[0], y + s * major[1], level);
+            sum.add_scaled(&t, w);
+        }
+        sum
+    }
+
+    /// What is at `(x, y)` mm on `side`. Coordinates wrap.
+    pub fn query(&self, side: Side, x: f32, y: f32) -> PointQuery {
+        let (i, x) = self.cols.find(x);
+        let (j, y) = self.rows.find(y);
+        let (cx, hx, warp_color) = self.warp[i];
+        let (cy, hy, weft_color) = self.weft[j];
+        let (dx, dy) = (x - cx, y - cy);
+        let on_warp = dx.abs() <= hx;
+        let on_weft = dy.abs() <= hy;
+        let warp_top = self.up[j * self.ends + i] == (side == Side::Front);
+        let region = match (on_warp, on_weft) {
+            (true, true) => Region::TwoThreads,
+            (true, false) => Region::WarpOnly,
+            (false, true) => Region::WeftOnly,
+            (false, false) => Region::Gap,
+        };
+        let across = |d: f32, h: f32| {
+            if h > 0.0 {
+                (d / h).clamp(-1.0, 1.0)
+            } else {
+                0.0
+            }
+        };
+        let run = self.runs[side_index(side)][j * self.ends + i];
+        let visible = match region {
+            Region::Gap => None,
+            Region::TwoThreads | Region::WarpOnly if region == Region::WarpOnly || warp_top => {
+                let v = if warp_top {
+                    let start = self.rows.start[j] - self.span_back(&self.rows, j, run.back);
+                    let len = self.span(&self.rows, j, run.back, run.len);
+                    Visible {
+                        kind: ThreadKind::Warp,
+                        index: i,
+                        color: warp_color,
+                        across: across(dx, hx),
+                        along: ((y - start) / len).clamp(0.0, 1.0),
+                        float_cells: run.len as usize,
+                        dives_at_ends: (run.len as usize) < self.picks,
+                    }
+                } else {
+                    // The end dips under this pick; it is seen beside it.
+                    let h = self.rows.start[j + 1] - self.rows.start[j];
+                    Visible {
+                        kind: ThreadKind::Warp,
+                        index: i,
+                        color: warp_color,
+                        across: across(dx, hx),
+                        along: ((y - self.rows.start[j]) / h).clamp(0.0, 1.0),
+                        float_cells: 0,
+                        dives_at_ends: true,
+                    }
+                };
+                Some(v)
+            }
+            _ => {
+                let v = if !warp_top {
+                    let start = self.cols.start[i] - self.span_back(&self.cols, i, run.back);
+                    let len = self.span(&self.cols, i, run.back, run.len);
+                    Visible {
+                        kind: ThreadKind::Weft,
+                        index: j,
+                        color: weft_color,
+                        across: across(dy, hy),
+                        along: ((x - start) / len).clamp(0.0, 1.0),
+                        float_cells: run.len as usize,
+                        dives_at_ends: (run.len as usize) < self.ends,
+                    }
+                } else {
+                    let w = self.cols.start[i + 1] - self.cols.start[i];
+                    Visible {
+                        kind: ThreadKind::Weft,
+                        index: j,
+                        color: weft_color,
+                        across: across(dy, hy),
+                        along: ((x - self.cols.start[i]) / w).clamp(0.0, 1.0),
+                        float_cells: 0,
+                        dives_at_ends: true,
+                    }
+                };
+                Some(v)
+            }
+        };
+        PointQuery {
+            cell: (i, j),
+            region,
+            offset_mm: (dx, dy),
+            visible,
+        }
+    }
+
+    /// Length (mm) of the `back` slots before slot `k`, around the repeat.
+    #[inline]
+    fn span_back(&self, index: &SlotIndex, k: usize, back: u32) -> f32 {
+        let back = back as usize;
+        if back <= k {
+            index.start[k] - index.start[k - back]
+        } else {
+            index.start[k] + index.period() - index.start[index.start.len() - 1 - (back - k)]
+        }
+    }
+
+    /// Length (mm) of a run of `len` slots that starts `back` slots before slot `k`.
+    #[inline]
+    fn span(&self, index: &SlotIndex, k: usize, back: u32, len: u32) -> f32 {
+        let n = index.start.len() - 1;
+        let first = (k + n - back as usize % n) % n;
+        let last = first + len as usize; // exclusive, may pass the end
+        if last <= n {
+            index.start[last] - index.start[first]
+        } else {
+            index.period() - index.start[first] + index.start[last - n]
+        }
+    }
+}
+
+/// The two texels a bilinear lookup mixes around texel `c` at offset `u` (texel units from its
+/// centre), wrapping in `n`, with the weight of the second.
+#[inline]
+fn neighbours(c: usize, u: f32, n: usize) -> (usize, usize, f32) {
+    if u >= 0.0 {
+        (c, (c + 1) % n, u.min(1.0))
+    } else {
+        ((c + n - 1) % n, c, (1.0 + u).max(0.0))
+    }
+}
+
+fn prefix(widths: &[f32]) -> Vec<f32> {
+    let mut out = Vec::with_capacity(widths.len() + 1);
+    let mut acc = 0.0f64;
+    out.push(0.0);
+    for &w in widths {
+        acc += f64::from(w);
+        out.push(acc as f32);
+    }
+    out
+}
