@@ -552,6 +552,14 @@ impl WeaveMaps {
         t
     }
 
+    /// The texel of `level` that holds `(x, y)` mm, unfiltered (point sampling). Coordinates wrap.
+    pub fn texel_at(&self, side: Side, level: usize, x: f32, y: f32) -> &Texel {
+        let level = level.min(self.levels.len() - 1);
+        let (c, _) = self.cols.find(x);
+        let (r, _) = self.rows.find(y);
+        self.levels[level].texel(side, c >> level, r >> level)
+    }
+
     /// The maps filtered over a round footprint of radius `radius_mm` at `(x, y)` mm.
     pub fn lookup(&self, side: Side, x: f32, y: f32, radius_mm: f32) -> Texel {
         self.trilinear_at(side, x, y, self.level_for(radius_mm))

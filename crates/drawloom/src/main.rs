@@ -3,9 +3,12 @@
 //! - `drawloom info FILE [--json]`: what the draft is, its colours, density, floats, warnings.
 //! - `drawloom draft [FILE] [-o draft.png] [--back] [--cell N]`: the draft as weaving programs
 //!   draw it; with no FILE, the built-in example draft.
+//! - `drawloom maps [FILE] -o DIR`: the weave maps (colour front and back, grammar, gaps) at
+//!   every mip level, and a contact sheet of them all.
 
 mod draft_image;
 mod info;
+mod maps_image;
 mod output;
 
 use std::path::{Path, PathBuf};
@@ -55,6 +58,15 @@ enum Command {
         #[arg(long, value_parser = clap::value_parser!(u16).range(1..=64))]
         cell: Option<u16>,
     },
+    /// Write the weave maps (front and back colour, grammar, gaps) for every mip level, and a
+    /// contact sheet of them all.
+    Maps {
+        /// The WIF file; the built-in example draft when left out.
+        file: Option<PathBuf>,
+        /// Output folder.
+        #[arg(short, long, default_value = "drawloom-maps")]
+        output: PathBuf,
+    },
 }
 
 /// Read a draft from a file, or the built-in example.
@@ -84,13 +96,7 @@ fn run(cli: Cli) -> Result<()> {
             back,
             cell,
         } => {
-            let read = load(file.as_deref())?;
-            for w in &read.warnings {
-                let name = file
-                    .as_deref()
-                    .map_or("<built-in example>".into(), |p| p.display().to_string());
-                eprintln!("{name}: warning: {w}");
-            }
+            let read = load_warning(file.as_deref())?;
             let weave = Weave::from_draft(&read.draft, &WeaveOptions::default());
             let style = draft_image::DraftStyle {
                 cell: cell.map(usize::from),
@@ -107,8 +113,31 @@ fn run(cli: Cli) -> Result<()> {
                 image.height
             );
         }
+        Command::Maps { file, output } => {
+            let read = load_warning(file.as_deref())?;
+            let weave = Weave::from_draft(&read.draft, &WeaveOptions::default());
+            let maps = drawloom_weave::WeaveMaps::new(&weave);
+            let written = maps_image::write_all(&maps, &output, weave.ends().max(weave.picks()))
+                .with_context(|| format!("writing maps to {}", output.display()))?;
+            eprintln!(
+                "wrote {} images ({} levels) to {}",
+                written.len(),
+                maps.levels().len(),
+                output.display()
+            );
+        }
     }
     Ok(())
+}
+
+/// [`load`], printing the reader's warnings to stderr.
+fn load_warning(file: Option<&Path>) -> Result<ReadDraft> {
+    let read = load(file)?;
+    let name = file.map_or("<built-in example>".into(), |p| p.display().to_string());
+    for w in &read.warnings {
+        eprintln!("{name}: warning: {w}");
+    }
+    Ok(read)
 }
 
 fn main() -> ExitCode {
