@@ -90,6 +90,37 @@ fn main() {
             black_box(maps.lookup_aniso(Side::Front, x, y, [r, 0.3 * r], [-0.1 * r, 0.25 * r]));
         }
     });
+    // As a renderer reads them: a raster of points over a 64 mm square of cloth, seen at an
+    // angle (footprints a few cells wide), row after row.
+    let side = (n as f64).sqrt() as usize;
+    let raster: Vec<(f32, f32, f32)> = (0..side * side)
+        .map(|k| {
+            let (px, py) = (
+                (k % side) as f32 / side as f32,
+                (k / side) as f32 / side as f32,
+            );
+            (
+                13.0 + 64.0 * px + 10.0 * py,
+                7.0 + 64.0 * py,
+                0.05 + 0.6 * py,
+            )
+        })
+        .collect();
+    let query_raster = best_of(5, || {
+        for &(x, y, _) in &raster {
+            black_box(maps.query(Side::Front, x, y));
+        }
+    });
+    let lookup_raster = best_of(5, || {
+        for &(x, y, r) in &raster {
+            black_box(maps.lookup(Side::Front, x, y, r));
+        }
+    });
+    let aniso_raster = best_of(5, || {
+        for &(x, y, r) in &raster {
+            black_box(maps.lookup_aniso(Side::Front, x, y, [r, 0.0], [0.0, 0.3 * r]));
+        }
+    });
     let flat: Vec<f32> = (0..1000 * 1000).map(|k| k as f32).collect();
     let baseline = best_of(5, || {
         for &(x, y, _) in &points {
@@ -120,4 +151,18 @@ fn main() {
         aniso / baseline
     );
     println!("baseline random array read:   {:8.1} ns", per(baseline));
+    let per_r = |t: f64| t / raster.len() as f64 * 1e9;
+    println!("raster order (as a renderer reads):");
+    println!(
+        "  point query:                {:8.1} ns",
+        per_r(query_raster)
+    );
+    println!(
+        "  filtered lookup:            {:8.1} ns",
+        per_r(lookup_raster)
+    );
+    println!(
+        "  anisotropic lookup:         {:8.1} ns",
+        per_r(aniso_raster)
+    );
 }

@@ -61,7 +61,7 @@ pub struct Texel {
 
 impl Texel {
     /// `self + w · other`, component by component.
-    #[inline]
+    #[inline(always)]
     fn add_scaled(&mut self, other: &Texel, w: f32) {
         self.warp += w * other.warp;
         self.weft += w * other.weft;
@@ -72,7 +72,7 @@ impl Texel {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn scaled(&self, w: f32) -> Texel {
         let mut t = Texel::default();
         t.add_scaled(self, w);
@@ -127,19 +127,194 @@ pub struct Level {
     pub row_height: Vec<f32>,
     col_start: Vec<f32>,
     row_start: Vec<f32>,
-    front: Vec<Texel>,
-    back: Vec<Texel>,
+    data: LevelData,
+}
+
+/// Level 0 is computed from the threads and the drawdown bits on demand: it is exact, four
+/// times smaller than level 1 would be stored in texels ×4, and what a lookup touches stays
+/// in cache. Coarser levels are stored.
+#[derive(Clone, Debug)]
+enum LevelData {
+    Cells(Cells),
+    Texels { front: Vec<Texel>, back: Vec<Texel> },
+}
+
+/// What level 0 is computed from.
+#[derive(Clone, Debug)]
+struct Cells {
+    warp: Vec<(f32, [f32; 3])>, // cover, colour
+    weft: Vec<(f32, [f32; 3])>,
+    bits: Bits,
+}
+
+impl Cells {
+    #[inline(always)]
+    fn texel(&self, side: Side, i: usize, j: usize) -> Texel {
+        let (a, cw) = self.warp[i];
+        let (b, cf) = self.weft[j];
+        let warp_on_top = self.bits.get_row(j, i) == (side == Side::Front);
+        let both = a * b;
+        let fw = a * (1.0 - b) + if warp_on_top { both } else { 0.0 };
+        let ff = (1.0 - a) * b + if warp_on_top { 0.0 } else { both };
+        Texel {
+            warp: fw,
+            weft: ff,
+            gap: (1.0 - a) * (1.0 - b),
+            warp_color: cw.map(|c| c * fw),
+            weft_color: cf.map(|c| c * ff),
+        }
+    }
+}
+
+impl Cells {
+    /// Bilinear mix of the four cells `cols × rows` (weights `1 − fu, fu` and `1 − fv, fv`),
+    /// written out so the shared thread data is read once.
+    #[inline(always)]
+    fn bilinear(&self, side: Side, cols: [usize; 2], rows: [usize; 2], fu: f32, fv: f32) -> Texel {
+        let wu = [1.0 - fu, fu];
+        let wv = [1.0 - fv, fv];
+        let front = side == Side::Front;
+        let mut t = Texel::default();
+        let mut warp_w = [0.0f32; 2]; // per column: Σ weight · f_warp
+        let mut weft_w = [0.0f32; 2]; // per row: Σ weight · f_weft
+        for (ri, &j) in rows.iter().enumerate() {
+            let b = self.weft[j].0;
+            for (ci, &i) in cols.iter().enumerate() {
+                let a = self.warp[i].0;
+                let w = wu[ci] * wv[ri];
+                let on_top = self.bits.get_row(j, i) == front;
+                let both = a * b;
+                let fw = a - both + if on_top { both } else { 0.0 };
+                let ff = b - both + if on_top { 0.0 } else { both };
+                warp_w[ci] += w * fw;
+                weft_w[ri] += w * ff;
+                t.gap += w * (1.0 - a) * (1.0 - b);
+            }
+        }
+        t.warp = warp_w[0] + warp_w[1];
+        t.weft = weft_w[0] + weft_w[1];
+        for k in 0..3 {
+            t.warp_color[k] =
+                warp_w[0] * self.warp[cols[0]].1[k] + warp_w[1] * self.warp[cols[1]].1[k];
+            t.weft_color[k] =
+                weft_w[0] * self.weft[rows[0]].1[k] + weft_w[1] * self.weft[rows[1]].1[k];
+        }
+        t
+    }
+}
+
+/// The drawdown as bits, by rows (picks) and by columns (ends), so that floats along either
+/// thread are found 64 cells at a time.
+#[derive(Clone, Debug)]
+struct Bits {
+    ends: usize,
+    picks: usize,
+    row_words: usize,
+    col_words: usize,
+    rows: Vec<u64>,
+    cols: Vec<u64>,
+}
+
+impl Bits {
+    fn new(weave: &Weave) -> Bits {
+        let (ends, picks) = (weave.ends(), weave.picks());
+        let row_words = ends.div_ceil(64).max(1);
+        let col_words = picks.div_ceil(64).max(1);
+        let mut rows = vec![0u64; row_words * picks];
+        let mut cols = vec![0u64; col_words * ends];
+        for j in 0..picks {
+            for i in 0..ends {
+                if weave.warp_up(i, j) {
+                    rows[j * row_words + i / 64] |= 1 << (i % 64);
+                    cols[i * col_words + j / 64] |= 1 << (j % 64);
+                }
+            }
+        }
+        Bits {
+            ends,
+            picks,
+            row_words,
+            col_words,
+            rows,
+            cols,
+        }
+    }
+
+    /// Whether end `i` is up on pick `j` (front).
+    #[inline]
+    fn get_row(&self, j: usize, i: usize) -> bool {
+        self.rows[j * self.row_words + i / 64] >> (i % 64) & 1 != 0
+    }
+
+    /// Around position `k` of a cyclic line of `n` bits whose bit `k` equals `value`: how many
+    /// positions the run of `value` extends back from `k`, and its length (at most `n`).
+    fn run(line: &[u64], n: usize, k: usize, value: bool) -> (u32, u32) {
+        let bit = |p: usize| (line[p / 64] >> (p % 64) & 1 != 0) == value;
+        let flip = if value { 0 } else { u64::MAX };
+        let word = |w: usize| line[w] ^ flip; // ones where the line equals `value`
+        // Forward from k.
+        let mut fwd = 0usize; // cells after k in the run
+        let mut p = k + 1;
+        while fwd + 1 < n {
+            if p == n {
+                p = 0;
+            }
+            if p % 64 == 0 && p + 64 <= n && word(p / 64) == u64::MAX {
+                fwd += 64;
+                p += 64;
+                continue;
+            }
+            if !bit(p) {
+                break;
+            }
+            fwd += 1;
+            p += 1;
+        }
+        if fwd + 1 >= n {
+            return (k as u32, n as u32);
+        }
+        let mut back = 0usize;
+        let mut p = k;
+        while back + fwd + 1 < n {
+            p = if p == 0 { n - 1 } else { p - 1 };
+            if p % 64 == 63 && p < n && word(p / 64) == u64::MAX {
+                back += 64;
+                p -= 63;
+                continue;
+            }
+            if !bit(p) {
+                break;
+            }
+            back += 1;
+        }
+        (back as u32, (back + fwd + 1).min(n) as u32)
+    }
+
+    /// The float through cell `(i, j)` of the thread on top there, seen from `side`.
+    fn float_at(&self, side: Side, i: usize, j: usize) -> (u32, u32) {
+        let up = self.get_row(j, i);
+        let warp_on_top = up == (side == Side::Front);
+        if warp_on_top {
+            let col = &self.cols[i * self.col_words..(i + 1) * self.col_words];
+            Bits::run(col, self.picks, j, up)
+        } else {
+            let row = &self.rows[j * self.row_words..(j + 1) * self.row_words];
+            Bits::run(row, self.ends, i, up)
+        }
+    }
 }
 
 impl Level {
     /// Texel `(c, r)` of `side`.
-    #[inline]
-    pub fn texel(&self, side: Side, c: usize, r: usize) -> &Texel {
-        let data = match side {
-            Side::Front => &self.front,
-            Side::Back => &self.back,
-        };
-        &data[r * self.width + c]
+    #[inline(always)]
+    pub fn texel(&self, side: Side, c: usize, r: usize) -> Texel {
+        match &self.data {
+            LevelData::Cells(cells) => cells.texel(side, c, r),
+            LevelData::Texels { front, back } => match side {
+                Side::Front => front[r * self.width + c],
+                Side::Back => back[r * self.width + c],
+            },
+        }
     }
 
     /// The area-weighted mean over the level.
@@ -236,14 +411,6 @@ pub struct PointQuery {
     pub visible: Option<Visible>,
 }
 
-/// Per cell and side: where the float of the thread on top starts (cells back along its
-/// direction) and how many cells it covers.
-#[derive(Clone, Copy, Debug, Default)]
-struct Run {
-    back: u32,
-    len: u32,
-}
-
 /// Finds the slot holding a coordinate in O(1): a bucket table over uneven slot widths.
 #[derive(Clone, Debug)]
 struct SlotIndex {
@@ -288,9 +455,12 @@ impl SlotIndex {
     #[inline]
     fn find(&self, x: f32) -> (usize, f32) {
         let p = self.period();
-        let mut x = x - p * (x / p).floor();
-        if !(x < p) {
-            x = 0.0; // rounding at the top edge, or a NaN input
+        let mut x = x;
+        if !(0.0..p).contains(&x) {
+            x -= p * (x / p).floor();
+            if !(0.0..p).contains(&x) {
+                x = 0.0; // rounding at the top edge, or a NaN input
+            }
         }
         let n = self.start.len() - 1;
         let b = ((x * self.scale) as usize).min(self.bucket.len() - 1);
@@ -313,28 +483,29 @@ pub struct WeaveMaps {
     cell_mm: f32,
     ends: usize,
     picks: usize,
-    up: Vec<bool>,
     warp: Vec<(f32, f32, [f32; 3])>, // centre, half thickness, colour
     weft: Vec<(f32, f32, [f32; 3])>,
-    runs: [Vec<Run>; 2],
-}
-
-fn side_index(side: Side) -> usize {
-    match side {
-        Side::Front => 0,
-        Side::Back => 1,
-    }
 }
 
 impl WeaveMaps {
     /// Build the maps and the whole pyramid.
     pub fn new(weave: &Weave) -> WeaveMaps {
         let (ends, picks) = (weave.ends(), weave.picks());
-        let up: Vec<bool> = (0..picks)
-            .flat_map(|j| (0..ends).map(move |i| (i, j)))
-            .map(|(i, j)| weave.warp_up(i, j))
-            .collect();
-        let level0 = Self::level0(weave, &up);
+        let col_width: Vec<f32> = weave.warp.iter().map(|t| t.spacing_mm).collect();
+        let row_height: Vec<f32> = weave.weft.iter().map(|t| t.spacing_mm).collect();
+        let level0 = Level {
+            width: ends,
+            height: picks,
+            col_start: prefix(&col_width),
+            row_start: prefix(&row_height),
+            col_width,
+            row_height,
+            data: LevelData::Cells(Cells {
+                warp: weave.warp.iter().map(|t| (t.cover(), t.color)).collect(),
+                weft: weave.weft.iter().map(|t| (t.cover(), t.color)).collect(),
+                bits: Bits::new(weave),
+            }),
+        };
         let mut levels = vec![level0];
         while levels.last().is_some_and(|l| l.width > 1 || l.height > 1) {
             let next = Self::downsample(levels.last().expect("a level"));
@@ -347,10 +518,6 @@ impl WeaveMaps {
             .sqrt()
             .max(f32::MIN_POSITIVE);
         let thread = |t: &crate::weave::Thread| (t.center_mm(), 0.5 * t.thickness_mm, t.color);
-        let runs = [
-            Self::runs(ends, picks, &up, Side::Front),
-            Self::runs(ends, picks, &up, Side::Back),
-        ];
         WeaveMaps {
             levels,
             cols,
@@ -358,57 +525,20 @@ impl WeaveMaps {
             cell_mm,
             ends,
             picks,
-            up,
             warp: weave.warp.iter().map(thread).collect(),
             weft: weave.weft.iter().map(thread).collect(),
-            runs,
         }
     }
 
-    fn level0(weave: &Weave, up: &[bool]) -> Level {
-        let (ends, picks) = (weave.ends(), weave.picks());
-        let mut front = Vec::with_capacity(ends * picks);
-        let mut back = Vec::with_capacity(ends * picks);
-        for j in 0..picks {
-            let pick = &weave.weft[j];
-            let b = pick.cover();
-            for i in 0..ends {
-                let end = &weave.warp[i];
-                let a = end.cover();
-                let both = a * b;
-                let warp_alone = a * (1.0 - b);
-                let weft_alone = (1.0 - a) * b;
-                let gap = (1.0 - a) * (1.0 - b);
-                let texel = |warp_on_top: bool| {
-                    let fw = warp_alone + if warp_on_top { both } else { 0.0 };
-                    let ff = weft_alone + if warp_on_top { 0.0 } else { both };
-                    Texel {
-                        warp: fw,
-                        weft: ff,
-                        gap,
-                        warp_color: end.color.map(|c| c * fw),
-                        weft_color: pick.color.map(|c| c * ff),
-                    }
-                };
-                let u = up[j * ends + i];
-                front.push(texel(u));
-                back.push(texel(!u));
-            }
-        }
-        let col_width: Vec<f32> = weave.warp.iter().map(|t| t.spacing_mm).collect();
-        let row_height: Vec<f32> = weave.weft.iter().map(|t| t.spacing_mm).collect();
-        Level {
-            width: ends,
-            height: picks,
-            col_start: prefix(&col_width),
-            row_start: prefix(&row_height),
-            col_width,
-            row_height,
-            front,
-            back,
+    fn bits(&self) -> &Bits {
+        match &self.levels[0].data {
+            LevelData::Cells(cells) => &cells.bits,
+            LevelData::Texels { .. } => unreachable!("level 0 is always computed from cells"),
         }
     }
 
+    // `c` and `r` index the fine level's texels and sizes and the coarse level's sizes alike.
+    #[allow(clippy::needless_range_loop)]
     fn downsample(fine: &Level) -> Level {
         let width = fine.width.div_ceil(2);
         let height = fine.height.div_ceil(2);
@@ -430,8 +560,8 @@ impl WeaveMaps {
                             continue;
                         }
                         let w = fine.col_width[cc] * fine.row_height[rr] / area;
-                        f.add_scaled(fine.texel(Side::Front, cc, rr), w);
-                        b.add_scaled(fine.texel(Side::Back, cc, rr), w);
+                        f.add_scaled(&fine.texel(Side::Front, cc, rr), w);
+                        b.add_scaled(&fine.texel(Side::Back, cc, rr), w);
                     }
                 }
                 front.push(f);
@@ -445,53 +575,8 @@ impl WeaveMaps {
             row_start: prefix(&row_height),
             col_width,
             row_height,
-            front,
-            back,
+            data: LevelData::Texels { front, back },
         }
-    }
-
-    /// For each cell, the float of the thread on top of `side`, around the repeat.
-    fn runs(ends: usize, picks: usize, up: &[bool], side: Side) -> Vec<Run> {
-        let mut out = vec![Run::default(); ends * picks];
-        let warp_top = |i: usize, j: usize| up[j * ends + i] == (side == Side::Front);
-        // Runs of one predicate along a cyclic line of `n` cells, written through `cell(k)`.
-        let mut line = |n: usize, on: &dyn Fn(usize) -> bool, cell: &dyn Fn(usize) -> usize| {
-            let Some(off) = (0..n).find(|&k| !on(k)) else {
-                for k in 0..n {
-                    out[cell(k)] = Run {
-                        back: k as u32,
-                        len: n as u32,
-                    };
-                }
-                return;
-            };
-            let mut k = 1;
-            while k <= n {
-                let start = (off + k) % n;
-                if !on(start) {
-                    k += 1;
-                    continue;
-                }
-                let mut len = 0;
-                while len < n && on((start + len) % n) {
-                    len += 1;
-                }
-                for d in 0..len {
-                    out[cell((start + d) % n)] = Run {
-                        back: d as u32,
-                        len: len as u32,
-                    };
-                }
-                k += len;
-            }
-        };
-        for i in 0..ends {
-            line(picks, &|j| warp_top(i, j), &|j| j * ends + i);
-        }
-        for j in 0..picks {
-            line(ends, &|i| !warp_top(i, j), &|i| j * ends + i);
-        }
-        out
     }
 
     /// The levels, finest first; the last is one texel.
@@ -532,10 +617,13 @@ impl WeaveMaps {
         let v = (y - l.row_start[r]) / l.row_height[r] - 0.5;
         let (ca, cb, fu) = neighbours(c, u, l.width);
         let (ra, rb, fv) = neighbours(r, v, l.height);
+        if let LevelData::Cells(cells) = &l.data {
+            return cells.bilinear(side, [ca, cb], [ra, rb], fu, fv);
+        }
         let mut t = l.texel(side, ca, ra).scaled((1.0 - fu) * (1.0 - fv));
-        t.add_scaled(l.texel(side, cb, ra), fu * (1.0 - fv));
-        t.add_scaled(l.texel(side, ca, rb), (1.0 - fu) * fv);
-        t.add_scaled(l.texel(side, cb, rb), fu * fv);
+        t.add_scaled(&l.texel(side, cb, ra), fu * (1.0 - fv));
+        t.add_scaled(&l.texel(side, ca, rb), (1.0 - fu) * fv);
+        t.add_scaled(&l.texel(side, cb, rb), fu * fv);
         t
     }
 
@@ -553,7 +641,7 @@ impl WeaveMaps {
     }
 
     /// The texel of `level` that holds `(x, y)` mm, unfiltered (point sampling). Coordinates wrap.
-    pub fn texel_at(&self, side: Side, level: usize, x: f32, y: f32) -> &Texel {
+    pub fn texel_at(&self, side: Side, level: usize, x: f32, y: f32) -> Texel {
         let level = level.min(self.levels.len() - 1);
         let (c, _) = self.cols.find(x);
         let (r, _) = self.rows.find(y);
@@ -596,7 +684,7 @@ impl WeaveMaps {
         let (dx, dy) = (x - cx, y - cy);
         let on_warp = dx.abs() <= hx;
         let on_weft = dy.abs() <= hy;
-        let warp_top = self.up[j * self.ends + i] == (side == Side::Front);
+        let warp_top = self.bits().get_row(j, i) == (side == Side::Front);
         let region = match (on_warp, on_weft) {
             (true, true) => Region::TwoThreads,
             (true, false) => Region::WarpOnly,
@@ -610,21 +698,26 @@ impl WeaveMaps {
                 0.0
             }
         };
-        let run = self.runs[side_index(side)][j * self.ends + i];
+        // The float is found only where it is needed: for a thread seen on top.
+        let float = || {
+            let (back, len) = self.bits().float_at(side, i, j);
+            (back, len)
+        };
         let visible = match region {
             Region::Gap => None,
             Region::TwoThreads | Region::WarpOnly if region == Region::WarpOnly || warp_top => {
                 let v = if warp_top {
-                    let start = self.rows.start[j] - self.span_back(&self.rows, j, run.back);
-                    let len = self.span(&self.rows, j, run.back, run.len);
+                    let (back, cells) = float();
+                    let start = self.rows.start[j] - self.span_back(&self.rows, j, back);
+                    let len = self.span(&self.rows, j, back, cells);
                     Visible {
                         kind: ThreadKind::Warp,
                         index: i,
                         color: warp_color,
                         across: across(dx, hx),
                         along: ((y - start) / len).clamp(0.0, 1.0),
-                        float_cells: run.len as usize,
-                        dives_at_ends: (run.len as usize) < self.picks,
+                        float_cells: cells as usize,
+                        dives_at_ends: (cells as usize) < self.picks,
                     }
                 } else {
                     // The end dips under this pick; it is seen beside it.
@@ -643,16 +736,17 @@ impl WeaveMaps {
             }
             _ => {
                 let v = if !warp_top {
-                    let start = self.cols.start[i] - self.span_back(&self.cols, i, run.back);
-                    let len = self.span(&self.cols, i, run.back, run.len);
+                    let (back, cells) = float();
+                    let start = self.cols.start[i] - self.span_back(&self.cols, i, back);
+                    let len = self.span(&self.cols, i, back, cells);
                     Visible {
                         kind: ThreadKind::Weft,
                         index: j,
                         color: weft_color,
                         across: across(dy, hy),
                         along: ((x - start) / len).clamp(0.0, 1.0),
-                        float_cells: run.len as usize,
-                        dives_at_ends: (run.len as usize) < self.ends,
+                        float_cells: cells as usize,
+                        dives_at_ends: (cells as usize) < self.ends,
                     }
                 } else {
                     let w = self.cols.start[i + 1] - self.cols.start[i];

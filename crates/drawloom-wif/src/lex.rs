@@ -213,8 +213,7 @@ pub(crate) fn sections<'a>(text: &'a str, diag: &mut Diagnostics) -> Vec<Section
             line: number,
         });
     }
-    // A file that starts with keys already said so (the keys-before-section warning).
-    if !saw_wif && !warned_before {
+    if !saw_wif {
         diag.warn(
             0,
             WarningKind::MissingWifHeader,

@@ -45,7 +45,7 @@ fn render(maps: &WeaveMaps, kind: &str, level: usize, width: usize, height: usiz
             let x = (px as f32 + 0.5) / width as f32 * w;
             let f = maps.texel_at(Side::Front, level, x, y);
             let b = maps.texel_at(Side::Back, level, x, y);
-            img.pixels[py * width + px] = view(kind, f, b);
+            img.pixels[py * width + px] = view(kind, &f, &b);
         }
     }
     img
