@@ -45,6 +45,27 @@ fn main() {
     let limits = Limits::default();
     let options = WeaveOptions::default();
 
+    // For profiling: DRAWLOOM_PROFILE=read loops over the reader alone.
+    if std::env::var("DRAWLOOM_PROFILE").as_deref() == Ok("read") {
+        best_of(100, || {
+            for d in &data {
+                black_box(read_bytes(d, &limits).ok());
+            }
+        });
+        return;
+    }
+    if std::env::var("DRAWLOOM_PROFILE").as_deref() == Ok("weave") {
+        let drafts: Vec<_> = data
+            .iter()
+            .filter_map(|d| read_bytes(d, &limits).ok())
+            .collect();
+        best_of(100, || {
+            for r in &drafts {
+                black_box(Weave::from_draft(&r.draft, &options));
+            }
+        });
+        return;
+    }
     let read_and_weave = best_of(15, || {
         for d in &data {
             if let Ok(read) = read_bytes(d, &limits) {

@@ -33,7 +33,11 @@ fn draft(ends: usize, picks: usize) -> Draft {
     d.threading = (0..ends).map(|_| vec![rng.next() % shafts + 1]).collect();
     d.liftplan = Some(
         (0..picks)
-            .map(|_| (1..=shafts).filter(|_| rng.next() % 2 == 0).collect())
+            .map(|_| {
+                (1..=shafts)
+                    .filter(|_| rng.next() % 2 == 0)
+                    .collect::<Vec<_>>()
+            })
             .collect(),
     );
     d.warp.units = Some(Units::Centimeters);

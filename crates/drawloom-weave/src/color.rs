@@ -21,9 +21,11 @@ pub fn linear_to_srgb(c: f32) -> f32 {
     }
 }
 
-/// An 8-bit sRGB colour to linear RGB.
+/// An 8-bit sRGB colour to linear RGB (through a table: drafts have thousands of threads).
 pub fn srgb8_to_linear(c: Rgb8) -> [f32; 3] {
-    c.0.map(|v| srgb_to_linear(f32::from(v) / 255.0))
+    static TABLE: std::sync::OnceLock<[f32; 256]> = std::sync::OnceLock::new();
+    let table = TABLE.get_or_init(|| std::array::from_fn(|v| srgb_to_linear(v as f32 / 255.0)));
+    c.0.map(|v| table[usize::from(v)])
 }
 
 /// Linear RGB to 8-bit sRGB.

@@ -23,9 +23,41 @@
 //! Thread colours are kept as the draft's 8-bit sRGB and as linear Rec. 709 RGB, which is what
 //! everything downstream averages and shades with.
 
+use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+
 use drawloom_wif::{Draft, Rgb8};
 
 use crate::color::srgb8_to_linear;
+
+/// A multiply-rotate hasher for short rows of small numbers: the keys are the file's own
+/// lists, so the flooding resistance of the standard hasher buys nothing here.
+#[derive(Default)]
+struct RowHasher(u64);
+
+impl Hasher for RowHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        let mut chunks = bytes.chunks_exact(8);
+        for c in &mut chunks {
+            self.write_u64(u64::from_le_bytes(c.try_into().expect("8 bytes")));
+        }
+        for &b in chunks.remainder() {
+            self.write_u64(u64::from(b));
+        }
+    }
+    fn write_u32(&mut self, v: u32) {
+        self.write_u64(u64::from(v));
+    }
+    fn write_usize(&mut self, v: usize) {
+        self.write_u64(v as u64);
+    }
+    fn write_u64(&mut self, v: u64) {
+        self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+}
 
 /// Which face of the cloth.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -166,7 +198,7 @@ impl Weave {
     pub fn from_draft(draft: &Draft, options: &WeaveOptions) -> Weave {
         let ends = draft.ends();
         let picks = draft.picks();
-        let words = ends.div_ceil(64);
+        let words = ends.div_ceil(64).max(1);
         // For every shaft, the set of ends drawn through it, as a bit row; a pick's row is then
         // the OR of the rows of its shafts: 64 ends per operation.
         let shafts = draft.shafts as usize;
@@ -183,7 +215,21 @@ impl Weave {
         }
         let mut up = vec![0u64; words * picks];
         let mut lifted: Vec<u32> = Vec::new();
-        for (j, row) in up.chunks_exact_mut(words.max(1)).enumerate().take(picks) {
+        // Drafts repeat their picks: a pick whose treadles (or lift) were seen before copies
+        // that pick's row instead of OR-ing shaft rows again.
+        let mut seen: HashMap<&[u32], usize, BuildHasherDefault<RowHasher>> = HashMap::default();
+        let row_words = words;
+        for j in 0..picks {
+            let key = draft.lifting_row(j);
+            if let Some(&earlier) = seen.get(key) {
+                up.copy_within(
+                    earlier * row_words..(earlier + 1) * row_words,
+                    j * row_words,
+                );
+                continue;
+            }
+            seen.insert(key, j);
+            let row = &mut up[j * row_words..(j + 1) * row_words];
             draft.shafts_on_pick_into(j, &mut lifted);
             for &s in &lifted {
                 let s = s as usize;
@@ -198,9 +244,18 @@ impl Weave {
                     .for_each(|(r, t)| *r = !*r & t);
             }
         }
+        // Colour indices scaled once, not once per thread.
+        let table: Vec<Option<Rgb8>> = draft.colors.as_ref().map_or_else(Vec::new, |t| {
+            (1..=t.rows.len() as u32).map(|k| t.rgb8(k)).collect()
+        });
+        let rgb = |set: &drawloom_wif::ThreadSet, i: usize, fallback: Rgb8| {
+            set.color_index(i)
+                .and_then(|k| table.get((k as usize).checked_sub(1)?).copied().flatten())
+                .unwrap_or(fallback)
+        };
         let warp = threads(
             ends,
-            |i| draft.warp_rgb8(i),
+            |i| rgb(&draft.warp, i, drawloom_wif::DEFAULT_WARP_COLOR),
             |i| draft.warp.spacing_mm(i),
             |i| draft.warp.thickness_mm(i),
             options.warp_spacing_mm,
@@ -209,7 +264,7 @@ impl Weave {
         );
         let weft = threads(
             picks,
-            |j| draft.weft_rgb8(j),
+            |j| rgb(&draft.weft, j, drawloom_wif::DEFAULT_WEFT_COLOR),
             |j| draft.weft.spacing_mm(j),
             |j| draft.weft.thickness_mm(j),
             options.weft_spacing_mm,

@@ -21,7 +21,7 @@ fn draft_from_rows(rows: &[&str]) -> Draft {
                     .enumerate()
                     .filter(|(_, c)| *c == '#')
                     .map(|(i, _)| i as u32 + 1)
-                    .collect()
+                    .collect::<Vec<_>>()
             })
             .collect(),
     );
@@ -231,7 +231,7 @@ fn random_draft() -> impl Strategy<Value = Draft> {
                     .into_iter()
                     .map(|s| if s == 0 { vec![] } else { vec![s] })
                     .collect();
-                d.liftplan = Some(lift);
+                d.liftplan = Some(lift.into());
                 d.warp.units = Some(Units::Centimeters);
                 d.weft.units = Some(Units::Centimeters);
                 for (k, (s, r)) in warp_geo.into_iter().enumerate() {

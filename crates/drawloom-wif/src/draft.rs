@@ -208,6 +208,109 @@ impl ThreadSet {
     }
 }
 
+/// Rows of short lists of numbers (the shafts of each end, the treadles of each pick, …),
+/// stored flat: one allocation for a whole section instead of one per line.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Rows {
+    offsets: Vec<u32>, // len + 1 entries
+    values: Vec<u32>,
+}
+
+impl Default for Rows {
+    fn default() -> Self {
+        Rows::new()
+    }
+}
+
+impl Rows {
+    /// No rows.
+    pub fn new() -> Rows {
+        Rows {
+            offsets: vec![0],
+            values: Vec::new(),
+        }
+    }
+
+    /// `n` empty rows.
+    pub fn empty(n: usize) -> Rows {
+        Rows {
+            offsets: vec![0; n + 1],
+            values: Vec::new(),
+        }
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.offsets.len() - 1
+    }
+
+    /// Whether there are no rows.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Row `k`, if there is one.
+    pub fn get(&self, k: usize) -> Option<&[u32]> {
+        let (a, b) = (*self.offsets.get(k)?, *self.offsets.get(k + 1)?);
+        Some(&self.values[a as usize..b as usize])
+    }
+
+    /// Append a row.
+    pub fn push(&mut self, row: &[u32]) {
+        self.values.extend_from_slice(row);
+        self.offsets.push(self.values.len() as u32);
+    }
+
+    /// Make it `n` rows long, dropping rows or adding empty ones.
+    pub fn resize(&mut self, n: usize) {
+        if n < self.len() {
+            self.offsets.truncate(n + 1);
+            let end = self.offsets[n] as usize;
+            self.values.truncate(end);
+        } else {
+            let end = *self.offsets.last().unwrap_or(&0);
+            self.offsets.resize(n + 1, end);
+        }
+    }
+
+    /// The rows in order.
+    pub fn iter(&self) -> impl Iterator<Item = &[u32]> + '_ {
+        self.offsets
+            .windows(2)
+            .map(|w| &self.values[w[0] as usize..w[1] as usize])
+    }
+
+    /// Every number of every row.
+    pub fn values(&self) -> &[u32] {
+        &self.values
+    }
+}
+
+impl std::ops::Index<usize> for Rows {
+    type Output = [u32];
+    fn index(&self, k: usize) -> &[u32] {
+        let a = self.offsets[k] as usize;
+        let b = self.offsets[k + 1] as usize;
+        &self.values[a..b]
+    }
+}
+
+impl<R: AsRef<[u32]>> FromIterator<R> for Rows {
+    fn from_iter<I: IntoIterator<Item = R>>(iter: I) -> Rows {
+        let mut rows = Rows::new();
+        for r in iter {
+            rows.push(r.as_ref());
+        }
+        rows
+    }
+}
+
+impl From<Vec<Vec<u32>>> for Rows {
+    fn from(v: Vec<Vec<u32>>) -> Rows {
+        v.iter().collect()
+    }
+}
+
 /// `[TEXT]`.
 #[derive(Clone, Debug, PartialEq, Eq, Default)]
 pub struct Text {
@@ -264,13 +367,13 @@ pub struct Draft {
     /// `[WEFT]` and the per-pick sections.
     pub weft: ThreadSet,
     /// `[THREADING]`: per end, the shafts it is drawn through (empty: unthreaded).
-    pub threading: Vec<Vec<u32>>,
+    pub threading: Rows,
     /// `[TIEUP]`: per treadle, the shafts it is tied to. Empty when the draft has no tie-up.
-    pub tieup: Vec<Vec<u32>>,
+    pub tieup: Rows,
     /// `[TREADLING]`: per pick, the treadles pressed. `None` when absent.
-    pub treadling: Option<Vec<Vec<u32>>>,
+    pub treadling: Option<Rows>,
     /// `[LIFTPLAN]`: per pick, the shafts lifted. `None` when absent.
-    pub liftplan: Option<Vec<Vec<u32>>>,
+    pub liftplan: Option<Rows>,
     /// Which of treadling and lift plan the drawdown uses.
     pub lifting: Lifting,
     /// Names of `[PRIVATE …]` and other unknown sections the file carried (not written back).
@@ -303,10 +406,10 @@ impl Draft {
                 t.fit();
                 t
             },
-            threading: vec![Vec::new(); ends],
-            tieup: Vec::new(),
+            threading: Rows::empty(ends),
+            tieup: Rows::new(),
             treadling: None,
-            liftplan: Some(vec![Vec::new(); picks]),
+            liftplan: Some(Rows::empty(picks)),
             lifting: Lifting::Liftplan,
             skipped_sections: Vec::new(),
         }
@@ -328,6 +431,17 @@ impl Draft {
         let mut out = Vec::new();
         self.shafts_on_pick_into(j, &mut out);
         out
+    }
+
+    /// What pick `j` (0-based) says in the description the drawdown uses: the treadles pressed
+    /// (tie-up and treadling) or the shafts lifted (lift plan). Two picks with the same row
+    /// weave alike.
+    pub fn lifting_row(&self, j: usize) -> &[u32] {
+        let rows = match self.lifting {
+            Lifting::Liftplan => self.liftplan.as_ref(),
+            Lifting::TieupTreadling => self.treadling.as_ref(),
+        };
+        rows.and_then(|r| r.get(j)).unwrap_or(&[])
     }
 
     /// [`Draft::shafts_on_pick`] into a buffer that is reused (cleared first).

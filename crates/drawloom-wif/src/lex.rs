@@ -63,7 +63,7 @@ pub(crate) fn decode<'a>(bytes: &'a [u8], diag: &mut Diagnostics) -> Cow<'a, str
 /// Fold a key: as [`fold_name`], without copying the keys that need no change (numbers, the
 /// great majority).
 pub(crate) fn fold_key(s: &str) -> Cow<'_, str> {
-    let s = s.trim();
+    let s = s.trim_ascii();
     let plain = s
         .bytes()
         .all(|b| b.is_ascii_digit() || b.is_ascii_uppercase());
@@ -86,29 +86,36 @@ pub(crate) fn fold_name(s: &str) -> String {
     out
 }
 
-/// Split text into lines at CRLF, LF or CR.
-pub(crate) fn lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
-    let mut rest = text;
+/// Split text into lines at CRLF, LF or CR; each line comes with the position of its first
+/// `=`, found in the same pass (most of a WIF file is short `key=value` lines).
+pub(crate) fn lines(text: &str) -> impl Iterator<Item = (usize, &str, Option<usize>)> {
+    let bytes = text.as_bytes();
+    let mut pos = 0usize;
     let mut number = 0usize;
     std::iter::from_fn(move || {
-        if rest.is_empty() {
+        if pos >= bytes.len() {
             return None;
         }
         number += 1;
-        let end = rest
-            .bytes()
-            .position(|b| b == b'\r' || b == b'\n')
-            .unwrap_or(rest.len());
-        let line = &rest[..end];
-        let tail = &rest[end..];
-        rest = if let Some(t) = tail.strip_prefix("\r\n") {
-            t
-        } else if let Some(t) = tail.strip_prefix('\r').or_else(|| tail.strip_prefix('\n')) {
-            t
-        } else {
-            tail
-        };
-        Some((number, line))
+        let start = pos;
+        let mut eq = None;
+        while pos < bytes.len() {
+            match bytes[pos] {
+                b'\n' | b'\r' => break,
+                b'=' if eq.is_none() => eq = Some(pos - start),
+                _ => {}
+            }
+            pos += 1;
+        }
+        let line = &text[start..pos];
+        if pos < bytes.len() {
+            pos += if bytes[pos] == b'\r' && bytes.get(pos + 1) == Some(&b'\n') {
+                2
+            } else {
+                1
+            };
+        }
+        Some((number, line, eq))
     })
 }
 
@@ -125,8 +132,8 @@ pub(crate) fn sections<'a>(text: &'a str, diag: &mut Diagnostics) -> Vec<Section
     let mut private = false;
     let mut saw_wif = false;
     let mut warned_before = false;
-    for (number, raw) in lines(text) {
-        let line = raw.trim();
+    for (number, raw, eq) in lines(text) {
+        let line = raw.trim_ascii();
         if line.is_empty() || line.starts_with(';') {
             continue;
         }
@@ -173,7 +180,7 @@ pub(crate) fn sections<'a>(text: &'a str, diag: &mut Diagnostics) -> Vec<Section
         if private {
             continue;
         }
-        let Some((key, value)) = line.split_once('=') else {
+        let Some((key, value)) = eq.map(|k| (&raw[..k], &raw[k + 1..])) else {
             diag.warn_folded(
                 &format!("junk@{current:?}"),
                 number,
@@ -209,7 +216,7 @@ pub(crate) fn sections<'a>(text: &'a str, diag: &mut Diagnostics) -> Vec<Section
         };
         out[index].entries.push(Entry {
             key: fold_key(key),
-            value: value.trim(),
+            value: value.trim_ascii(),
             line: number,
         });
     }
@@ -229,10 +236,12 @@ mod tests {
 
     #[test]
     fn line_endings_all_split() {
-        let got: Vec<_> = lines("a\r\nb\nc\rd").collect();
-        assert_eq!(got, vec![(1, "a"), (2, "b"), (3, "c"), (4, "d")]);
-        let got: Vec<_> = lines("a\r\rb").collect();
+        let got: Vec<_> = lines("a\r\nb=1\nc\rd").map(|(n, l, _)| (n, l)).collect();
+        assert_eq!(got, vec![(1, "a"), (2, "b=1"), (3, "c"), (4, "d")]);
+        let got: Vec<_> = lines("a\r\rb").map(|(n, l, _)| (n, l)).collect();
         assert_eq!(got, vec![(1, "a"), (2, ""), (3, "b")]);
+        let eqs: Vec<_> = lines("k=v=w\nnone\n=x").map(|(_, _, e)| e).collect();
+        assert_eq!(eqs, vec![Some(1), None, Some(0)]);
     }
 
     #[test]

@@ -49,8 +49,8 @@ use std::path::Path;
 
 pub use diag::{ErrorKind, Warning, WarningKind, WifError};
 pub use draft::{
-    ColorTable, DEFAULT_WARP_COLOR, DEFAULT_WEFT_COLOR, Draft, Lifting, Rgb8, Text, ThreadSet,
-    Units,
+    ColorTable, DEFAULT_WARP_COLOR, DEFAULT_WEFT_COLOR, Draft, Lifting, Rgb8, Rows, Text,
+    ThreadSet, Units,
 };
 pub use write::write_wif;
 

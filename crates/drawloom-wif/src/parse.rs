@@ -36,7 +36,7 @@ use std::collections::BTreeMap;
 
 use crate::Limits;
 use crate::diag::{Diagnostics, ErrorKind, WarningKind, WifError};
-use crate::draft::{ColorTable, Draft, Lifting, Text, ThreadSet, Units};
+use crate::draft::{ColorTable, Draft, Lifting, Rows, Text, ThreadSet, Units};
 use crate::lex::{Entry, Section};
 
 type Result<T> = std::result::Result<T, WifError>;
@@ -88,7 +88,8 @@ const OBSOLETE_KEYS: &[&str] = &["FORM", "PROFILE", "COLORS", "PALETTE", "COLORM
 
 /// The part of a numeric value before any `;` comment, trimmed.
 fn numeric(value: &str) -> &str {
-    value.split(';').next().unwrap_or("").trim()
+    let end = value.bytes().position(|b| b == b';').unwrap_or(value.len());
+    value[..end].trim_ascii()
 }
 
 fn bad(entry: &Entry<'_>, what: &str) -> WifError {
@@ -137,13 +138,19 @@ fn parse_bool(entry: &Entry<'_>) -> Result<bool> {
 /// skipped; the list length is bounded by `limit`. Parsed byte by byte: lists are most of a
 /// WIF file.
 fn parse_list(entry: &Entry<'_>, limit: usize) -> Result<Vec<u32>> {
-    // Most lists hold one to four numbers: one allocation, no regrowth.
-    let mut out = Vec::with_capacity(4);
+    let mut out = Vec::new();
+    parse_list_into(entry, limit, &mut out)?;
+    Ok(out)
+}
+
+/// [`parse_list`], appending to `out`; returns how many numbers were read.
+fn parse_list_into(entry: &Entry<'_>, limit: usize, out: &mut Vec<u32>) -> Result<usize> {
+    let first = out.len();
     let mut current: Option<u32> = None;
     let mut ended = false; // blanks after the digits of an item
     let push = |n: Option<u32>, out: &mut Vec<u32>| -> Result<()> {
         if let Some(n) = n {
-            if out.len() >= limit {
+            if out.len() - first >= limit {
                 return Err(WifError::new(
                     entry.line,
                     ErrorKind::TooLarge,
@@ -171,7 +178,7 @@ fn parse_list(entry: &Entry<'_>, limit: usize) -> Result<Vec<u32>> {
                 );
             }
             b',' => {
-                push(current.take(), &mut out)?;
+                push(current.take(), out)?;
                 ended = false;
             }
             b' ' | b'\t' => ended = current.is_some(),
@@ -179,15 +186,15 @@ fn parse_list(entry: &Entry<'_>, limit: usize) -> Result<Vec<u32>> {
             _ => return Err(not_list()),
         }
     }
-    push(current, &mut out)?;
-    Ok(out)
+    push(current, out)?;
+    Ok(out.len() - first)
 }
 
 /// The first whole number of a value (colour lines may carry an obsolete `,R,G,B`).
 fn parse_first_u32(entry: &Entry<'_>, diag: &mut Diagnostics, scope: &str) -> Result<u32> {
     let v = numeric(entry.value);
-    let (first, rest) = match v.split_once(',') {
-        Some((a, b)) => (a.trim(), Some(b)),
+    let (first, rest) = match v.bytes().position(|b| b == b',') {
+        Some(k) => (v[..k].trim_ascii(), Some(&v[k + 1..])),
         None => (v, None),
     };
     if rest.is_some() {
@@ -401,10 +408,8 @@ impl<'a> Reader<'a> {
         if let (Some(t), Some(tr)) = (&tieup, &mut treadling)
             && t.zero_based
         {
-            for (_, _, list) in &mut tr.rows {
-                for v in list.iter_mut() {
-                    *v += 1;
-                }
+            for v in &mut tr.values {
+                *v += 1;
             }
         }
 
@@ -501,7 +506,8 @@ impl<'a> Reader<'a> {
             let tied = tieup.as_ref().map_or(0, |t| t.len());
             let declared = declared_treadles.map_or(0, |(n, _)| n as usize);
             if let Some(tr) = &treadling {
-                for (_, e, list) in &tr.rows {
+                for &(_, e, start, len) in &tr.rows {
+                    let list = &tr.values[start..start + len];
                     if let Some(&t) = list.iter().find(|&&t| t as usize > tied.max(declared)) {
                         if has_liftplan {
                             self.diag.warn(
@@ -573,21 +579,21 @@ impl<'a> Reader<'a> {
         warp.fit();
         weft.fit();
 
-        let threading =
-            threading.map_or_else(|| vec![Vec::new(); warp.count], |t| t.dense(warp.count));
+        let threading = threading.map_or_else(|| Rows::empty(warp.count), |t| t.dense(warp.count));
         let treadling = treadling.map(|t| t.dense(weft.count));
         let liftplan = liftplan.map(|t| t.dense(weft.count));
-        let tieup_rows = tieup.map_or_else(Vec::new, |t| {
+        let tieup_rows = tieup.map_or_else(Rows::new, |t| {
             let n = t.len();
             t.dense(n)
         });
 
         // Shafts.
         let max_shaft = threading
+            .values()
             .iter()
-            .chain(tieup_rows.iter())
-            .chain(liftplan.iter().flatten())
-            .flat_map(|l| l.iter().copied())
+            .chain(tieup_rows.values())
+            .chain(liftplan.iter().flat_map(|l| l.values()))
+            .copied()
             .max()
             .unwrap_or(0);
         let shafts = self.settle_limit(
@@ -600,8 +606,8 @@ impl<'a> Reader<'a> {
         )?;
         let max_treadle = treadling
             .iter()
-            .flatten()
-            .flat_map(|l| l.iter().copied())
+            .flat_map(|l| l.values())
+            .copied()
             .max()
             .unwrap_or(0)
             .max(tieup_rows.len() as u32);
@@ -619,7 +625,7 @@ impl<'a> Reader<'a> {
         };
         let mut tieup = tieup_rows;
         if !tieup.is_empty() || lifting == Lifting::TieupTreadling {
-            tieup.resize(treadles as usize, Vec::new());
+            tieup.resize(treadles as usize);
         }
 
         let colors = self.color_table()?;
@@ -852,6 +858,7 @@ impl<'a> Reader<'a> {
         };
         let (rows, zero_based) = keyed(s, &mut self.diag);
         let mut out = Vec::with_capacity(rows.len());
+        let mut values = Vec::with_capacity(rows.len() + rows.len() / 2);
         for (k, e) in rows {
             if k >= self
                 .limits
@@ -875,11 +882,13 @@ impl<'a> Reader<'a> {
                     format!("[{name}] {} has an empty value, read as none", e.key),
                 );
             }
-            let list = parse_list(e, list_limit)?;
-            out.push((k, e, list));
+            let start = values.len();
+            let len = parse_list_into(e, list_limit, &mut values)?;
+            out.push((k, e, start, len));
         }
         Ok(Some(Lists {
             rows: out,
+            values,
             zero_based,
         }))
     }
@@ -1221,11 +1230,11 @@ impl<'a> Reader<'a> {
         if draft.lifting != Lifting::TieupTreadling {
             return;
         }
+        let mut got = Vec::new();
         for (j, row) in lp.iter().enumerate() {
-            let mut want = row.clone();
-            want.sort_unstable();
-            want.dedup();
-            if draft.shafts_on_pick(j) != want {
+            // Rows are already sorted and free of duplicates.
+            draft.shafts_on_pick_into(j, &mut got);
+            if got != row {
                 let line = self.section("LIFTPLAN").map_or(0, |s| s.line);
                 self.diag.warn(
                     line,
@@ -1241,20 +1250,23 @@ impl<'a> Reader<'a> {
     }
 }
 
-/// A data section read as `(0-based key, entry, list)` rows.
+/// A data section read as `(0-based key, entry, start, length)` rows over one buffer.
 struct Lists<'a> {
-    rows: Vec<(usize, &'a Entry<'a>, Vec<u32>)>,
+    rows: Vec<(usize, &'a Entry<'a>, usize, usize)>,
+    values: Vec<u32>,
     zero_based: bool,
 }
 
 impl Lists<'_> {
     /// One past the largest key.
     fn len(&self) -> usize {
-        self.rows.iter().map(|(k, _, _)| k + 1).max().unwrap_or(0)
+        self.rows.iter().map(|r| r.0 + 1).max().unwrap_or(0)
     }
 
+    /// Drop zeros ("none"), sort and deduplicate each list in place.
     fn drop_zeros(&mut self, diag: &mut Diagnostics, name: &str) {
-        for (_, e, list) in &mut self.rows {
+        for (_, e, start, len) in &mut self.rows {
+            let list = &mut self.values[*start..*start + *len];
             if list.len() > 1 && list.contains(&0) {
                 diag.warn_folded(
                     &format!("zero@{name}"),
@@ -1266,19 +1278,41 @@ impl Lists<'_> {
                     ),
                 );
             }
-            list.retain(|&v| v != 0);
-            list.sort_unstable();
-            list.dedup();
+            if list.len() > 1 {
+                list.sort_unstable();
+            }
+            let mut kept = 0;
+            for k in 0..list.len() {
+                let v = list[k];
+                if v != 0 && (kept == 0 || list[kept - 1] != v) {
+                    list[kept] = v;
+                    kept += 1;
+                }
+            }
+            *len = kept;
         }
     }
 
-    fn dense(self, n: usize) -> Vec<Vec<u32>> {
-        let mut out = vec![Vec::new(); n];
-        for (k, _, list) in self.rows {
-            if k < n {
-                out[k] = list;
-            }
+    /// `n` rows, in key order; keys without a line are empty rows.
+    fn dense(mut self, n: usize) -> Rows {
+        if !self.rows.windows(2).all(|w| w[0].0 < w[1].0) {
+            // keyed() already kept only the last line of each key.
+            self.rows.sort_by_key(|r| r.0);
         }
+        let mut out = Rows::new();
+        let mut next = 0;
+        for &(k, _, start, len) in &self.rows {
+            if k >= n {
+                break;
+            }
+            while next < k {
+                out.push(&[]);
+                next += 1;
+            }
+            out.push(&self.values[start..start + len]);
+            next += 1;
+        }
+        out.resize(n);
         out
     }
 }

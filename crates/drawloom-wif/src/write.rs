@@ -11,7 +11,7 @@
 
 use std::fmt::Write as _;
 
-use crate::draft::{Draft, Lifting, ThreadSet};
+use crate::draft::{Draft, Lifting, Rows, ThreadSet};
 
 struct Out {
     text: String,
@@ -45,7 +45,7 @@ fn list(values: &[u32]) -> String {
         .join(",")
 }
 
-fn write_lists(out: &mut Out, name: &'static str, rows: &[Vec<u32>]) {
+fn write_lists(out: &mut Out, name: &'static str, rows: &Rows) {
     out.section(name);
     for (k, row) in rows.iter().enumerate() {
         out.kv(k + 1, list(row));

@@ -183,15 +183,15 @@ fn draft() -> impl Strategy<Value = Draft> {
                         d.colors = colors;
                         d.warp = warp;
                         d.weft = weft;
-                        d.threading = threading;
+                        d.threading = threading.into();
                         if use_liftplan {
-                            d.liftplan = Some(liftplan);
+                            d.liftplan = Some(liftplan.into());
                         } else {
                             d.lifting = Lifting::TieupTreadling;
                             d.liftplan = None;
                             d.treadles = tieup.len() as u32;
-                            d.tieup = tieup;
-                            d.treadling = Some(treadling);
+                            d.tieup = tieup.into();
+                            d.treadling = Some(treadling.into());
                         }
                         d
                     },

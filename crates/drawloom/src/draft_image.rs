@@ -110,12 +110,12 @@ pub fn draw(draft: &Draft, weave: &Weave, style: &DraftStyle) -> Image {
                 .treadling
                 .as_ref()
                 .and_then(|t| t.get(j))
-                .map_or(&[], Vec::as_slice),
+                .unwrap_or(&[]),
             Lifting::Liftplan => draft
                 .liftplan
                 .as_ref()
                 .and_then(|l| l.get(j))
-                .map_or(&[], Vec::as_slice),
+                .unwrap_or(&[]),
         };
         for t in 1..=lifting_cols {
             let on = pressed.contains(&(t as u32));
