@@ -57,6 +57,14 @@ pub struct Texel {
     pub warp_color: [f32; 3],
     /// `f_weft · c_weft`, linear RGB.
     pub weft_color: [f32; 3],
+    /// Area fraction where the warp is seen lying over a pick (the rest of `warp` is the end
+    /// beside a gap). Light through the warp there meets the pick beneath.
+    pub warp_cross: f32,
+    /// Area fraction where the weft is seen lying over an end.
+    pub weft_cross: f32,
+    /// `f_cross · c_warp ⊙ c_weft` over both kinds of crossing: the colour light takes through
+    /// both threads (it commutes, so one sum serves either thread on top).
+    pub cross_color: [f32; 3],
 }
 
 impl Texel {
@@ -66,9 +74,12 @@ impl Texel {
         self.warp += w * other.warp;
         self.weft += w * other.weft;
         self.gap += w * other.gap;
+        self.warp_cross += w * other.warp_cross;
+        self.weft_cross += w * other.weft_cross;
         for k in 0..3 {
             self.warp_color[k] += w * other.warp_color[k];
             self.weft_color[k] += w * other.weft_color[k];
+            self.cross_color[k] += w * other.cross_color[k];
         }
     }
 
@@ -162,6 +173,9 @@ impl Cells {
             gap: (1.0 - a) * (1.0 - b),
             warp_color: cw.map(|c| c * fw),
             weft_color: cf.map(|c| c * ff),
+            warp_cross: if warp_on_top { both } else { 0.0 },
+            weft_cross: if warp_on_top { 0.0 } else { both },
+            cross_color: [0, 1, 2].map(|k| both * cw[k] * cf[k]),
         }
     }
 }
@@ -189,6 +203,16 @@ impl Cells {
                 warp_w[ci] += w * fw;
                 weft_w[ri] += w * ff;
                 t.gap += w * (1.0 - a) * (1.0 - b);
+                let cross = w * both;
+                if on_top {
+                    t.warp_cross += cross;
+                } else {
+                    t.weft_cross += cross;
+                }
+                let (cw, cf) = (self.warp[i].1, self.weft[j].1);
+                for k in 0..3 {
+                    t.cross_color[k] += cross * cw[k] * cf[k];
+                }
             }
         }
         t.warp = warp_w[0] + warp_w[1];
@@ -319,7 +343,7 @@ impl Level {
 
     /// The area-weighted mean over the level.
     pub fn mean(&self, side: Side) -> Texel {
-        let mut sum = [0f64; 9];
+        let mut sum = [0f64; 14];
         let mut area = 0f64;
         for r in 0..self.height {
             for c in 0..self.width {
@@ -335,8 +359,13 @@ impl Level {
                     t.weft_color[0],
                     t.weft_color[1],
                     t.weft_color[2],
+                    t.warp_cross,
+                    t.weft_cross,
+                    t.cross_color[0],
+                    t.cross_color[1],
+                    t.cross_color[2],
                 ];
-                for k in 0..9 {
+                for k in 0..14 {
                     sum[k] += w * f64::from(v[k]);
                 }
                 area += w;
@@ -349,6 +378,9 @@ impl Level {
             gap: m[2],
             warp_color: [m[3], m[4], m[5]],
             weft_color: [m[6], m[7], m[8]],
+            warp_cross: m[9],
+            weft_cross: m[10],
+            cross_color: [m[11], m[12], m[13]],
         }
     }
 }
@@ -409,6 +441,8 @@ pub struct PointQuery {
     pub offset_mm: (f32, f32),
     /// The thread seen; `None` in a gap.
     pub visible: Option<Visible>,
+    /// In a two-thread region, the colour of the thread beneath the one seen.
+    pub beneath: Option<[f32; 3]>,
 }
 
 /// Finds the slot holding a coordinate in O(1): a bucket table over uneven slot widths.
@@ -763,11 +797,17 @@ impl WeaveMaps {
                 Some(v)
             }
         };
+        let beneath = match (region, warp_top) {
+            (Region::TwoThreads, true) => Some(weft_color),
+            (Region::TwoThreads, false) => Some(warp_color),
+            _ => None,
+        };
         PointQuery {
             cell: (i, j),
             region,
             offset_mm: (dx, dy),
             visible,
+            beneath,
         }
     }
 

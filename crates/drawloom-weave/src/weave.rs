@@ -363,6 +363,37 @@ impl Weave {
         }
     }
 
+    /// Mean float length (cells) seen from `side`, weighted by the cells the floats cover: the
+    /// float a random point of warp (or weft) on that face belongs to, on average.
+    pub fn mean_floats(&self, side: Side) -> (f32, f32) {
+        let (ends, picks) = (self.ends, self.picks);
+        let mean = |n: usize, lines: usize, on: &dyn Fn(usize, usize) -> bool| -> f32 {
+            // Σ len² / Σ len over the runs of every line, around the repeat.
+            let (mut sq, mut sum) = (0f64, 0f64);
+            for l in 0..lines {
+                let Some(off) = (0..n).find(|&k| !on(l, k)) else {
+                    sq += (n * n) as f64;
+                    sum += n as f64;
+                    continue;
+                };
+                let mut run = 0usize;
+                for step in 1..=n {
+                    if on(l, (off + step) % n) {
+                        run += 1;
+                    } else if run > 0 {
+                        sq += (run * run) as f64;
+                        sum += run as f64;
+                        run = 0;
+                    }
+                }
+            }
+            if sum > 0.0 { (sq / sum) as f32 } else { 0.0 }
+        };
+        let warp = mean(picks, ends, &|i, j| self.warp_on_top(side, i, j));
+        let weft = mean(ends, picks, &|j, i| !self.warp_on_top(side, i, j));
+        (warp, weft)
+    }
+
     /// The longest floats seen from `side`, counted around the repeat (the cloth repeats the
     /// draft), and capped at the repeat when a thread never interlaces.
     pub fn longest_floats(&self, side: Side) -> Floats {

@@ -262,9 +262,12 @@ proptest! {
                 prop_assert!(close(mean.warp, base.warp, 1e-5), "{} {}", mean.warp, base.warp);
                 prop_assert!(close(mean.weft, base.weft, 1e-5));
                 prop_assert!(close(mean.gap, base.gap, 1e-5));
+                prop_assert!(close(mean.warp_cross, base.warp_cross, 1e-5));
+                prop_assert!(close(mean.weft_cross, base.weft_cross, 1e-5));
                 for k in 0..3 {
                     prop_assert!(close(mean.warp_color[k], base.warp_color[k], 1e-5));
                     prop_assert!(close(mean.weft_color[k], base.weft_color[k], 1e-5));
+                    prop_assert!(close(mean.cross_color[k], base.cross_color[k], 1e-5));
                 }
             }
         }
@@ -277,6 +280,9 @@ proptest! {
                     prop_assert!(close(f.warp + f.weft + f.gap, 1.0, 1e-5));
                     // Where the threads cross, each side shows what the other hides.
                     prop_assert!(close(f.warp - b.weft, b.warp - f.weft, 1e-5));
+                    // Crossings: what the front shows on top, the back shows beneath.
+                    prop_assert!(close(f.warp_cross, b.weft_cross, 1e-5));
+                    prop_assert!(close(f.warp_cross + f.weft_cross, b.warp_cross + b.weft_cross, 1e-5));
                 }
             }
         }

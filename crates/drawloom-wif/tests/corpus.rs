@@ -89,3 +89,25 @@ fn every_corpus_file_loads_or_fails_clearly() {
         wrong.join("\n")
     );
 }
+
+/// Inputs the fuzzer once broke the reader with (`tests/fixtures/fuzz`): each reads or fails
+/// cleanly under the fuzzer's tight limits, and what reads writes back and reads again.
+#[test]
+fn fuzz_regressions() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/fuzz");
+    let limits = Limits {
+        max_threads: 2_000,
+        max_cells: 1 << 20,
+        ..Limits::default()
+    };
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap().flatten() {
+        let bytes = std::fs::read(entry.path()).unwrap();
+        if let Ok(read) = drawloom_wif::read_bytes(&bytes, &limits) {
+            let text = drawloom_wif::write_wif(&read.draft);
+            drawloom_wif::read_str(&text, &limits).unwrap();
+        }
+        n += 1;
+    }
+    assert!(n > 0);
+}

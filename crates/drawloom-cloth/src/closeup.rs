@@ -1,0 +1,282 @@
+//! The close-up model (paper §4.2 "Close-up and magnified viewing", eqs. 4–5, with eqs. 6–7
+//! for the light through the threads): one point of one thread, when a pixel sees less than a
+//! thread.
+//!
+//! At the point, the weave maps' point query gives the region (two threads, one thread, gap),
+//! the thread seen, its offset `u ∈ [−1, 1]` across itself and its position `t ∈ [0, 1]` along
+//! its float, and the float's length `L` in cells. Then:
+//!
+//! - **Yarn shape.** The normal turns about the yarn axis across the yarn,
+//!   `α = flatness · asin(u)`, and about the across direction along the float, rising from under
+//!   the last crossing thread and diving under the next: `β = √3 σ(L) (2t − 1)`, where `σ(L)` is
+//!   the distant model's width for floats of that length, so that the spread of normals over a
+//!   float is the distant model's `σ` (a uniform slope has RMS `β_max/√3`). A thread seen in its
+//!   dip between two crossings bends the other way.
+//! - **Shadow mask** (after eq. 5): the lobe darkens towards the ends of a float, over the half
+//!   cell where it dives (depth `shadow`), more in a dip and beside gaps, and a little towards
+//!   the yarn's edges; the body darkens half as much (light scattered inside the yarn comes out
+//!   around the shadowed facets too).
+//! - **Twist** (eq. 5). The Cook–Torrance lobe's facets are those of fibres lying at the twist
+//!   angle `ψ` to the yarn axis, leaning right (Z) or left (S) seen with the axis pointing up: a
+//!   cylindrical Gaussian of width `fibre_sigma` about the fibre direction in the tilted frame,
+//!   with eq. 5's `min(1, 2(n·h)(n·wo)/(wo·h), 2(n·h)(n·wi)/(wi·h))` masking. The highlight then
+//!   slants across the float as it does on real yarn.
+//! - **Body and transmission** (eqs. 6–7): `T = exp(−τ ρ(u, φ))` with the fibre density `ρ`
+//!   thickest on the yarn's axis and modulated by the twist's helix phase `φ`. What passes a
+//!   thread lying over another meets it: reflection gains `T²(1 − T) c_top² c_below`, and the
+//!   light through both threads is tinted by both.
+//! - **Stray fibres** (eq. 4): a hashed, deterministic layer of short curved fibres (a few per
+//!   mm², in 1 mm tiles). Where one covers the point it replaces the thread: diffuse, with
+//!   albedo `k_r (1 + c_thread)/2` — eq. 4's `k_r (I_L + I_thread)`, halved so that `k_r` is the
+//!   albedo over a white thread and nothing reflects more than it receives.
+//! - **Tilted frame.** The lobe is evaluated in the thread's tilted frame and weighted by
+//!   `m(wo) m(wi)`, `m(w) = min(1, (n_t·w)/(n·w))`: symmetric (so reciprocal), and never more
+//!   than the tilted facet receives. The body is Lambertian in the cloth's plane, coupled to the
+//!   lobe by the lobe's albedo in the thread's frame, so each point conserves energy by itself.
+//! - **Gaps** pass light straight through where the line of sight, slanted through the cloth's
+//!   thickness, stays in the gap: the point-wise version of the distant model's occlusion.
+
+use std::f32::consts::PI;
+
+use glam::Vec3;
+
+use crate::microfacet::{Population, TwoLobeHg, schlick};
+use crate::{BsdfSample, Lobe, Rgb, luminance, pick, reflect, sample_cosine};
+
+/// The shadow mask as it darkens the yarn's body: half as deep as it darkens the lobe, since
+/// light scattered inside the yarn comes out around the shadowed facets too.
+#[inline]
+pub(crate) fn body_mask(mask: f32) -> f32 {
+    1.0 - 0.5 * (1.0 - mask)
+}
+
+/// What a close-up point is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Surface {
+    /// A thread, shaded in its own tilted frame.
+    Thread {
+        /// Rows: fibre direction, across, thread normal (macro local frame).
+        frame: [Vec3; 3],
+        f0: Rgb,
+        body_r: Rgb,
+        body_t: Rgb,
+        mask: f32,
+    },
+    /// A stray fibre lying on the thread.
+    Fibre { albedo: Rgb },
+    /// Open gap (what light does there is [`CloseUp::pass_through`]).
+    Gap,
+}
+
+/// Everything the close-up model needs at one point, by value.
+#[derive(Clone, Debug)]
+pub struct CloseUp<'a> {
+    pub(crate) surface: Surface,
+    pub(crate) fibre_pop: &'a Population,
+    pub(crate) hg: TwoLobeHg,
+    pub(crate) hg_norm: f32,
+    /// In a gap: whether the line of sight along `−wo` stays open, given in fabric terms by the
+    /// material (see [`crate::ClothMaterial`]); `None` elsewhere.
+    pub(crate) gap: Option<GapProbe<'a>>,
+}
+
+/// How to test, for a view direction, whether a gap point is seen through.
+#[derive(Clone, Debug)]
+pub(crate) struct GapProbe<'a> {
+    pub maps: &'a drawloom_weave::WeaveMaps,
+    pub side: drawloom_weave::Side,
+    pub x: f32,
+    pub y: f32,
+    pub depth_mm: f32,
+    pub cell: (usize, usize),
+}
+
+impl GapProbe<'_> {
+    fn open(&self, wo: Vec3) -> bool {
+        if wo.z <= 0.0 {
+            return false;
+        }
+        // Local x is the warp axis (fabric +y); local y is t_weft, fabric +x on the front and
+        // −x on the back.
+        let sx = if self.side == drawloom_weave::Side::Front {
+            1.0
+        } else {
+            -1.0
+        };
+        let k = self.depth_mm / wo.z.max(1e-6);
+        let (fx, fy) = (self.x - k * wo.y * sx, self.y - k * wo.x);
+        let q = self.maps.query(self.side, fx, fy);
+        q.visible.is_none() && q.cell == self.cell
+    }
+}
+
+impl CloseUp<'_> {
+    /// The lobe's albedo for a direction in the thread's frame (none from behind it): an upper
+    /// bound of what the tilted lobe reflects, as seen in the cloth's plane.
+    #[inline]
+    fn lobe_albedo(&self, l: Vec3, f0: Rgb) -> Rgb {
+        if l.z > 0.0 {
+            self.fibre_pop.ct_albedo(l, f0)
+        } else {
+            Rgb::ZERO
+        }
+    }
+
+    #[inline]
+    fn to_frame(frame: &[Vec3; 3], w: Vec3) -> Vec3 {
+        Vec3::new(frame[0].dot(w), frame[1].dot(w), frame[2].dot(w))
+    }
+
+    /// The value, without the cosine.
+    pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {
+        if wo.z <= 0.0 {
+            return Rgb::ZERO;
+        }
+        match &self.surface {
+            Surface::Gap => Rgb::ZERO,
+            Surface::Fibre { albedo } => {
+                if wi.z > 0.0 {
+                    *albedo / PI
+                } else {
+                    Rgb::ZERO
+                }
+            }
+            Surface::Thread {
+                frame,
+                f0,
+                body_r,
+                body_t,
+                mask,
+            } => {
+                let lo = Self::to_frame(frame, wo);
+                let e_o = self.lobe_albedo(lo, *f0);
+                if wi.z > 0.0 {
+                    let li = Self::to_frame(frame, wi);
+                    let mut spec = Rgb::ZERO;
+                    if lo.z > 0.0 && li.z > 0.0 {
+                        let h = (lo + li).normalize_or_zero();
+                        // The thread's own frame is tilted: a facet turned from a direction
+                        // receives (and sends) less, never more, than the cloth's plane would.
+                        let m = (lo.z / wo.z).min(1.0) * (li.z / wi.z).min(1.0);
+                        spec =
+                            m * self.fibre_pop.cook_torrance(lo, li, h) * schlick(*f0, li.dot(h));
+                    }
+                    let e_i = self.lobe_albedo(li, *f0);
+                    let coupling = (Rgb::ONE - e_o) * (Rgb::ONE - e_i)
+                        / (Rgb::ONE - self.fibre_pop.ct_mean_albedo(*f0)).max(Rgb::splat(1e-3));
+                    *mask * spec + body_mask(*mask) * *body_r / PI * coupling
+                } else if wi.z < 0.0 {
+                    let c = (-wi).dot(wo);
+                    body_mask(*mask) * *body_t / PI
+                        * self.hg.eval(c)
+                        * self.hg_norm
+                        * (Rgb::ONE - e_o)
+                } else {
+                    Rgb::ZERO
+                }
+            }
+        }
+    }
+
+    fn weights(&self, wo: Vec3) -> [f32; 3] {
+        match &self.surface {
+            Surface::Thread {
+                frame,
+                f0,
+                body_r,
+                body_t,
+                ..
+            } => {
+                let lo = Self::to_frame(frame, wo);
+                let e = self.lobe_albedo(lo, *f0);
+                let spec = luminance(e);
+                [
+                    spec + 1e-3,
+                    luminance((Rgb::ONE - e) * *body_r) + 1e-3,
+                    luminance((Rgb::ONE - e) * *body_t) + 1e-3,
+                ]
+            }
+            Surface::Fibre { .. } => [0.0, 1.0, 0.0],
+            Surface::Gap => [0.0, 0.0, 0.0],
+        }
+    }
+
+    /// The density of [`CloseUp::sample`].
+    pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        if wo.z <= 0.0 {
+            return 0.0;
+        }
+        let w = self.weights(wo);
+        let total: f32 = w.iter().sum();
+        if total <= 0.0 {
+            return 0.0;
+        }
+        let mut pdf = 0.0;
+        if wi.z > 0.0 {
+            if let Surface::Thread { frame, .. } = &self.surface {
+                let (lo, li) = (Self::to_frame(frame, wo), Self::to_frame(frame, wi));
+                let h = (lo + li).normalize_or_zero();
+                let oh = lo.dot(h);
+                if oh > 0.0 && lo.z > 0.0 && li.z > 0.0 {
+                    pdf += w[0] * self.fibre_pop.pdf_h(h) / (4.0 * oh);
+                }
+            }
+            pdf += w[1] * wi.z / PI;
+        } else if wi.z < 0.0 {
+            pdf += w[2] * (-wi.z) / PI;
+        }
+        pdf / total
+    }
+
+    /// Draw a direction.
+    pub fn sample(&self, wo: Vec3, u_lobe: f32, u: [f32; 2]) -> Option<BsdfSample> {
+        if wo.z <= 0.0 {
+            return None;
+        }
+        let w = self.weights(wo);
+        let (lobe, _) = pick(&w, u_lobe)?;
+        let (wi, kind) = match lobe {
+            0 => {
+                let Surface::Thread { frame, .. } = &self.surface else {
+                    return None;
+                };
+                let lo = Self::to_frame(frame, wo);
+                if lo.z <= 0.0 {
+                    return None;
+                }
+                let h = self.fibre_pop.sample_h(u);
+                if lo.dot(h) <= 0.0 {
+                    return None;
+                }
+                let li = reflect(lo, h);
+                let wi = frame[0] * li.x + frame[1] * li.y + frame[2] * li.z;
+                if wi.z <= 0.0 || li.z <= 0.0 {
+                    return None;
+                }
+                (wi, Lobe::GlossyReflection)
+            }
+            1 => (sample_cosine(u), Lobe::DiffuseReflection),
+            _ => {
+                let mut wi = sample_cosine(u);
+                wi.z = -wi.z;
+                (wi, Lobe::DiffuseTransmission)
+            }
+        };
+        let pdf = self.pdf(wo, wi);
+        (pdf > 0.0).then(|| BsdfSample {
+            wi,
+            f: self.eval(wo, wi),
+            pdf,
+            lobe: kind,
+        })
+    }
+
+    /// Light straight through along `−wo`: all of it where the point is an open gap seen
+    /// through, none elsewhere.
+    pub fn pass_through(&self, wo: Vec3) -> Rgb {
+        match &self.gap {
+            Some(probe) if probe.open(wo) => Rgb::ONE,
+            _ => Rgb::ZERO,
+        }
+    }
+}

@@ -1,0 +1,235 @@
+//! # drawloom-cloth
+//!
+//! The woven-cloth BSDF of Adabala, Magnenat-Thalmann and Fei, "Visualization of woven cloth"
+//! (EGSR 2003): a distant-view microfacet model (§4.2, eqs. 1–3), a close-up model with yarn
+//! shape, fibre twist and stray fibres (eqs. 4–5), transmission through threads and through the
+//! gaps between them (§4.3, eqs. 6–7), and the blend between near and far. It knows nothing of
+//! scenes, meshes or files: it reads a [`drawloom_weave::WeaveMaps`] and answers for light.
+//!
+//! ## The BSDF contract
+//!
+//! Every model in [`Bsdf`] keeps it, and the tests in [`testing`] check it.
+//!
+//! - **Frame.** Directions are unit vectors in the local shading frame of the side being
+//!   shaded: `z` is that side's normal `n`, `x` the warp direction `t_warp` (the surface
+//!   direction of increasing `v`, made orthogonal to `n`), `y` the weft direction
+//!   `t_weft = t_warp × n`. Seen from the back, the renderer flips `n` (and so `t_weft`) and asks
+//!   for [`drawloom_weave::Side::Back`].
+//! - **Directions.** `wo` points to the viewer, `wi` to the light; both point away from the
+//!   surface. `wi.z < 0` is the far side (transmission).
+//! - **`eval(wo, wi)`** is the BSDF value, RGB, **without** the cosine factor. It is finite
+//!   and non-negative everywhere, grazing directions included.
+//! - **`sample(wo, u_lobe, u)`** draws `wi` with two or three uniform numbers and returns the
+//!   direction, the value (as `eval` would give), the solid-angle pdf and the lobe it came
+//!   from; `None` when the drawn direction carries nothing.
+//! - **`pdf(wo, wi)`** is the solid-angle density with which `sample` draws `wi`, exactly.
+//! - **`pass_through(wo)`** is the RGB weight of light that goes straight through the gaps
+//!   along `−wo`, unscattered: a delta transmission the renderer treats as partial
+//!   transparency (the ray goes on, weighted). It is not part of `eval`, `sample` or `pdf`.
+//! - **Energy.** For every `wo`, `∫ eval · |cos θi| dωi + pass_through(wo) ≤ 1` per channel.
+//! - **Reciprocity.** Reflection is reciprocal: `eval(wo, wi) = eval(wi, wo)` when both are
+//!   on the near side. Transmission and pass-through are not required to be.
+//!
+//! Models are built by value at each hit ([`ClothMaterial::bsdf`]) and borrow the material's
+//! tables; nothing is allocated per hit.
+
+#![warn(missing_docs)]
+
+mod closeup;
+mod distant;
+mod material;
+pub mod microfacet;
+mod params;
+pub mod testing;
+
+use glam::Vec3;
+
+pub use closeup::CloseUp;
+pub use distant::Distant;
+pub use drawloom_weave::Side;
+pub use material::{Blend, ClothMaterial, Footprint};
+pub use params::{ClothParams, ParamError, Twist};
+
+/// Linear RGB.
+pub type Rgb = Vec3;
+
+/// The lobe a sample came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Lobe {
+    /// Glossy reflection (the microfacet lobes).
+    GlossyReflection,
+    /// Diffuse reflection (light scattered in the yarn body, and stray fibres).
+    DiffuseReflection,
+    /// Diffuse transmission (light scattered through the threads to the far side).
+    DiffuseTransmission,
+}
+
+/// A sampled direction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BsdfSample {
+    /// The direction to the light.
+    pub wi: Vec3,
+    /// `eval(wo, wi)`.
+    pub f: Rgb,
+    /// `pdf(wo, wi)`.
+    pub pdf: f32,
+    /// The lobe drawn.
+    pub lobe: Lobe,
+}
+
+/// A Lambertian reflector (with an optional Lambertian transmitter), for everything that is
+/// not cloth.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Diffuse {
+    /// Reflectance.
+    pub reflectance: Rgb,
+    /// Diffuse transmittance (0 for an opaque surface).
+    pub transmittance: Rgb,
+}
+
+impl Diffuse {
+    fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {
+        if wo.z * wi.z > 0.0 {
+            self.reflectance / std::f32::consts::PI
+        } else {
+            self.transmittance / std::f32::consts::PI
+        }
+    }
+
+    fn split(&self) -> f32 {
+        let r = luminance(self.reflectance);
+        let t = luminance(self.transmittance);
+        if r + t > 0.0 { r / (r + t) } else { 1.0 }
+    }
+
+    fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        let p = self.split();
+        let same = wo.z * wi.z > 0.0;
+        (if same { p } else { 1.0 - p }) * wi.z.abs() / std::f32::consts::PI
+    }
+
+    fn sample(&self, wo: Vec3, u_lobe: f32, u: [f32; 2]) -> Option<BsdfSample> {
+        let p = self.split();
+        let mut wi = sample_cosine(u);
+        let lobe = if u_lobe < p {
+            Lobe::DiffuseReflection
+        } else {
+            wi.z = -wi.z;
+            Lobe::DiffuseTransmission
+        };
+        if wo.z < 0.0 {
+            wi.z = -wi.z;
+        }
+        let pdf = self.pdf(wo, wi);
+        (pdf > 0.0).then(|| BsdfSample {
+            wi,
+            f: self.eval(wo, wi),
+            pdf,
+            lobe,
+        })
+    }
+}
+
+/// Every model, as one closed set.
+#[derive(Clone, Debug)]
+pub enum Bsdf<'a> {
+    /// Lambertian.
+    Diffuse(Diffuse),
+    /// The distant-view cloth model.
+    Distant(Distant<'a>),
+    /// The close-up cloth model.
+    CloseUp(CloseUp<'a>),
+    /// Both, blended by the footprint.
+    Blend(Blend<'a>),
+}
+
+impl Bsdf<'_> {
+    /// The BSDF value (no cosine).
+    pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {
+        match self {
+            Bsdf::Diffuse(b) => b.eval(wo, wi),
+            Bsdf::Distant(b) => b.eval(wo, wi),
+            Bsdf::CloseUp(b) => b.eval(wo, wi),
+            Bsdf::Blend(b) => b.eval(wo, wi),
+        }
+    }
+
+    /// The density with which [`Bsdf::sample`] draws `wi`.
+    pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        match self {
+            Bsdf::Diffuse(b) => b.pdf(wo, wi),
+            Bsdf::Distant(b) => b.pdf(wo, wi),
+            Bsdf::CloseUp(b) => b.pdf(wo, wi),
+            Bsdf::Blend(b) => b.pdf(wo, wi),
+        }
+    }
+
+    /// Draw a direction.
+    pub fn sample(&self, wo: Vec3, u_lobe: f32, u: [f32; 2]) -> Option<BsdfSample> {
+        match self {
+            Bsdf::Diffuse(b) => b.sample(wo, u_lobe, u),
+            Bsdf::Distant(b) => b.sample(wo, u_lobe, u),
+            Bsdf::CloseUp(b) => b.sample(wo, u_lobe, u),
+            Bsdf::Blend(b) => b.sample(wo, u_lobe, u),
+        }
+    }
+
+    /// The weight of light passing straight through along `−wo`.
+    pub fn pass_through(&self, wo: Vec3) -> Rgb {
+        match self {
+            Bsdf::Diffuse(_) => Rgb::ZERO,
+            Bsdf::Distant(b) => b.pass_through(wo),
+            Bsdf::CloseUp(b) => b.pass_through(wo),
+            Bsdf::Blend(b) => b.pass_through(wo),
+        }
+    }
+}
+
+/// Rec. 709 luminance.
+#[inline]
+pub fn luminance(c: Rgb) -> f32 {
+    0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
+}
+
+/// Cosine-weighted direction on the upper hemisphere (concentric disk mapping).
+#[inline]
+pub fn sample_cosine(u: [f32; 2]) -> Vec3 {
+    let (a, b) = (2.0 * u[0] - 1.0, 2.0 * u[1] - 1.0);
+    let (r, phi) = if a == 0.0 && b == 0.0 {
+        (0.0, 0.0)
+    } else if a.abs() > b.abs() {
+        (a, std::f32::consts::FRAC_PI_4 * (b / a))
+    } else {
+        (
+            b,
+            std::f32::consts::FRAC_PI_2 - std::f32::consts::FRAC_PI_4 * (a / b),
+        )
+    };
+    let (x, y) = (r * phi.cos(), r * phi.sin());
+    Vec3::new(x, y, (1.0 - x * x - y * y).max(0.0).sqrt())
+}
+
+/// `wo` reflected about `h`.
+#[inline]
+pub(crate) fn reflect(wo: Vec3, h: Vec3) -> Vec3 {
+    2.0 * wo.dot(h) * h - wo
+}
+
+/// Pick one of several lobes by `u` with the given (unnormalised) weights; returns the index and
+/// `u` rescaled to `[0, 1)` within the chosen lobe's share.
+#[inline]
+pub(crate) fn pick(weights: &[f32], u: f32) -> Option<(usize, f32)> {
+    let total: f32 = weights.iter().sum();
+    if total <= 0.0 || !total.is_finite() {
+        return None;
+    }
+    let mut x = u * total;
+    let last = weights.iter().rposition(|&w| w > 0.0)?;
+    for (k, &w) in weights.iter().enumerate() {
+        if w > 0.0 && (x < w || k == last) {
+            return Some((k, (x / w).clamp(0.0, 0.999_999)));
+        }
+        x -= w;
+    }
+    None
+}

@@ -1,0 +1,447 @@
+//! Facet distributions of thread populations, and the tables built from them.
+//!
+//! ## The cylindrical Gaussian (paper §4.2, after Ashikhmin et al. 2000)
+//!
+//! The facets of a thread are spread evenly *around* its axis (the paper's `σ_y = ∞`) and fall
+//! off as a Gaussian of their angle `β` out of the plane normal to the axis, of width `σ` (the
+//! paper's `σ_x`). With `h` written as `(sin β, cos β sin γ, cos β cos γ)` in the frame (axis,
+//! across, normal), the solid angle is `cos β dβ dγ` and
+//!
+//! ```text
+//! D(h) = K exp(−β² / 2σ²),   K = 1 / (π ∫ exp(−β²/2σ²) cos β dβ),   ∫_{H+} D dω = 1.
+//! ```
+//!
+//! ## What is tabulated, once per `σ`
+//!
+//! - `⟨h·n⟩ = ∫ D (h·n) dω` (paper eq. 1), and `g(w) = ∫ max(0, h·w) D dω` (eq. 2) over the
+//!   elevation and the azimuth of `w` to the axis;
+//! - the directional albedo of the Ashikhmin lobe `D ⟨h·n⟩ F / (4 g(wi) g(wo))` (eq. 1) for
+//!   `F = 1` and for the `(1 − cos)⁵` part of Schlick's Fresnel, so the albedo for any base
+//!   reflectance is `F0 (E₁ − E₅) + E₅`. The lobe is scaled by `1 / max E₁` when that exceeds
+//!   one, a constant, so that the lobe stays reciprocal and never reflects more than arrives;
+//! - the same for the Cook–Torrance lobe of eq. 5 (`D / ⟨h·n⟩` as its normalised distribution,
+//!   with its `min(1, …)` masking), used by the close-up model about the fibre direction;
+//! - the inverse CDF of `β` for sampling half vectors. Sampling draws `γ` uniformly and `β`
+//!   from a 256-bin piecewise-constant density; [`Population::pdf_h`] is that density exactly,
+//!   so the sampler passes a χ² test against its own pdf while the BSDF keeps the true `D`.
+
+use std::f32::consts::{FRAC_PI_2, PI};
+
+use glam::Vec3;
+
+const BETA_BINS: usize = 256;
+const TAB_COS: usize = 24;
+const TAB_PHI: usize = 9;
+const QUAD: usize = 72;
+
+/// Schlick's Fresnel weight `(1 − c)⁵`.
+#[inline]
+pub fn schlick_weight(c: f32) -> f32 {
+    let m = (1.0 - c).clamp(0.0, 1.0);
+    let m2 = m * m;
+    m2 * m2 * m
+}
+
+/// Schlick's Fresnel with base reflectance `f0` (per channel).
+#[inline]
+pub fn schlick(f0: Vec3, c: f32) -> Vec3 {
+    let w = schlick_weight(c);
+    f0 + (Vec3::ONE - f0) * w
+}
+
+/// A table over the upper hemisphere of directions, indexed by `cos θ` and by the azimuth to
+/// an axis folded into `[0, π/2]` (every quantity here is symmetric in both signs).
+#[derive(Clone, Debug)]
+pub struct HemiTable {
+    v: Vec<f32>, // TAB_COS × TAB_PHI
+}
+
+impl HemiTable {
+    fn build(f: impl Fn(Vec3) -> f32) -> HemiTable {
+        let mut v = Vec::with_capacity(TAB_COS * TAB_PHI);
+        for ci in 0..TAB_COS {
+            let c = (ci as f32 / (TAB_COS - 1) as f32).max(1e-3);
+            let s = (1.0 - c * c).max(0.0).sqrt();
+            for pi in 0..TAB_PHI {
+                let phi = pi as f32 / (TAB_PHI - 1) as f32 * FRAC_PI_2;
+                v.push(f(Vec3::new(s * phi.cos(), s * phi.sin(), c)));
+            }
+        }
+        HemiTable { v }
+    }
+
+    /// Bilinear lookup for a direction `w` given in the (axis, across, normal) frame.
+    #[inline]
+    pub fn at(&self, w: Vec3) -> f32 {
+        let c = w.z.clamp(0.0, 1.0) * (TAB_COS - 1) as f32;
+        let phi = w.y.abs().atan2(w.x.abs()) * ((TAB_PHI - 1) as f32 / FRAC_PI_2);
+        let (c0, fc) = split(c, TAB_COS);
+        let (p0, fp) = split(phi, TAB_PHI);
+        let at = |i: usize, j: usize| self.v[i * TAB_PHI + j];
+        let a = at(c0, p0) * (1.0 - fp) + at(c0, p0 + 1) * fp;
+        let b = at(c0 + 1, p0) * (1.0 - fp) + at(c0 + 1, p0 + 1) * fp;
+        a * (1.0 - fc) + b * fc
+    }
+
+    /// The cosine-weighted hemispherical mean, `(1/π) ∫ T(w) cos θ dω`.
+    fn cosine_mean(&self) -> f32 {
+        // ∫ T cos dω / π = 2 ∫₀¹ μ ⟨T⟩_φ dμ, by the trapezoid rule in μ.
+        let mut sum = 0.0;
+        for ci in 0..TAB_COS {
+            let mu = ci as f32 / (TAB_COS - 1) as f32;
+            let row = &self.v[ci * TAB_PHI..(ci + 1) * TAB_PHI];
+            let mean = (row.iter().sum::<f32>() - 0.5 * (row[0] + row[TAB_PHI - 1]))
+                / (TAB_PHI - 1) as f32;
+            let w = if ci == 0 || ci == TAB_COS - 1 {
+                0.5
+            } else {
+                1.0
+            };
+            sum += w * mu * mean;
+        }
+        2.0 * sum / (TAB_COS - 1) as f32
+    }
+}
+
+#[inline]
+fn split(x: f32, n: usize) -> (usize, f32) {
+    let i = (x.floor() as isize).clamp(0, n as isize - 2) as usize;
+    (i, (x - i as f32).clamp(0.0, 1.0))
+}
+
+/// One thread population's facet distribution and everything tabulated from it.
+#[derive(Clone, Debug)]
+pub struct Population {
+    /// Width of the Gaussian, radians.
+    pub sigma: f32,
+    k: f32,
+    /// `⟨h·n⟩`.
+    pub mean_cos: f32,
+    g: HemiTable,
+    /// Albedo of the (scaled) Ashikhmin lobe for `F = 1`.
+    ash_e1: HemiTable,
+    /// … and for `F = (1 − cos)⁵`.
+    ash_e5: HemiTable,
+    ash_mean: (f32, f32),
+    /// `1 / max E₁` (at most 1): keeps every lobe at or below unit albedo.
+    pub ash_scale: f32,
+    ct_e1: HemiTable,
+    ct_e5: HemiTable,
+    ct_mean: (f32, f32),
+    /// Piecewise-constant sampling density of `β`: cumulative mass at bin edges.
+    cdf: Vec<f32>,
+}
+
+impl Population {
+    /// Build the tables for a Gaussian of width `sigma` radians (clamped to `[0.02, 1.5]`).
+    pub fn new(sigma: f32) -> Population {
+        let sigma = sigma.clamp(0.02, 1.5);
+        let weight = |b: f32| (-b * b / (2.0 * sigma * sigma)).exp();
+        // Quadrature in β fine enough for the narrowest σ.
+        let nb = 512;
+        let db = PI / nb as f32;
+        let (mut z, mut c2) = (0.0f32, 0.0f32);
+        for i in 0..nb {
+            let b = -FRAC_PI_2 + (i as f32 + 0.5) * db;
+            z += weight(b) * b.cos() * db;
+            c2 += weight(b) * b.cos() * b.cos() * db;
+        }
+        let k = 1.0 / (PI * z);
+        let mean_cos = k * c2 * 2.0;
+        // Sampling CDF over β: bins of equal width, mass ∫ w cos β over each.
+        let mut cdf = Vec::with_capacity(BETA_BINS + 1);
+        cdf.push(0.0);
+        let sub = 8;
+        let bw = PI / BETA_BINS as f32;
+        for i in 0..BETA_BINS {
+            let mut m = 0.0;
+            for s in 0..sub {
+                let b = -FRAC_PI_2 + (i as f32 + (s as f32 + 0.5) / sub as f32) * bw;
+                m += weight(b) * b.cos();
+            }
+            let last = *cdf.last().expect("a first entry");
+            cdf.push(last + m);
+        }
+        let total = *cdf.last().expect("entries");
+        cdf.iter_mut().for_each(|c| *c /= total);
+
+        let mut pop = Population {
+            sigma,
+            k,
+            mean_cos,
+            g: HemiTable { v: Vec::new() },
+            ash_e1: HemiTable { v: Vec::new() },
+            ash_e5: HemiTable { v: Vec::new() },
+            ash_mean: (0.0, 0.0),
+            ash_scale: 1.0,
+            ct_e1: HemiTable { v: Vec::new() },
+            ct_e5: HemiTable { v: Vec::new() },
+            ct_mean: (0.0, 0.0),
+            cdf,
+        };
+        // g(w) by quadrature over h.
+        let grid = pop.quadrature();
+        pop.g = HemiTable::build(|w| {
+            grid.iter()
+                .map(|&(h, dw)| h.dot(w).max(0.0) * pop.d(h) * dw)
+                .sum()
+        });
+        // Albedos, integrated over half vectors: dωi = 4 |wo·h| dωh.
+        let albedo = |wo: Vec3, lobe: &dyn Fn(Vec3, Vec3, Vec3) -> f32, fresnel5: bool| -> f32 {
+            grid.iter()
+                .map(|&(h, dw)| {
+                    let oh = wo.dot(h);
+                    if oh <= 0.0 {
+                        return 0.0;
+                    }
+                    let wi = 2.0 * oh * h - wo;
+                    if wi.z <= 0.0 {
+                        return 0.0;
+                    }
+                    let f = if fresnel5 { schlick_weight(oh) } else { 1.0 };
+                    lobe(wo, wi, h) * f * wi.z * 4.0 * oh * dw
+                })
+                .sum()
+        };
+        let (mut ash_e1, ash_e5, ct_e1, ct_e5) = {
+            let p = &pop;
+            let ash = |wo: Vec3, wi: Vec3, h: Vec3| p.ashikhmin(wo, wi, h);
+            let ct = |wo: Vec3, wi: Vec3, h: Vec3| p.cook_torrance(wo, wi, h);
+            (
+                HemiTable::build(|wo| albedo(wo, &ash, false)),
+                HemiTable::build(|wo| albedo(wo, &ash, true)),
+                HemiTable::build(|wo| albedo(wo, &ct, false)),
+                HemiTable::build(|wo| albedo(wo, &ct, true)),
+            )
+        };
+        let max_e = ash_e1.v.iter().copied().fold(0.0f32, f32::max);
+        pop.ash_scale = if max_e > 1.0 { 1.0 / max_e } else { 1.0 };
+        let mut ash_e5 = ash_e5;
+        ash_e1.v.iter_mut().for_each(|e| *e *= pop.ash_scale);
+        ash_e5.v.iter_mut().for_each(|e| *e *= pop.ash_scale);
+        pop.ash_mean = (ash_e1.cosine_mean(), ash_e5.cosine_mean());
+        pop.ct_mean = (ct_e1.cosine_mean(), ct_e5.cosine_mean());
+        pop.ash_e1 = ash_e1;
+        pop.ash_e5 = ash_e5;
+        pop.ct_e1 = ct_e1;
+        pop.ct_e5 = ct_e5;
+        pop
+    }
+
+    /// Quadrature points over the upper hemisphere of half vectors, dense where `D` is.
+    fn quadrature(&self) -> Vec<(Vec3, f32)> {
+        let nb = QUAD;
+        let ng = QUAD;
+        // β spans ±min(π/2, 5σ): beyond that D is below e^-12.
+        let bmax = (5.0 * self.sigma).min(FRAC_PI_2);
+        let db = 2.0 * bmax / nb as f32;
+        let dg = PI / ng as f32;
+        let mut out = Vec::with_capacity(nb * ng);
+        for i in 0..nb {
+            let b = -bmax + (i as f32 + 0.5) * db;
+            for j in 0..ng {
+                let g = -FRAC_PI_2 + (j as f32 + 0.5) * dg;
+                let h = Vec3::new(b.sin(), b.cos() * g.sin(), b.cos() * g.cos());
+                out.push((h, b.cos() * db * dg));
+            }
+        }
+        out
+    }
+
+    /// `D(h)` for `h` in the population's frame (axis, across, normal).
+    #[inline]
+    pub fn d(&self, h: Vec3) -> f32 {
+        if h.z <= 0.0 {
+            return 0.0;
+        }
+        let b = h.x.clamp(-1.0, 1.0).asin();
+        self.k * (-b * b / (2.0 * self.sigma * self.sigma)).exp()
+    }
+
+    /// `g(w)` (eq. 2).
+    #[inline]
+    pub fn g(&self, w: Vec3) -> f32 {
+        self.g.at(w).max(1e-4)
+    }
+
+    /// The Ashikhmin lobe `D ⟨h·n⟩ / (4 g(wi) g(wo))` without Fresnel and without the scale.
+    #[inline]
+    fn ashikhmin(&self, wo: Vec3, wi: Vec3, h: Vec3) -> f32 {
+        self.d(h) * self.mean_cos / (4.0 * self.g(wi) * self.g(wo))
+    }
+
+    /// The scaled Ashikhmin lobe of eq. 1 with Fresnel weight `fresnel` applied by the caller.
+    #[inline]
+    pub fn ashikhmin_lobe(&self, wo: Vec3, wi: Vec3) -> f32 {
+        let h = (wo + wi).normalize_or_zero();
+        if h.z <= 0.0 {
+            return 0.0;
+        }
+        self.ash_scale * self.ashikhmin(wo, wi, h)
+    }
+
+    /// The Cook–Torrance lobe of eq. 5, `D' G / (4 cos θi cos θo)` with `D' = D / ⟨h·n⟩`,
+    /// without Fresnel.
+    #[inline]
+    pub fn cook_torrance(&self, wo: Vec3, wi: Vec3, h: Vec3) -> f32 {
+        if wo.z <= 0.0 || wi.z <= 0.0 {
+            return 0.0;
+        }
+        let nh = h.z;
+        let oh = wo.dot(h).max(1e-6);
+        let ih = wi.dot(h).max(1e-6);
+        let g = (2.0 * nh * wo.z / oh).min(2.0 * nh * wi.z / ih).min(1.0);
+        self.d(h) / self.mean_cos * g / (4.0 * wi.z * wo.z)
+    }
+
+    /// Directional albedo of the scaled Ashikhmin lobe for base reflectance `f0`.
+    #[inline]
+    pub fn ash_albedo(&self, w: Vec3, f0: Vec3) -> Vec3 {
+        let (e1, e5) = (self.ash_e1.at(w), self.ash_e5.at(w));
+        f0 * (e1 - e5) + Vec3::splat(e5)
+    }
+
+    /// Cosine-weighted mean of [`Population::ash_albedo`].
+    #[inline]
+    pub fn ash_mean_albedo(&self, f0: Vec3) -> Vec3 {
+        f0 * (self.ash_mean.0 - self.ash_mean.1) + Vec3::splat(self.ash_mean.1)
+    }
+
+    /// Directional albedo of the Cook–Torrance lobe for base reflectance `f0`.
+    #[inline]
+    pub fn ct_albedo(&self, w: Vec3, f0: Vec3) -> Vec3 {
+        let (e1, e5) = (self.ct_e1.at(w), self.ct_e5.at(w));
+        (f0 * (e1 - e5) + Vec3::splat(e5)).min(Vec3::ONE)
+    }
+
+    /// Cosine-weighted mean of [`Population::ct_albedo`].
+    #[inline]
+    pub fn ct_mean_albedo(&self, f0: Vec3) -> Vec3 {
+        (f0 * (self.ct_mean.0 - self.ct_mean.1) + Vec3::splat(self.ct_mean.1)).min(Vec3::ONE)
+    }
+
+    /// Sample a half vector (population frame) from two uniform numbers.
+    pub fn sample_h(&self, u: [f32; 2]) -> Vec3 {
+        let x = u[0].clamp(0.0, 1.0 - f32::EPSILON);
+        let bin = self.cdf.partition_point(|&c| c <= x).clamp(1, BETA_BINS) - 1;
+        let (c0, c1) = (self.cdf[bin], self.cdf[bin + 1]);
+        let t = if c1 > c0 { (x - c0) / (c1 - c0) } else { 0.5 };
+        let bw = PI / BETA_BINS as f32;
+        let b = -FRAC_PI_2 + (bin as f32 + t) * bw;
+        let g = (u[1] - 0.5) * PI;
+        Vec3::new(b.sin(), b.cos() * g.sin(), b.cos() * g.cos())
+    }
+
+    /// The solid-angle density with which [`Population::sample_h`] draws `h`.
+    #[inline]
+    pub fn pdf_h(&self, h: Vec3) -> f32 {
+        if h.z <= 0.0 {
+            return 0.0;
+        }
+        let b = h.x.clamp(-1.0, 1.0).asin();
+        let bw = PI / BETA_BINS as f32;
+        let bin = (((b + FRAC_PI_2) / bw) as usize).min(BETA_BINS - 1);
+        let mass = self.cdf[bin + 1] - self.cdf[bin];
+        // density in β is mass / bw; γ is uniform over π; dω = cos β dβ dγ.
+        mass / bw / PI / b.cos().max(1e-6)
+    }
+}
+
+/// The paper's two-lobe Henyey–Greenstein phase function (eq. 7), normalised so that an
+/// isotropic medium gives 1 (it is `4π` times the usual phase function).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TwoLobeHg {
+    /// Forward lobe asymmetry, `g1 ∈ [0, 1)`.
+    pub g1: f32,
+    /// Backward lobe asymmetry, `g2 ∈ (−1, 0]`.
+    pub g2: f32,
+    /// Weight of the forward lobe, `w ∈ [0, 1]`.
+    pub w: f32,
+}
+
+impl TwoLobeHg {
+    /// The value at scattering cosine `c` (1 is straight on).
+    #[inline]
+    pub fn eval(&self, c: f32) -> f32 {
+        let hg = |g: f32| (1.0 - g * g) / (1.0 + g * g - 2.0 * g * c).max(1e-6).powf(1.5);
+        self.w * hg(self.g1) + (1.0 - self.w) * hg(self.g2)
+    }
+
+    /// `1 / max over wo of ∫ eval(−wi·wo) |cos θi| dωi / π` over the far hemisphere: the factor
+    /// that keeps a diffuse transmission lobe shaped by this phase function at or below the
+    /// light it is given, whatever the exit direction.
+    pub fn hemisphere_normalisation(&self) -> f32 {
+        let n = 64;
+        let mut worst = 0.0f32;
+        for k in 0..16 {
+            let theta_o = k as f32 / 15.0 * 1.55;
+            let wo = Vec3::new(theta_o.sin(), 0.0, theta_o.cos());
+            let mut sum = 0.0;
+            for i in 0..n {
+                let mu = (i as f32 + 0.5) / n as f32; // |cos θi|
+                let s = (1.0 - mu * mu).sqrt();
+                for j in 0..n {
+                    let phi = (j as f32 + 0.5) / n as f32 * 2.0 * PI;
+                    let wi = Vec3::new(s * phi.cos(), s * phi.sin(), -mu);
+                    sum += self.eval((-wi).dot(wo)) * mu;
+                }
+            }
+            // dω = dμ dφ; divide by π.
+            let integral = sum / (n * n) as f32 * 2.0 * PI / PI;
+            worst = worst.max(integral);
+        }
+        1.0 / worst.max(1.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn distribution_is_normalised() {
+        for sigma in [0.05, 0.2, 0.5, 1.0] {
+            let p = Population::new(sigma);
+            let total: f32 = p.quadrature().iter().map(|&(h, dw)| p.d(h) * dw).sum();
+            assert!((total - 1.0).abs() < 0.02, "σ={sigma}: ∫D = {total}");
+            // A flat facet field gives g(n) = ⟨h·n⟩.
+            let gn = p.g(Vec3::Z);
+            assert!((gn - p.mean_cos).abs() < 0.02, "{gn} {}", p.mean_cos);
+        }
+    }
+
+    #[test]
+    fn albedos_stay_at_or_below_one() {
+        for sigma in [0.05, 0.2, 0.5, 1.0] {
+            let p = Population::new(sigma);
+            for v in p.ash_e1.v.iter().chain(&p.ct_e1.v) {
+                assert!(*v <= 1.001 && *v >= 0.0, "σ={sigma}: {v}");
+            }
+        }
+    }
+
+    #[test]
+    fn sampling_density_integrates_to_one() {
+        let p = Population::new(0.3);
+        let total: f32 = p.quadrature().iter().map(|&(h, dw)| p.pdf_h(h) * dw).sum();
+        assert!((total - 1.0).abs() < 0.03, "{total}");
+    }
+
+    #[test]
+    fn phase_function_is_normalised_over_the_sphere() {
+        let hg = TwoLobeHg {
+            g1: 0.05,
+            g2: -0.05,
+            w: 0.2,
+        };
+        // (1/4π) ∫ eval dω = 1.
+        let n = 2000;
+        let sum: f32 = (0..n)
+            .map(|i| hg.eval(-1.0 + 2.0 * (i as f32 + 0.5) / n as f32))
+            .sum::<f32>()
+            * 2.0
+            / n as f32;
+        assert!((sum / 2.0 - 1.0).abs() < 1e-3, "{sum}");
+        assert!(hg.hemisphere_normalisation() <= 1.0);
+    }
+}

@@ -1,0 +1,222 @@
+//! Every parameter of the cloth model, with its default and where it comes from in the paper.
+//!
+//! | parameter | default | meaning | paper |
+//! |---|---|---|---|
+//! | `sigma` | from the geometry | width (rad) of the cylindrical Gaussian of each population; `None` uses the rule below | §4.2, `σ_x` of eq. 3 |
+//! | `sigma_scale` | 1.0 | multiplies the geometric rule `σ = atan(1/(1 + L̄))`, `L̄` the mean float length (cells) of that population on that side | §4.2 ("the width of the thread is used to choose σ_x") |
+//! | `specular` | 0.2 | normal-incidence specular reflectance of a yarn (several fibre layers, more than one interface's 0.04); Schlick to 1 at grazing | eq. 1, 5: `F` |
+//! | `specular_tint` | 0.5 | how much the base reflectance takes the thread colour (0 white, 1 the colour) | eq. 1: `F(·, λ)` |
+//! | `grazing_weft` | 0.5 | how strongly the weft's colour takes over at grazing view and light, where the lower-lying warp is hidden | §4.2, after eq. 2 |
+//! | `twist_angle_deg` | 25 | angle of the fibres to the yarn axis | §4.2, close-up |
+//! | `twist` | Z | twist direction, S or Z | §4.2, close-up |
+//! | `fibre_sigma` | 0.15 | spread (rad) of facet normals about a fibre | eq. 5 |
+//! | `flatness` | 0.6 | how flat the yarn cross-section is (1 round); scales the normal's turn across the thread | §4.2 ("cylindrical") |
+//! | `shadow` | 0.5 | depth of the shadow mask at the ends of floats and beside gaps (0 none) | §4.2, after eq. 5 |
+//! | `tau` | 1.0 | optical thickness `τ` of a yarn | eq. 6 |
+//! | `density` | 1.2 | fibre density `ρ` at the yarn's centre (modulated by the twist) | eq. 6 |
+//! | `hg_g1`, `hg_g2`, `hg_w` | 0.05, −0.05, 0.2 | the two-lobe Henyey–Greenstein of the light through threads (dry material) | eq. 7 |
+//! | `fibre_kr` | 0.6 | reflection coefficient `k_r` of stray fibres | eq. 4 |
+//! | `fibre_density` | 4.0 | stray fibres per mm² | §4.2, close-up |
+//! | `fibre_length_mm` | 0.8 | length of a stray fibre | §4.2, close-up |
+//! | `fibre_width_mm` | 0.012 | width of a stray fibre | §4.2, close-up |
+//! | `thickness_scale` | 1.0 | cloth thickness as a multiple of the mean thread thickness; it hides gaps seen at an angle | §4.3, gaps |
+//! | `near_cells`, `far_cells` | 0.5, 2.0 | footprint radii (cells) below which only the close-up model is used, above which only the distant one; blended in `log2` between | §5, step 2 |
+
+/// S or Z twist: the direction the fibres lean, seen along the yarn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Twist {
+    /// Fibres lean like the middle of an `S`.
+    S,
+    /// Fibres lean like the middle of a `Z`.
+    Z,
+}
+
+/// Parameters of a cloth material. See the module documentation for each one.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClothParams {
+    /// Fixed Gaussian width (radians) for every population; `None` for the geometric rule.
+    pub sigma: Option<f32>,
+    /// Scale of the geometric rule for `σ`.
+    pub sigma_scale: f32,
+    /// Normal-incidence specular reflectance of a yarn.
+    pub specular: f32,
+    /// How much the specular reflectance takes the thread colour.
+    pub specular_tint: f32,
+    /// Strength of the weft's colour at grazing angles.
+    pub grazing_weft: f32,
+    /// Fibre angle to the yarn axis, degrees.
+    pub twist_angle_deg: f32,
+    /// Twist direction.
+    pub twist: Twist,
+    /// Facet spread about a fibre, radians.
+    pub fibre_sigma: f32,
+    /// Flatness of the yarn cross-section.
+    pub flatness: f32,
+    /// Depth of the shadow mask.
+    pub shadow: f32,
+    /// Optical thickness `τ`.
+    pub tau: f32,
+    /// Fibre density `ρ`.
+    pub density: f32,
+    /// Forward Henyey–Greenstein asymmetry.
+    pub hg_g1: f32,
+    /// Backward Henyey–Greenstein asymmetry.
+    pub hg_g2: f32,
+    /// Forward lobe weight.
+    pub hg_w: f32,
+    /// Stray fibre reflection coefficient `k_r`.
+    pub fibre_kr: f32,
+    /// Stray fibres per mm².
+    pub fibre_density: f32,
+    /// Stray fibre length, mm.
+    pub fibre_length_mm: f32,
+    /// Stray fibre width, mm.
+    pub fibre_width_mm: f32,
+    /// Cloth thickness over the mean thread thickness.
+    pub thickness_scale: f32,
+    /// Footprint radius (cells) below which only the close-up model is used.
+    pub near_cells: f32,
+    /// Footprint radius (cells) above which only the distant model is used.
+    pub far_cells: f32,
+    /// Seed of the stray fibres' hash.
+    pub seed: u32,
+}
+
+impl Default for ClothParams {
+    fn default() -> Self {
+        ClothParams {
+            sigma: None,
+            sigma_scale: 1.0,
+            specular: 0.2,
+            specular_tint: 0.5,
+            grazing_weft: 0.5,
+            twist_angle_deg: 25.0,
+            twist: Twist::Z,
+            fibre_sigma: 0.15,
+            flatness: 0.6,
+            shadow: 0.5,
+            tau: 1.0,
+            density: 1.2,
+            hg_g1: 0.05,
+            hg_g2: -0.05,
+            hg_w: 0.2,
+            fibre_kr: 0.6,
+            fibre_density: 4.0,
+            fibre_length_mm: 0.8,
+            fibre_width_mm: 0.012,
+            thickness_scale: 1.0,
+            near_cells: 0.5,
+            far_cells: 2.0,
+            seed: 0,
+        }
+    }
+}
+
+/// A parameter outside its range.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParamError {
+    /// The parameter's name.
+    pub name: &'static str,
+    /// Its value.
+    pub value: f32,
+    /// The range it must lie in.
+    pub range: &'static str,
+}
+
+impl std::fmt::Display for ParamError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} = {} is outside {}",
+            self.name, self.value, self.range
+        )
+    }
+}
+
+impl std::error::Error for ParamError {}
+
+impl ClothParams {
+    /// Check every parameter's range.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let check = |name, value: f32, lo: f32, hi: f32, range| {
+            if value.is_finite() && value >= lo && value <= hi {
+                Ok(())
+            } else {
+                Err(ParamError { name, value, range })
+            }
+        };
+        if let Some(s) = self.sigma {
+            check("sigma", s, 0.02, 1.5, "[0.02, 1.5] radians")?;
+        }
+        check("sigma_scale", self.sigma_scale, 0.05, 10.0, "[0.05, 10]")?;
+        check("specular", self.specular, 0.0, 1.0, "[0, 1]")?;
+        check("specular_tint", self.specular_tint, 0.0, 1.0, "[0, 1]")?;
+        check("grazing_weft", self.grazing_weft, 0.0, 1.0, "[0, 1]")?;
+        check(
+            "twist_angle_deg",
+            self.twist_angle_deg,
+            0.0,
+            60.0,
+            "[0, 60] degrees",
+        )?;
+        check(
+            "fibre_sigma",
+            self.fibre_sigma,
+            0.02,
+            1.5,
+            "[0.02, 1.5] radians",
+        )?;
+        check("flatness", self.flatness, 0.0, 1.0, "[0, 1]")?;
+        check("shadow", self.shadow, 0.0, 1.0, "[0, 1]")?;
+        check("tau", self.tau, 0.0, 100.0, "[0, 100]")?;
+        check("density", self.density, 0.0, 100.0, "[0, 100]")?;
+        check("hg_g1", self.hg_g1, 0.0, 0.99, "[0, 0.99]")?;
+        check("hg_g2", self.hg_g2, -0.99, 0.0, "[-0.99, 0]")?;
+        check("hg_w", self.hg_w, 0.0, 1.0, "[0, 1]")?;
+        check("fibre_kr", self.fibre_kr, 0.0, 1.0, "[0, 1]")?;
+        check(
+            "fibre_density",
+            self.fibre_density,
+            0.0,
+            1000.0,
+            "[0, 1000] per mm²",
+        )?;
+        check(
+            "fibre_length_mm",
+            self.fibre_length_mm,
+            0.0,
+            10.0,
+            "[0, 10] mm",
+        )?;
+        check(
+            "fibre_width_mm",
+            self.fibre_width_mm,
+            0.0,
+            0.5,
+            "[0, 0.5] mm",
+        )?;
+        check(
+            "thickness_scale",
+            self.thickness_scale,
+            0.0,
+            10.0,
+            "[0, 10]",
+        )?;
+        check("near_cells", self.near_cells, 0.0, 100.0, "[0, 100]")?;
+        check(
+            "far_cells",
+            self.far_cells,
+            self.near_cells,
+            1000.0,
+            "[near_cells, 1000]",
+        )?;
+        Ok(())
+    }
+
+    /// The geometric rule for `σ` of a population whose floats are `mean_float` cells long.
+    pub fn sigma_for(&self, mean_float: f32) -> f32 {
+        self.sigma
+            .unwrap_or_else(|| self.sigma_scale * (1.0 / (1.0 + mean_float.max(0.0))).atan())
+            .clamp(0.02, 1.5)
+    }
+}

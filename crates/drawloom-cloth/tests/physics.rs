@@ -1,0 +1,383 @@
+//! The physics of the cloth BSDF, tested statistically (`rendering-anchors.md` §5): finite and
+//! non-negative values, reciprocity, the white furnace, χ² of sampling, the back as the front
+//! with warp and weft swapped, the close-up averaging to the distant model, and self-design.
+
+use drawloom_cloth::testing::{albedo, chi2, dir};
+use drawloom_cloth::{Bsdf, ClothMaterial, ClothParams, Footprint, Rgb, Side, luminance};
+use drawloom_weave::Weave;
+use drawloom_wif::Rgb8;
+use glam::Vec3;
+
+fn rows(pattern: &[&str]) -> Vec<Vec<bool>> {
+    pattern
+        .iter()
+        .map(|r| r.chars().map(|c| c == '#').collect())
+        .collect()
+}
+
+const SATIN5: [&str; 5] = ["#....", "..#..", "....#", ".#...", "...#."];
+const TWILL: [&str; 4] = ["##..", ".##.", "..##", "#..#"];
+/// Half warp-faced, half weft-faced: for self-design.
+const BLOCKS: [&str; 4] = ["####....", "####....", "####....", "####...."];
+
+fn weave(pattern: &[&str], warp: [u8; 3], weft: [u8; 3], cover: f64) -> Weave {
+    Weave::from_drawdown(&rows(pattern), Rgb8(warp), Rgb8(weft), 0.5, cover)
+}
+
+fn materials() -> Vec<(&'static str, ClothMaterial)> {
+    let white = [255, 255, 255];
+    vec![
+        (
+            "white satin",
+            ClothMaterial::new(&weave(&SATIN5, white, white, 1.0), ClothParams::default()).unwrap(),
+        ),
+        (
+            "red/blue twill with gaps",
+            ClothMaterial::new(
+                &weave(&TWILL, [200, 30, 40], [30, 60, 200], 0.7),
+                ClothParams::default(),
+            )
+            .unwrap(),
+        ),
+        (
+            "dark open plain",
+            ClothMaterial::new(
+                &weave(&["#.", ".#"], [40, 40, 40], [230, 200, 90], 0.5),
+                ClothParams {
+                    sigma: Some(0.6),
+                    twist: drawloom_cloth::Twist::S,
+                    ..Default::default()
+                },
+            )
+            .unwrap(),
+        ),
+    ]
+}
+
+/// Every kind of BSDF a material gives: distant (fine and coarse), close-up on several
+/// points (warp, weft, crossing, gap), and the blend.
+fn bsdfs(m: &ClothMaterial) -> Vec<(String, Bsdf<'_>)> {
+    let mut out = Vec::new();
+    for side in [Side::Front, Side::Back] {
+        for (x, y) in [(0.25, 0.25), (0.61, 0.13), (0.5, 0.5), (0.95, 0.71)] {
+            for r in [0.01, 0.3, 2.0, 20.0] {
+                out.push((
+                    format!("{side:?} ({x}, {y}) r={r}"),
+                    m.bsdf(side, x, y, Footprint::round(r)),
+                ));
+            }
+        }
+    }
+    out
+}
+
+fn directions() -> Vec<Vec3> {
+    let mut out = Vec::new();
+    for theta in [0.0f32, 5.0, 30.0, 60.0, 80.0, 89.0, 89.9] {
+        for phi in [0.0f32, 30.0, 90.0, 135.0, 200.0, 315.0] {
+            out.push(dir(theta.to_radians(), phi.to_radians()));
+        }
+    }
+    out
+}
+
+#[test]
+fn values_are_finite_and_non_negative() {
+    let dirs = directions();
+    for (name, m) in materials() {
+        for (which, b) in bsdfs(&m) {
+            for &wo in &dirs {
+                let pass = b.pass_through(wo);
+                assert!(pass.is_finite() && pass.min_element() >= 0.0 && pass.max_element() <= 1.0);
+                for &wi in &dirs {
+                    for wi in [wi, Vec3::new(wi.x, wi.y, -wi.z)] {
+                        let f = b.eval(wo, wi);
+                        let p = b.pdf(wo, wi);
+                        assert!(
+                            f.is_finite() && f.min_element() >= 0.0,
+                            "{name} {which}: f({wo}, {wi}) = {f}"
+                        );
+                        assert!(p.is_finite() && p >= 0.0, "{name} {which}: pdf = {p}");
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn reflection_is_reciprocal() {
+    let dirs = directions();
+    for (name, m) in materials() {
+        for (which, b) in bsdfs(&m) {
+            for &wo in &dirs {
+                for &wi in &dirs {
+                    let (a, c) = (b.eval(wo, wi), b.eval(wi, wo));
+                    let tol = 1e-3 * (1.0 + a.max_element().max(c.max_element()));
+                    assert!(
+                        (a - c).abs().max_element() <= tol,
+                        "{name} {which}: f({wo}, {wi}) = {a} but f({wi}, {wo}) = {c}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn white_furnace() {
+    for (name, m) in materials() {
+        for (which, b) in bsdfs(&m) {
+            for theta in [0.0f32, 20.0, 45.0, 70.0, 85.0, 89.0] {
+                for phi in [0.0f32, 45.0, 90.0] {
+                    let wo = dir(theta.to_radians(), phi.to_radians());
+                    let (r, t) = albedo(&b, wo, 96);
+                    let total = r + t + b.pass_through(wo);
+                    assert!(
+                        total.max_element() <= 1.01,
+                        "{name} {which}: θo={theta} φo={phi}: R {r} + T {t} + pass = {total}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn white_non_absorbing_cloth_without_gaps_keeps_nearly_all_light() {
+    // The shadow mask is light lost between threads, by design (the paper's shadow mask): a
+    // cloth that absorbs nothing has it off.
+    let white = [255, 255, 255];
+    let params = ClothParams {
+        shadow: 0.0,
+        ..Default::default()
+    };
+    let m = ClothMaterial::new(&weave(&TWILL, white, white, 1.0), params).unwrap();
+    for side in [Side::Front, Side::Back] {
+        for r in [0.5, 3.0, 50.0] {
+            let b = Bsdf::Distant(m.distant(side, 0.3, 0.7, Footprint::round(r)));
+            for theta in [0.0f32, 30.0, 60.0, 80.0] {
+                let wo = dir(theta.to_radians(), 0.4);
+                let (re, tr) = albedo(&b, wo, 96);
+                let total = luminance(re + tr);
+                assert!(total >= 0.9, "{side:?} r={r} θo={theta}: {total}");
+                assert!(total <= 1.01, "{side:?} r={r} θo={theta}: {total}");
+            }
+        }
+    }
+}
+
+#[test]
+fn sampling_matches_pdf_chi_square() {
+    let mut cases = Vec::new();
+    let mats = materials();
+    for (name, m) in &mats {
+        for (which, b) in [
+            (
+                "distant",
+                m.bsdf(Side::Front, 0.3, 0.2, Footprint::round(5.0)),
+            ),
+            (
+                "close-up warp",
+                m.bsdf(Side::Front, 0.25, 0.25, Footprint::round(0.01)),
+            ),
+            (
+                "close-up weft",
+                m.bsdf(Side::Back, 0.62, 0.24, Footprint::round(0.01)),
+            ),
+            (
+                "blend",
+                m.bsdf(Side::Front, 0.7, 0.4, Footprint::round(0.3)),
+            ),
+        ] {
+            for theta in [8.0f32, 45.0, 78.0] {
+                cases.push((format!("{name} {which} θo={theta}"), b.clone(), theta));
+            }
+        }
+    }
+    // Šidák correction: the family of tests together at significance 0.01.
+    let alpha = 1.0 - (1.0 - 0.01f64).powf(1.0 / cases.len() as f64);
+    for (k, (label, b, theta)) in cases.iter().enumerate() {
+        let wo = dir(theta.to_radians(), 0.7);
+        let r = chi2(b, wo, 200_000, 20, k as u64 + 1);
+        assert_eq!(r.outside, 0, "{label}: samples where the pdf is zero");
+        assert!(r.pdf_integral <= 1.02, "{label}: ∫pdf = {}", r.pdf_integral);
+        assert!(
+            r.p_value > alpha,
+            "{label}: χ² = {:.1} with {} dof, p = {:.2e} < {alpha:.2e}",
+            r.statistic,
+            r.dof,
+            r.p_value
+        );
+    }
+}
+
+#[test]
+fn sample_values_agree_with_eval_and_pdf() {
+    for (name, m) in materials() {
+        for (which, b) in bsdfs(&m) {
+            let wo = dir(0.6, 1.1);
+            let mut rng = drawloom_cloth::testing::Pcg::new(9);
+            for _ in 0..200 {
+                let (a, u0, u1) = (rng.unit(), rng.unit(), rng.unit());
+                if let Some(s) = b.sample(wo, a, [u0, u1]) {
+                    let f = b.eval(wo, s.wi);
+                    let p = b.pdf(wo, s.wi);
+                    assert!((s.f - f).abs().max_element() <= 1e-4 * (1.0 + f.max_element()));
+                    assert!((s.pdf - p).abs() <= 1e-4 * (1.0 + p), "{name} {which}");
+                    assert!(s.pdf > 0.0);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn back_is_front_with_warp_and_weft_swapped() {
+    // The back of a weave is the front of its transpose (ends and picks exchanged, and their
+    // colours with them), with x and y exchanged. The shot-colour shift belongs to the weft on
+    // both faces (it lies higher on both), so it is off here.
+    let params = ClothParams {
+        grazing_weft: 0.0,
+        ..Default::default()
+    };
+    let pattern = rows(&SATIN5);
+    let transposed: Vec<Vec<bool>> = (0..5)
+        .map(|i| (0..5).map(|j| pattern[j][i]).collect())
+        .collect();
+    let (red, blue) = (Rgb8([200, 40, 40]), Rgb8([40, 40, 200]));
+    let w = Weave::from_drawdown(&pattern, red, blue, 0.5, 1.0);
+    let wt = Weave::from_drawdown(&transposed, blue, red, 0.5, 1.0);
+    let m = ClothMaterial::new(&w, params.clone()).unwrap();
+    let mt = ClothMaterial::new(&wt, params).unwrap();
+    let swap = |v: Vec3| Vec3::new(v.y, v.x, v.z);
+    for (x, y) in [(0.25f32, 0.25f32), (0.75, 1.3), (2.1, 0.4)] {
+        for r in [2.0, 6.0] {
+            let back = m.distant(Side::Back, x, y, Footprint::round(r));
+            let front = mt.distant(Side::Front, y, x, Footprint::round(r));
+            for &wo in &directions() {
+                for &wi in &directions() {
+                    for wi in [wi, Vec3::new(wi.x, wi.y, -wi.z)] {
+                        let a = back.eval(wo, wi);
+                        let b = front.eval(swap(wo), swap(wi));
+                        // The mean shadow mask is averaged over a lattice of points, so the two
+                        // agree to that average's precision.
+                        assert!(
+                            (a - b).abs().max_element() <= 2e-3 * (1.0 + a.max_element()),
+                            "({x}, {y}) r={r}: back {a} vs swapped front {b}"
+                        );
+                    }
+                }
+                let (pa, pb) = (back.pass_through(wo), front.pass_through(swap(wo)));
+                assert!((pa - pb).abs().max_element() < 1e-6);
+            }
+        }
+    }
+}
+
+/// Albedo and lobe peak of the close-up model averaged over cell `(i, j)` against the distant
+/// model at level 0 there.
+#[test]
+fn close_up_averages_to_the_distant_model() {
+    let m = ClothMaterial::new(
+        &weave(&TWILL, [220, 210, 190], [90, 40, 30], 0.85),
+        ClothParams::default(),
+    )
+    .unwrap();
+    let cell = 0.5f32;
+    for side in [Side::Front, Side::Back] {
+        for (i, j) in [(0usize, 0usize), (2, 0), (1, 3)] {
+            let (cx, cy) = ((i as f32 + 0.5) * cell, (j as f32 + 0.5) * cell);
+            let far = Bsdf::Distant(m.distant(side, cx, cy, Footprint::round(1e-4)));
+            let n = 24;
+            let near: Vec<Bsdf<'_>> = (0..n * n)
+                .map(|k| {
+                    let (a, b) = ((k % n) as f32 + 0.5, (k / n) as f32 + 0.5);
+                    let (x, y) = (
+                        i as f32 * cell + a / n as f32 * cell,
+                        j as f32 * cell + b / n as f32 * cell,
+                    );
+                    Bsdf::CloseUp(m.close_up(side, x, y))
+                })
+                .collect();
+            for theta in [10.0f32, 40.0, 65.0] {
+                let wo = dir(theta.to_radians(), 0.3);
+                let (fr, ft) = albedo(&far, wo, 48);
+                let far_albedo = luminance(fr + ft);
+                let near_albedo = near
+                    .iter()
+                    .map(|b| {
+                        let (r, t) = albedo(b, wo, 24);
+                        luminance(r + t)
+                    })
+                    .sum::<f32>()
+                    / near.len() as f32;
+                let rel = (near_albedo - far_albedo).abs() / far_albedo;
+                assert!(
+                    rel <= 0.10,
+                    "{side:?} cell ({i}, {j}) θo={theta}: close-up {near_albedo:.3} vs distant {far_albedo:.3}"
+                );
+                // Where does the reflected light go? The energy centroid of each lobe.
+                let centroid = |f: &dyn Fn(Vec3) -> f32| {
+                    let mut sum = Vec3::ZERO;
+                    for a in 0..30 {
+                        for b in 0..60 {
+                            let wi = dir(
+                                (a as f32 + 0.5) / 30.0 * std::f32::consts::FRAC_PI_2,
+                                (b as f32 + 0.5) / 60.0 * std::f32::consts::TAU,
+                            );
+                            sum += wi * f(wi) * wi.z * wi.x.hypot(wi.y).max(1e-3);
+                        }
+                    }
+                    sum.normalize()
+                };
+                let peak_far = centroid(&|wi| luminance(far.eval(wo, wi)));
+                let peak_near =
+                    centroid(&|wi| near.iter().map(|b| luminance(b.eval(wo, wi))).sum::<f32>());
+                let angle = peak_far.dot(peak_near).clamp(-1.0, 1.0).acos().to_degrees();
+                assert!(
+                    angle <= 10.0,
+                    "{side:?} cell ({i}, {j}) θo={theta}: peaks {angle:.1}° apart ({peak_far} vs {peak_near})"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn self_design_in_white() {
+    let white = [245, 245, 245];
+    let m = ClothMaterial::new(&weave(&BLOCKS, white, white, 1.0), ClothParams::default()).unwrap();
+    // Ends 0–3 are up on every pick (warp-faced), ends 4–7 down (weft-faced).
+    let warp_faced = Bsdf::Distant(m.distant(Side::Front, 1.0, 1.0, Footprint::round(0.2)));
+    let weft_faced = Bsdf::Distant(m.distant(Side::Front, 3.0, 1.0, Footprint::round(0.2)));
+    let brightness = |b: &Bsdf<'_>, phi: f32| {
+        // Light at 60° and view at 20° on the other side, both in the plane at azimuth φ: the
+        // half vector leans 20° from the normal within that plane.
+        let wo = dir(20f32.to_radians(), phi);
+        let wi = dir(60f32.to_radians(), phi + std::f32::consts::PI);
+        luminance(b.eval(wo, wi))
+    };
+    // The warp plane contains the warp (x): the weft's facets, spread around y within that
+    // plane, catch a half vector leaning in it; the warp's, spread around x, do not.
+    let (w0, f0) = (brightness(&warp_faced, 0.0), brightness(&weft_faced, 0.0));
+    let (w90, f90) = (
+        brightness(&warp_faced, std::f32::consts::FRAC_PI_2),
+        brightness(&weft_faced, std::f32::consts::FRAC_PI_2),
+    );
+    assert!(
+        f0 > 1.1 * w0,
+        "warp plane: weft-faced {f0} vs warp-faced {w0}"
+    );
+    assert!(
+        w90 > 1.1 * f90,
+        "weft plane: warp-faced {w90} vs weft-faced {f90}"
+    );
+    // A colour texture of the same draft shows nothing: both regions have one colour. Here
+    // the difference is in where the light goes, not in what colour the threads are.
+    let body = |b: &Bsdf<'_>| {
+        let c: Rgb = albedo(b, dir(0.3, 0.8), 32).0;
+        c / c.max_element()
+    };
+    assert!((body(&warp_faced) - body(&weft_faced)).abs().max_element() < 1e-3);
+}
