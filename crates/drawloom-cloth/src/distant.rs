@@ -48,6 +48,7 @@ use std::f32::consts::PI;
 use glam::Vec3;
 
 use crate::microfacet::{Population, TwoLobeHg, schlick};
+
 use crate::{BsdfSample, Lobe, Rgb, luminance, pick, reflect, sample_cosine};
 
 /// Everything the distant model needs at one footprint, by value.
@@ -63,6 +64,8 @@ pub struct Distant<'a> {
     pub(crate) threads: f32,
     pub(crate) f0: [Rgb; 2],
     pub(crate) f0_bound: Rgb,
+    /// `1 / (1 − Ē)` of the coupling.
+    pub(crate) inv_mean_rest: Rgb,
     pub(crate) body_r: [Rgb; 2],
     pub(crate) body_t: Rgb,
     pub(crate) shot: f32,
@@ -81,23 +84,22 @@ fn in_frame(p: usize, w: Vec3) -> Vec3 {
 }
 
 impl<'a> Distant<'a> {
-    /// Specular albedo bound `E(w)`.
+    /// `[g, E₁, E₅]` of a direction for both populations.
     #[inline]
-    fn spec_albedo(&self, w: Vec3) -> Rgb {
-        let mut e = Rgb::ZERO;
-        for p in 0..2 {
-            if self.frac[p] > 0.0 {
-                e += self.frac[p] * self.pops[p].ash_albedo(in_frame(p, w), self.f0_bound);
-            }
-        }
-        e.min(Rgb::splat(0.999))
+    fn lookups(&self, w: Vec3) -> [[f32; 3]; 2] {
+        [
+            self.pops[0].ash_lookup(in_frame(0, w)),
+            self.pops[1].ash_lookup(in_frame(1, w)),
+        ]
     }
 
+    /// Specular albedo bound `E(w)` from the lookups of `w`.
     #[inline]
-    fn mean_spec_albedo(&self) -> Rgb {
+    fn spec_albedo(&self, t: &[[f32; 3]; 2]) -> Rgb {
         let mut e = Rgb::ZERO;
         for p in 0..2 {
-            e += self.frac[p] * self.pops[p].ash_mean_albedo(self.f0_bound);
+            let [_, e1, e5] = t[p];
+            e += self.frac[p] * (self.f0_bound * (e1 - e5) + Rgb::splat(e5));
         }
         e.min(Rgb::splat(0.999))
     }
@@ -113,19 +115,25 @@ impl<'a> Distant<'a> {
         if wo.z <= 0.0 || self.threads <= 0.0 {
             return Rgb::ZERO;
         }
-        let e_o = self.spec_albedo(wo);
+        let to = self.lookups(wo);
+        self.eval_with(wo, wi, &to)
+    }
+
+    fn eval_with(&self, wo: Vec3, wi: Vec3, to: &[[f32; 3]; 2]) -> Rgb {
+        let e_o = self.spec_albedo(to);
         if wi.z > 0.0 {
+            let ti = self.lookups(wi);
             let h = (wo + wi).normalize_or_zero();
+            let fresnel_c = wi.dot(h);
             let mut spec = Rgb::ZERO;
             for p in 0..2 {
                 if self.frac[p] > 0.0 {
-                    let lobe = self.pops[p].ashikhmin_lobe(in_frame(p, wo), in_frame(p, wi));
-                    spec += self.frac[p] * self.shade[p] * lobe * schlick(self.f0[p], wi.dot(h));
+                    let lobe = self.pops[p].ashikhmin_with(in_frame(p, h), to[p][0], ti[p][0]);
+                    spec += (self.frac[p] * self.shade[p] * lobe) * schlick(self.f0[p], fresnel_c);
                 }
             }
-            let e_i = self.spec_albedo(wi);
-            let coupling =
-                (Rgb::ONE - e_o) * (Rgb::ONE - e_i) / (Rgb::ONE - self.mean_spec_albedo());
+            let e_i = self.spec_albedo(&ti);
+            let coupling = (Rgb::ONE - e_o) * (Rgb::ONE - e_i) * self.inv_mean_rest;
             let diffuse = self.body_color(wo, wi) / PI * coupling;
             self.threads * (spec + diffuse)
         } else if wi.z < 0.0 {
@@ -137,14 +145,14 @@ impl<'a> Distant<'a> {
     }
 
     /// Lobe weights for `wo`: specular per population, diffuse, transmission.
-    fn weights(&self, wo: Vec3) -> [f32; 4] {
-        let e = self.spec_albedo(wo);
+    fn weights(&self, to: &[[f32; 3]; 2]) -> [f32; 4] {
+        let e = self.spec_albedo(to);
         let rest = Rgb::ONE - e;
         let mut w = [0.0; 4];
         for p in 0..2 {
             if self.frac[p] > 0.0 {
-                w[p] =
-                    self.frac[p] * luminance(self.pops[p].ash_albedo(in_frame(p, wo), self.f0[p]));
+                let [_, e1, e5] = to[p];
+                w[p] = self.frac[p] * luminance(self.f0[p] * (e1 - e5) + Rgb::splat(e5));
             }
         }
         w[2] = luminance(rest * (self.frac[0] * self.body_r[0] + self.frac[1] * self.body_r[1]));
@@ -167,7 +175,10 @@ impl<'a> Distant<'a> {
         if wo.z <= 0.0 || self.threads <= 0.0 {
             return 0.0;
         }
-        let w = self.weights(wo);
+        self.pdf_with(wo, wi, &self.weights(&self.lookups(wo)))
+    }
+
+    fn pdf_with(&self, wo: Vec3, wi: Vec3, w: &[f32; 4]) -> f32 {
         let total: f32 = w.iter().sum();
         let mut pdf = 0.0;
         if wi.z > 0.0 {
@@ -192,7 +203,8 @@ impl<'a> Distant<'a> {
         if wo.z <= 0.0 || self.threads <= 0.0 {
             return None;
         }
-        let w = self.weights(wo);
+        let to = self.lookups(wo);
+        let w = self.weights(&to);
         let (lobe, _) = pick(&w, u_lobe)?;
         let (wi, kind) = match lobe {
             0 | 1 => {
@@ -210,10 +222,10 @@ impl<'a> Distant<'a> {
                 (wi, Lobe::DiffuseTransmission)
             }
         };
-        let pdf = self.pdf(wo, wi);
+        let pdf = self.pdf_with(wo, wi, &w);
         (pdf > 0.0).then(|| BsdfSample {
             wi,
-            f: self.eval(wo, wi),
+            f: self.eval_with(wo, wi, &to),
             pdf,
             lobe: kind,
         })

@@ -376,15 +376,21 @@ impl ClothMaterial {
         let body_r = [body_r[0] * body_shade[0], body_r[1] * body_shade[1]];
         let body_t = frac[0] * body_shade[0] * body_t_p[0] + frac[1] * body_shade[1] * body_t_p[1];
         let f0 = colors.map(|c| p.specular * Rgb::ONE.lerp(c, p.specular_tint));
+        let pops = [
+            &self.populations[self.distant_pop[s][0]],
+            &self.populations[self.distant_pop[s][1]],
+        ];
+        let f0_bound = f0[0].max(f0[1]);
+        let mean_e = (frac[0] * pops[0].ash_mean_albedo(f0_bound)
+            + frac[1] * pops[1].ash_mean_albedo(f0_bound))
+        .min(Rgb::splat(0.999));
         Distant {
-            pops: [
-                &self.populations[self.distant_pop[s][0]],
-                &self.populations[self.distant_pop[s][1]],
-            ],
+            pops,
+            inv_mean_rest: Rgb::ONE / (Rgb::ONE - mean_e),
             frac,
             shade,
             threads: (1.0 - t.gap).clamp(0.0, 1.0),
-            f0_bound: f0[0].max(f0[1]),
+            f0_bound,
             f0,
             body_r,
             body_t,
@@ -413,13 +419,22 @@ impl ClothMaterial {
                     hash(seed ^ hash((cx as u32).wrapping_mul(73_856_093) ^ hash(cy as u32)));
                 let count = (per_tile + unit(base)).floor() as u32;
                 for k in 0..count.min(64) {
-                    let h = |n: u32| unit(hash(base.wrapping_add(k * 8 + n)));
-                    let p0 = [(cx as f32 + h(1)) * tile, (cy as f32 + h(2)) * tile];
-                    let angle = h(3) * PI;
-                    let len = p.fibre_length_mm * (0.5 + h(4));
-                    let amp = 0.15 * len * (h(5) - 0.5);
-                    let (d, n) = ([angle.cos(), angle.sin()], [-angle.sin(), angle.cos()]);
+                    // One hash per fibre, its bytes for start, angle, length and bend; the
+                    // start alone rules most fibres out.
+                    let bits = hash(base.wrapping_add(k.wrapping_mul(0x9e37_79b9)));
+                    let byte = |n: u32| ((bits >> (8 * n)) & 0xff) as f32 / 256.0;
+                    let len = p.fibre_length_mm * (0.5 + byte(3));
+                    let p0 = [
+                        (cx as f32 + byte(0) + 0.5 / 256.0) * tile,
+                        (cy as f32 + byte(1) + 0.5 / 256.0) * tile,
+                    ];
                     let (rx, ry) = (x - p0[0], y - p0[1]);
+                    if rx * rx + ry * ry > 1.2 * len * len {
+                        continue;
+                    }
+                    let angle = byte(2) * PI;
+                    let amp = 0.15 * len * (unit(hash(bits)) - 0.5);
+                    let (d, n) = ([angle.cos(), angle.sin()], [-angle.sin(), angle.cos()]);
                     let s = rx * d[0] + ry * d[1];
                     if !(0.0..=len).contains(&s) {
                         continue;

@@ -33,6 +33,13 @@ const BETA_BINS: usize = 256;
 const TAB_COS: usize = 24;
 const TAB_PHI: usize = 9;
 const QUAD: usize = 72;
+const D_TABLE: usize = 1024;
+
+#[inline]
+fn k_value(k: f32, beta: f32, sigma: f32) -> f32 {
+    k * (-beta * beta / (2.0 * sigma * sigma)).exp()
+}
+
 
 /// Schlick's Fresnel weight `(1 − c)⁵`.
 #[inline]
@@ -49,63 +56,70 @@ pub fn schlick(f0: Vec3, c: f32) -> Vec3 {
     f0 + (Vec3::ONE - f0) * w
 }
 
-/// A table over the upper hemisphere of directions, indexed by `cos θ` and by the azimuth to
-/// an axis folded into `[0, π/2]` (every quantity here is symmetric in both signs).
+/// A table of `N` values over the upper hemisphere of directions, indexed by `cos θ` and by
+/// the sine of the azimuth to an axis folded into `[0, 1]` (every quantity here is symmetric in
+/// both signs; the sine needs no `atan2` at lookup).
 #[derive(Clone, Debug)]
-pub struct HemiTable {
-    v: Vec<f32>, // TAB_COS × TAB_PHI
+pub struct HemiTable<const N: usize> {
+    v: Vec<[f32; N]>, // TAB_COS × TAB_PHI
 }
 
-impl HemiTable {
-    fn build(f: impl Fn(Vec3) -> f32) -> HemiTable {
+impl<const N: usize> HemiTable<N> {
+    fn build(f: impl Fn(Vec3) -> [f32; N]) -> HemiTable<N> {
         let mut v = Vec::with_capacity(TAB_COS * TAB_PHI);
         for ci in 0..TAB_COS {
             let c = (ci as f32 / (TAB_COS - 1) as f32).max(1e-3);
             let s = (1.0 - c * c).max(0.0).sqrt();
             for pi in 0..TAB_PHI {
-                let phi = pi as f32 / (TAB_PHI - 1) as f32 * FRAC_PI_2;
-                v.push(f(Vec3::new(s * phi.cos(), s * phi.sin(), c)));
+                let sp = pi as f32 / (TAB_PHI - 1) as f32;
+                let cp = (1.0 - sp * sp).max(0.0).sqrt();
+                v.push(f(Vec3::new(s * cp, s * sp, c)));
             }
         }
         HemiTable { v }
     }
 
     /// Bilinear lookup for a direction `w` given in the (axis, across, normal) frame.
-    #[inline]
-    pub fn at(&self, w: Vec3) -> f32 {
+    #[inline(always)]
+    pub fn at(&self, w: Vec3) -> [f32; N] {
         let c = w.z.clamp(0.0, 1.0) * (TAB_COS - 1) as f32;
-        let phi = w.y.abs().atan2(w.x.abs()) * ((TAB_PHI - 1) as f32 / FRAC_PI_2);
+        let horiz = (w.x * w.x + w.y * w.y).sqrt();
+        let sp = if horiz > 1e-12 { w.y.abs() / horiz } else { 0.0 };
         let (c0, fc) = split(c, TAB_COS);
-        let (p0, fp) = split(phi, TAB_PHI);
-        let at = |i: usize, j: usize| self.v[i * TAB_PHI + j];
-        let a = at(c0, p0) * (1.0 - fp) + at(c0, p0 + 1) * fp;
-        let b = at(c0 + 1, p0) * (1.0 - fp) + at(c0 + 1, p0 + 1) * fp;
-        a * (1.0 - fc) + b * fc
+        let (p0, fp) = split(sp * (TAB_PHI - 1) as f32, TAB_PHI);
+        let at = |i: usize, j: usize| &self.v[i * TAB_PHI + j];
+        let (a, b, cc, d) = (at(c0, p0), at(c0, p0 + 1), at(c0 + 1, p0), at(c0 + 1, p0 + 1));
+        let mut out = [0.0; N];
+        for k in 0..N {
+            let lo = a[k] * (1.0 - fp) + b[k] * fp;
+            let hi = cc[k] * (1.0 - fp) + d[k] * fp;
+            out[k] = lo * (1.0 - fc) + hi * fc;
+        }
+        out
     }
 
-    /// The cosine-weighted hemispherical mean, `(1/π) ∫ T(w) cos θ dω`.
-    fn cosine_mean(&self) -> f32 {
-        // ∫ T cos dω / π = 2 ∫₀¹ μ ⟨T⟩_φ dμ, by the trapezoid rule in μ.
+    /// The cosine-weighted hemispherical mean of channel `k`, `(1/π) ∫ T(w) cos θ dω`, of the
+    /// table as looked up.
+    fn cosine_mean(&self, k: usize) -> f32 {
+        let n = 48;
         let mut sum = 0.0;
-        for ci in 0..TAB_COS {
-            let mu = ci as f32 / (TAB_COS - 1) as f32;
-            let row = &self.v[ci * TAB_PHI..(ci + 1) * TAB_PHI];
-            let mean = (row.iter().sum::<f32>() - 0.5 * (row[0] + row[TAB_PHI - 1]))
-                / (TAB_PHI - 1) as f32;
-            let w = if ci == 0 || ci == TAB_COS - 1 {
-                0.5
-            } else {
-                1.0
-            };
-            sum += w * mu * mean;
+        for i in 0..n {
+            let mu = (i as f32 + 0.5) / n as f32;
+            let s = (1.0 - mu * mu).sqrt();
+            for j in 0..n {
+                let phi = (j as f32 + 0.5) / n as f32 * FRAC_PI_2;
+                sum += self.at(Vec3::new(s * phi.cos(), s * phi.sin(), mu))[k] * mu;
+            }
         }
-        2.0 * sum / (TAB_COS - 1) as f32
+        // (1/π) ∫∫ T μ dμ dφ over φ ∈ [0, 2π] = 2 · mean(T μ) over the unit square.
+        2.0 * sum / (n * n) as f32
     }
 }
 
-#[inline]
+/// Cell and fraction of `x ∈ [0, n − 1]` on a grid of `n` points (no `floor`: `x ≥ 0`).
+#[inline(always)]
 fn split(x: f32, n: usize) -> (usize, f32) {
-    let i = (x.floor() as isize).clamp(0, n as isize - 2) as usize;
+    let i = (x.max(0.0) as usize).min(n - 2);
     (i, (x - i as f32).clamp(0.0, 1.0))
 }
 
@@ -117,16 +131,16 @@ pub struct Population {
     k: f32,
     /// `⟨h·n⟩`.
     pub mean_cos: f32,
-    g: HemiTable,
-    /// Albedo of the (scaled) Ashikhmin lobe for `F = 1`.
-    ash_e1: HemiTable,
-    /// … and for `F = (1 − cos)⁵`.
-    ash_e5: HemiTable,
+    /// `D` over `|h·axis|`, for lookups without `asin` and `exp`.
+    d_table: Vec<f32>,
+    /// `g`, and the albedo of the (scaled) Ashikhmin lobe for `F = 1` and for
+    /// `F = (1 − cos)⁵`.
+    ash: HemiTable<3>,
     ash_mean: (f32, f32),
     /// `1 / max E₁` (at most 1): keeps every lobe at or below unit albedo.
     pub ash_scale: f32,
-    ct_e1: HemiTable,
-    ct_e5: HemiTable,
+    /// The Cook–Torrance lobe's albedo for `F = 1` and `F = (1 − cos)⁵`.
+    ct: HemiTable<2>,
     ct_mean: (f32, f32),
     /// Piecewise-constant sampling density of `β`: cumulative mass at bin edges.
     cdf: Vec<f32>,
@@ -169,23 +183,31 @@ impl Population {
             sigma,
             k,
             mean_cos,
-            g: HemiTable { v: Vec::new() },
-            ash_e1: HemiTable { v: Vec::new() },
-            ash_e5: HemiTable { v: Vec::new() },
+            d_table: Vec::new(),
+            ash: HemiTable { v: Vec::new() },
             ash_mean: (0.0, 0.0),
             ash_scale: 1.0,
-            ct_e1: HemiTable { v: Vec::new() },
-            ct_e5: HemiTable { v: Vec::new() },
+            ct: HemiTable { v: Vec::new() },
             ct_mean: (0.0, 0.0),
             cdf,
         };
-        // g(w) by quadrature over h.
+        pop.d_table = (0..=D_TABLE)
+            .map(|k| {
+                let b = (k as f32 / D_TABLE as f32).asin();
+                k_value(pop.k, b, sigma)
+            })
+            .collect();
+        // g(w) by quadrature over h (with the exact D).
         let grid = pop.quadrature();
-        pop.g = HemiTable::build(|w| {
+        let g_of = |w: Vec3| -> f32 {
             grid.iter()
-                .map(|&(h, dw)| h.dot(w).max(0.0) * pop.d(h) * dw)
+                .map(|&(h, dw)| h.dot(w).max(0.0) * pop.d_exact(h) * dw)
                 .sum()
-        });
+        };
+        let g_table: HemiTable<1> = HemiTable::build(|w| [g_of(w)]);
+        pop.ash = HemiTable {
+            v: g_table.v.iter().map(|g| [g[0], 0.0, 0.0]).collect(),
+        };
         // Albedos, integrated over half vectors: dωi = 4 |wo·h| dωh.
         let albedo = |wo: Vec3, lobe: &dyn Fn(Vec3, Vec3, Vec3) -> f32, fresnel5: bool| -> f32 {
             grid.iter()
@@ -203,28 +225,24 @@ impl Population {
                 })
                 .sum()
         };
-        let (mut ash_e1, ash_e5, ct_e1, ct_e5) = {
+        let (ash, ct) = {
             let p = &pop;
             let ash = |wo: Vec3, wi: Vec3, h: Vec3| p.ashikhmin(wo, wi, h);
             let ct = |wo: Vec3, wi: Vec3, h: Vec3| p.cook_torrance(wo, wi, h);
             (
-                HemiTable::build(|wo| albedo(wo, &ash, false)),
-                HemiTable::build(|wo| albedo(wo, &ash, true)),
-                HemiTable::build(|wo| albedo(wo, &ct, false)),
-                HemiTable::build(|wo| albedo(wo, &ct, true)),
+                HemiTable::<2>::build(|wo| [albedo(wo, &ash, false), albedo(wo, &ash, true)]),
+                HemiTable::<2>::build(|wo| [albedo(wo, &ct, false), albedo(wo, &ct, true)]),
             )
         };
-        let max_e = ash_e1.v.iter().copied().fold(0.0f32, f32::max);
+        let max_e = ash.v.iter().map(|e| e[0]).fold(0.0f32, f32::max);
         pop.ash_scale = if max_e > 1.0 { 1.0 / max_e } else { 1.0 };
-        let mut ash_e5 = ash_e5;
-        ash_e1.v.iter_mut().for_each(|e| *e *= pop.ash_scale);
-        ash_e5.v.iter_mut().for_each(|e| *e *= pop.ash_scale);
-        pop.ash_mean = (ash_e1.cosine_mean(), ash_e5.cosine_mean());
-        pop.ct_mean = (ct_e1.cosine_mean(), ct_e5.cosine_mean());
-        pop.ash_e1 = ash_e1;
-        pop.ash_e5 = ash_e5;
-        pop.ct_e1 = ct_e1;
-        pop.ct_e5 = ct_e5;
+        for (t, e) in pop.ash.v.iter_mut().zip(&ash.v) {
+            t[1] = e[0] * pop.ash_scale;
+            t[2] = e[1] * pop.ash_scale;
+        }
+        pop.ash_mean = (pop.ash.cosine_mean(1), pop.ash.cosine_mean(2));
+        pop.ct = ct;
+        pop.ct_mean = (pop.ct.cosine_mean(0), pop.ct.cosine_mean(1));
         pop
     }
 
@@ -248,20 +266,45 @@ impl Population {
         out
     }
 
-    /// `D(h)` for `h` in the population's frame (axis, across, normal).
+    /// `D(h)` for `h` in the population's frame (axis, across, normal), exactly.
+    #[inline]
+    pub fn d_exact(&self, h: Vec3) -> f32 {
+        if h.z <= 0.0 {
+            return 0.0;
+        }
+        k_value(self.k, h.x.clamp(-1.0, 1.0).asin(), self.sigma)
+    }
+
+    /// `D(h)` from its table over `|h·axis|` (linear between 1025 samples).
     #[inline]
     pub fn d(&self, h: Vec3) -> f32 {
         if h.z <= 0.0 {
             return 0.0;
         }
-        let b = h.x.clamp(-1.0, 1.0).asin();
-        self.k * (-b * b / (2.0 * self.sigma * self.sigma)).exp()
+        let x = h.x.abs().min(1.0) * D_TABLE as f32;
+        let i = (x as usize).min(D_TABLE - 1);
+        let f = x - i as f32;
+        self.d_table[i] * (1.0 - f) + self.d_table[i + 1] * f
     }
 
     /// `g(w)` (eq. 2).
     #[inline]
     pub fn g(&self, w: Vec3) -> f32 {
-        self.g.at(w).max(1e-4)
+        self.ash.at(w)[0].max(1e-4)
+    }
+
+    /// `[g(w), E₁(w), E₅(w)]` in one lookup: what the distant model needs of a direction.
+    #[inline]
+    pub fn ash_lookup(&self, w: Vec3) -> [f32; 3] {
+        let mut v = self.ash.at(w);
+        v[0] = v[0].max(1e-4);
+        v
+    }
+
+    /// The scaled Ashikhmin lobe for a half vector, given `g` of both directions.
+    #[inline]
+    pub fn ashikhmin_with(&self, h: Vec3, g_o: f32, g_i: f32) -> f32 {
+        self.ash_scale * self.d(h) * self.mean_cos / (4.0 * g_o * g_i)
     }
 
     /// The Ashikhmin lobe `D ⟨h·n⟩ / (4 g(wi) g(wo))` without Fresnel and without the scale.
@@ -297,7 +340,7 @@ impl Population {
     /// Directional albedo of the scaled Ashikhmin lobe for base reflectance `f0`.
     #[inline]
     pub fn ash_albedo(&self, w: Vec3, f0: Vec3) -> Vec3 {
-        let (e1, e5) = (self.ash_e1.at(w), self.ash_e5.at(w));
+        let [_, e1, e5] = self.ash.at(w);
         f0 * (e1 - e5) + Vec3::splat(e5)
     }
 
@@ -310,7 +353,7 @@ impl Population {
     /// Directional albedo of the Cook–Torrance lobe for base reflectance `f0`.
     #[inline]
     pub fn ct_albedo(&self, w: Vec3, f0: Vec3) -> Vec3 {
-        let (e1, e5) = (self.ct_e1.at(w), self.ct_e5.at(w));
+        let [e1, e5] = self.ct.at(w);
         (f0 * (e1 - e5) + Vec3::splat(e5)).min(Vec3::ONE)
     }
 
@@ -403,6 +446,8 @@ mod tests {
         for sigma in [0.05, 0.2, 0.5, 1.0] {
             let p = Population::new(sigma);
             let total: f32 = p.quadrature().iter().map(|&(h, dw)| p.d(h) * dw).sum();
+            let exact: f32 = p.quadrature().iter().map(|&(h, dw)| p.d_exact(h) * dw).sum();
+            assert!((exact - 1.0).abs() < 0.02, "σ={sigma}: ∫D = {exact}");
             assert!((total - 1.0).abs() < 0.02, "σ={sigma}: ∫D = {total}");
             // A flat facet field gives g(n) = ⟨h·n⟩.
             let gn = p.g(Vec3::Z);
@@ -414,8 +459,8 @@ mod tests {
     fn albedos_stay_at_or_below_one() {
         for sigma in [0.05, 0.2, 0.5, 1.0] {
             let p = Population::new(sigma);
-            for v in p.ash_e1.v.iter().chain(&p.ct_e1.v) {
-                assert!(*v <= 1.001 && *v >= 0.0, "σ={sigma}: {v}");
+            for v in p.ash.v.iter().map(|e| e[1]).chain(p.ct.v.iter().map(|e| e[0])) {
+                assert!(v <= 1.001 && v >= 0.0, "σ={sigma}: {v}");
             }
         }
     }
