@@ -45,9 +45,16 @@ fn main() {
     };
     let pairs: Vec<(Vec3, Vec3)> = (0..1024).map(|_| (dir(), dir())).collect();
     let points: Vec<(f32, f32)> = (0..1024)
-        .map(|k| ((k as f32 * 0.618).fract() * 2.0, (k as f32 * 0.377).fract() * 2.0))
+        .map(|k| {
+            (
+                (k as f32 * 0.618).fract() * 2.0,
+                (k as f32 * 0.377).fract() * 2.0,
+            )
+        })
         .collect();
-    let us: Vec<[f32; 3]> = (0..1024).map(|_| [rng.unit(), rng.unit(), rng.unit()]).collect();
+    let us: Vec<[f32; 3]> = (0..1024)
+        .map(|_| [rng.unit(), rng.unit(), rng.unit()])
+        .collect();
 
     let diffuse = Bsdf::Diffuse(Diffuse {
         reflectance: Rgb::splat(0.5),
@@ -93,6 +100,12 @@ fn main() {
     });
     println!("material build (tables):   {build_ms:8.1} ms");
     println!("baseline Lambert eval:     {base:8.1} ns");
-    println!("distant: build {build_far:6.1} ns   eval {eval_far:6.1} ns ({:.1}×)   sample {sample_far:6.1} ns", eval_far / base);
-    println!("close-up: build {build_near:5.1} ns   eval {eval_near:6.1} ns ({:.1}×)   sample {sample_near:6.1} ns", eval_near / base);
+    println!(
+        "distant: build {build_far:6.1} ns   eval {eval_far:6.1} ns ({:.1}×)   sample {sample_far:6.1} ns",
+        eval_far / base
+    );
+    println!(
+        "close-up: build {build_near:5.1} ns   eval {eval_near:6.1} ns ({:.1}×)   sample {sample_near:6.1} ns",
+        eval_near / base
+    );
 }

@@ -40,7 +40,6 @@ fn k_value(k: f32, beta: f32, sigma: f32) -> f32 {
     k * (-beta * beta / (2.0 * sigma * sigma)).exp()
 }
 
-
 /// Schlick's Fresnel weight `(1 − c)⁵`.
 #[inline]
 pub fn schlick_weight(c: f32) -> f32 {
@@ -84,11 +83,20 @@ impl<const N: usize> HemiTable<N> {
     pub fn at(&self, w: Vec3) -> [f32; N] {
         let c = w.z.clamp(0.0, 1.0) * (TAB_COS - 1) as f32;
         let horiz = (w.x * w.x + w.y * w.y).sqrt();
-        let sp = if horiz > 1e-12 { w.y.abs() / horiz } else { 0.0 };
+        let sp = if horiz > 1e-12 {
+            w.y.abs() / horiz
+        } else {
+            0.0
+        };
         let (c0, fc) = split(c, TAB_COS);
         let (p0, fp) = split(sp * (TAB_PHI - 1) as f32, TAB_PHI);
         let at = |i: usize, j: usize| &self.v[i * TAB_PHI + j];
-        let (a, b, cc, d) = (at(c0, p0), at(c0, p0 + 1), at(c0 + 1, p0), at(c0 + 1, p0 + 1));
+        let (a, b, cc, d) = (
+            at(c0, p0),
+            at(c0, p0 + 1),
+            at(c0 + 1, p0),
+            at(c0 + 1, p0 + 1),
+        );
         let mut out = [0.0; N];
         for k in 0..N {
             let lo = a[k] * (1.0 - fp) + b[k] * fp;
@@ -446,7 +454,11 @@ mod tests {
         for sigma in [0.05, 0.2, 0.5, 1.0] {
             let p = Population::new(sigma);
             let total: f32 = p.quadrature().iter().map(|&(h, dw)| p.d(h) * dw).sum();
-            let exact: f32 = p.quadrature().iter().map(|&(h, dw)| p.d_exact(h) * dw).sum();
+            let exact: f32 = p
+                .quadrature()
+                .iter()
+                .map(|&(h, dw)| p.d_exact(h) * dw)
+                .sum();
             assert!((exact - 1.0).abs() < 0.02, "σ={sigma}: ∫D = {exact}");
             assert!((total - 1.0).abs() < 0.02, "σ={sigma}: ∫D = {total}");
             // A flat facet field gives g(n) = ⟨h·n⟩.
@@ -459,8 +471,14 @@ mod tests {
     fn albedos_stay_at_or_below_one() {
         for sigma in [0.05, 0.2, 0.5, 1.0] {
             let p = Population::new(sigma);
-            for v in p.ash.v.iter().map(|e| e[1]).chain(p.ct.v.iter().map(|e| e[0])) {
-                assert!(v <= 1.001 && v >= 0.0, "σ={sigma}: {v}");
+            for v in p
+                .ash
+                .v
+                .iter()
+                .map(|e| e[1])
+                .chain(p.ct.v.iter().map(|e| e[0]))
+            {
+                assert!((0.0..=1.001).contains(&v), "σ={sigma}: {v}");
             }
         }
     }

@@ -112,24 +112,51 @@ impl Default for ClothParams {
     }
 }
 
-/// A parameter outside its range.
+/// A parameter that cannot be used.
 #[derive(Clone, Debug, PartialEq)]
-pub struct ParamError {
-    /// The parameter's name.
-    pub name: &'static str,
-    /// Its value.
-    pub value: f32,
-    /// The range it must lie in.
-    pub range: &'static str,
+pub enum ParamError {
+    /// A value outside the parameter's range.
+    OutOfRange {
+        /// The parameter's name.
+        name: &'static str,
+        /// Its value.
+        value: f32,
+        /// The range it must lie in.
+        range: &'static str,
+    },
+    /// No parameter has this name.
+    Unknown {
+        /// The name given.
+        name: String,
+    },
+    /// The value does not parse.
+    BadValue {
+        /// The parameter's name.
+        name: String,
+        /// The value given.
+        value: String,
+        /// What was expected.
+        expected: &'static str,
+    },
 }
 
 impl std::fmt::Display for ParamError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "{} = {} is outside {}",
-            self.name, self.value, self.range
-        )
+        match self {
+            ParamError::OutOfRange { name, value, range } => {
+                write!(f, "{name} = {value} is outside {range}")
+            }
+            ParamError::Unknown { name } => write!(
+                f,
+                "unknown cloth parameter {name:?} (known: {})",
+                ClothParams::NAMES.join(", ")
+            ),
+            ParamError::BadValue {
+                name,
+                value,
+                expected,
+            } => write!(f, "{name} = {value:?}: expected {expected}"),
+        }
     }
 }
 
@@ -142,7 +169,7 @@ impl ClothParams {
             if value.is_finite() && value >= lo && value <= hi {
                 Ok(())
             } else {
-                Err(ParamError { name, value, range })
+                Err(ParamError::OutOfRange { name, value, range })
             }
         };
         if let Some(s) = self.sigma {
@@ -213,10 +240,144 @@ impl ClothParams {
         Ok(())
     }
 
+    /// Every parameter's name, as [`ClothParams::set`] takes them.
+    pub const NAMES: [&'static str; 23] = [
+        "sigma",
+        "sigma_scale",
+        "specular",
+        "specular_tint",
+        "grazing_weft",
+        "twist_angle_deg",
+        "twist",
+        "fibre_sigma",
+        "flatness",
+        "shadow",
+        "tau",
+        "density",
+        "hg_g1",
+        "hg_g2",
+        "hg_w",
+        "fibre_kr",
+        "fibre_density",
+        "fibre_length_mm",
+        "fibre_width_mm",
+        "thickness_scale",
+        "near_cells",
+        "far_cells",
+        "seed",
+    ];
+
+    /// Set a parameter by name from text (`twist` takes `S` or `Z`, `sigma` takes a number or
+    /// `auto`, `seed` a whole number, the rest numbers). The range is checked by
+    /// [`ClothParams::validate`].
+    pub fn set(&mut self, name: &str, value: &str) -> Result<(), ParamError> {
+        let v = value.trim();
+        let number = || -> Result<f32, ParamError> {
+            v.parse::<f32>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| ParamError::BadValue {
+                    name: name.to_string(),
+                    value: value.to_string(),
+                    expected: "a number",
+                })
+        };
+        match name {
+            "sigma" => {
+                self.sigma = if v.eq_ignore_ascii_case("auto") {
+                    None
+                } else {
+                    Some(number()?)
+                }
+            }
+            "sigma_scale" => self.sigma_scale = number()?,
+            "specular" => self.specular = number()?,
+            "specular_tint" => self.specular_tint = number()?,
+            "grazing_weft" => self.grazing_weft = number()?,
+            "twist_angle_deg" => self.twist_angle_deg = number()?,
+            "twist" => {
+                self.twist = match v {
+                    "S" | "s" => Twist::S,
+                    "Z" | "z" => Twist::Z,
+                    _ => {
+                        return Err(ParamError::BadValue {
+                            name: name.to_string(),
+                            value: value.to_string(),
+                            expected: "S or Z",
+                        });
+                    }
+                }
+            }
+            "fibre_sigma" => self.fibre_sigma = number()?,
+            "flatness" => self.flatness = number()?,
+            "shadow" => self.shadow = number()?,
+            "tau" => self.tau = number()?,
+            "density" => self.density = number()?,
+            "hg_g1" => self.hg_g1 = number()?,
+            "hg_g2" => self.hg_g2 = number()?,
+            "hg_w" => self.hg_w = number()?,
+            "fibre_kr" => self.fibre_kr = number()?,
+            "fibre_density" => self.fibre_density = number()?,
+            "fibre_length_mm" => self.fibre_length_mm = number()?,
+            "fibre_width_mm" => self.fibre_width_mm = number()?,
+            "thickness_scale" => self.thickness_scale = number()?,
+            "near_cells" => self.near_cells = number()?,
+            "far_cells" => self.far_cells = number()?,
+            "seed" => {
+                self.seed = v.parse::<u32>().map_err(|_| ParamError::BadValue {
+                    name: name.to_string(),
+                    value: value.to_string(),
+                    expected: "a whole number",
+                })?
+            }
+            _ => {
+                return Err(ParamError::Unknown {
+                    name: name.to_string(),
+                });
+            }
+        }
+        Ok(())
+    }
+
     /// The geometric rule for `σ` of a population whose floats are `mean_float` cells long.
     pub fn sigma_for(&self, mean_float: f32) -> f32 {
         self.sigma
             .unwrap_or_else(|| self.sigma_scale * (1.0 / (1.0 + mean_float.max(0.0))).atan())
             .clamp(0.02, 1.5)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_named_parameter_can_be_set() {
+        for name in ClothParams::NAMES {
+            let mut p = ClothParams::default();
+            let value = match name {
+                "twist" => "S",
+                "sigma" => "0.3",
+                "seed" => "7",
+                "far_cells" => "3",
+                _ => "0.375",
+            };
+            p.set(name, value).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_ne!(p, ClothParams::default(), "{name} changed nothing");
+        }
+        let mut p = ClothParams::default();
+        assert!(matches!(
+            p.set("glossiness", "1"),
+            Err(ParamError::Unknown { .. })
+        ));
+        assert!(matches!(
+            p.set("tau", "thick"),
+            Err(ParamError::BadValue { .. })
+        ));
+        p.set("tau", "-1").unwrap();
+        assert!(matches!(
+            p.validate(),
+            Err(ParamError::OutOfRange { name: "tau", .. })
+        ));
     }
 }

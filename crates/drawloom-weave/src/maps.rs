@@ -15,7 +15,9 @@
 //!
 //! and the back swaps `[end up]` and `[end down]`. Each texel stores what averages linearly:
 //! `f_warp`, `f_weft`, `f_gap` and the fraction-weighted colours `f_warp·c_warp`, `f_weft·c_weft`
-//! (linear RGB). The paper's maps are views: grammar `f_warp/(f_warp + f_weft)`, colour
+//! (linear RGB); and, for the light that gets through a thread, the crossing fractions
+//! `ab·[end up]`, `ab·[end down]` and `ab·c_warp⊙c_weft`, so that the BSDF knows what lies
+//! beneath the thread seen (the paper's colour bleeding). The paper's maps are views: grammar `f_warp/(f_warp + f_weft)`, colour
 //! `f_warp·c_warp + f_weft·c_weft`, gaps `f_gap`.
 //!
 //! ## The pyramid

@@ -3,9 +3,11 @@
 //! - `drawloom info FILE [--json]`: what the draft is, its colours, density, floats, warnings.
 //! - `drawloom draft [FILE] [-o draft.png] [--back] [--cell N]`: the draft as weaving programs
 //!   draw it; with no FILE, the built-in example draft.
+//! - `drawloom bsdf eval|plot [FILE]`: the cloth BSDF for material work and debugging.
 //! - `drawloom maps [FILE] -o DIR`: the weave maps (colour front and back, grammar, gaps) at
 //!   every mip level, and a contact sheet of them all.
 
+mod bsdf_tool;
 mod draft_image;
 mod info;
 mod maps_image;
@@ -58,6 +60,11 @@ enum Command {
         #[arg(long, value_parser = clap::value_parser!(u16).range(1..=64))]
         cell: Option<u16>,
     },
+    /// The cloth BSDF of a draft, for material work and debugging.
+    Bsdf {
+        #[command(subcommand)]
+        action: BsdfAction,
+    },
     /// Write the weave maps (front and back colour, grammar, gaps) for every mip level, and a
     /// contact sheet of them all.
     Maps {
@@ -67,6 +74,60 @@ enum Command {
         #[arg(short, long, default_value = "drawloom-maps")]
         output: PathBuf,
     },
+}
+
+/// What both `bsdf` actions take: the draft and the material.
+#[derive(clap::Args)]
+struct MaterialArgs {
+    /// The WIF file; the built-in example draft when left out.
+    file: Option<PathBuf>,
+    /// A cloth parameter, `NAME=VALUE` (repeatable); see `drawloom-cloth`'s parameter table.
+    #[arg(long = "param", value_name = "NAME=VALUE")]
+    params: Vec<String>,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum SideArg {
+    Front,
+    Back,
+}
+
+#[derive(Subcommand)]
+enum BsdfAction {
+    /// Read `u v theta_i phi_i theta_o phi_o` lines (mm, radians; phi from the warp;
+    /// theta > π/2 on the far side) and print `r g b pdf pass` for each.
+    Eval {
+        #[command(flatten)]
+        material: MaterialArgs,
+        /// Footprint radius in millimetres (it picks close-up, distant or the blend).
+        #[arg(long, default_value_t = 0.01)]
+        footprint: f32,
+        /// The face the angles refer to.
+        #[arg(long, value_enum, default_value = "front")]
+        side: SideArg,
+        /// Read the lines from this file instead of standard input.
+        #[arg(long)]
+        input: Option<PathBuf>,
+    },
+    /// Write hemispherical images and polar slices of the lobes.
+    Plot {
+        #[command(flatten)]
+        material: MaterialArgs,
+        /// Output folder.
+        #[arg(short, long, default_value = "drawloom-bsdf")]
+        output: PathBuf,
+        /// Angle of the light from the normal, degrees.
+        #[arg(long, default_value_t = 45.0)]
+        theta_i: f32,
+    },
+}
+
+/// The cloth material of a draft.
+fn material(args: &MaterialArgs) -> Result<drawloom_cloth::ClothMaterial> {
+    let read = load_warning(args.file.as_deref())?;
+    let params = bsdf_tool::params(&args.params)?;
+    let weave = Weave::from_draft(&read.draft, &WeaveOptions::default());
+    Ok(drawloom_cloth::ClothMaterial::new(&weave, params)?)
 }
 
 /// Read a draft from a file, or the built-in example.
@@ -113,6 +174,65 @@ fn run(cli: Cli) -> Result<()> {
                 image.height
             );
         }
+        Command::Bsdf { action } => match action {
+            BsdfAction::Eval {
+                material: args,
+                footprint,
+                side,
+                input,
+            } => {
+                if !(footprint.is_finite() && footprint > 0.0) {
+                    anyhow::bail!(
+                        "--footprint {footprint}: expected a positive number of millimetres"
+                    );
+                }
+                let m = material(&args)?;
+                let side = match side {
+                    SideArg::Front => Side::Front,
+                    SideArg::Back => Side::Back,
+                };
+                let stdout = std::io::stdout();
+                let mut out = std::io::BufWriter::new(stdout.lock());
+                match input {
+                    Some(path) => {
+                        let f = std::fs::File::open(&path)
+                            .with_context(|| format!("{}: cannot open", path.display()))?;
+                        let name = path.display().to_string();
+                        bsdf_tool::eval(
+                            &m,
+                            side,
+                            footprint,
+                            &mut std::io::BufReader::new(f),
+                            &name,
+                            &mut out,
+                        )?;
+                    }
+                    None => {
+                        let stdin = std::io::stdin();
+                        bsdf_tool::eval(
+                            &m,
+                            side,
+                            footprint,
+                            &mut stdin.lock(),
+                            "<stdin>",
+                            &mut out,
+                        )?;
+                    }
+                }
+            }
+            BsdfAction::Plot {
+                material: args,
+                output,
+                theta_i,
+            } => {
+                if !(0.0..90.0).contains(&theta_i) {
+                    anyhow::bail!("--theta-i {theta_i}: expected degrees in [0, 90)");
+                }
+                let m = material(&args)?;
+                let written = bsdf_tool::plot(&m, theta_i.to_radians(), &output)?;
+                eprintln!("wrote {} plots to {}", written.len(), output.display());
+            }
+        },
         Command::Maps { file, output } => {
             let read = load_warning(file.as_deref())?;
             let weave = Weave::from_draft(&read.draft, &WeaveOptions::default());

@@ -132,3 +132,107 @@ fn a_failed_output_leaves_nothing_behind() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent-dir"));
 }
+
+fn drawloom_stdin(args: &[&str], input: &str) -> Output {
+    use std::io::Write;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_drawloom"))
+        .args(args)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("drawloom runs");
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(input.as_bytes())
+        .unwrap();
+    child.wait_with_output().unwrap()
+}
+
+#[test]
+fn bsdf_eval_prints_value_pdf_and_pass_through() {
+    let f = fixtures().join("twill22.wif");
+    let input = "# u v theta_i phi_i theta_o phi_o\n\
+                 0.3 0.4 0.7 3.14159 0.7 0\n\
+                 0.3 0.4 2.5 0 0.5 0\n\
+                 0.3 0.4 0.7 0 2.6 3.0\n";
+    let out = drawloom_stdin(
+        &[
+            "bsdf",
+            "eval",
+            f.to_str().unwrap(),
+            "--footprint",
+            "3",
+            "--param",
+            "tau=0.5",
+        ],
+        input,
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let rows: Vec<Vec<f32>> = text
+        .lines()
+        .map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 3);
+    for r in &rows {
+        assert_eq!(r.len(), 5);
+        assert!(r.iter().all(|x| x.is_finite() && *x >= 0.0));
+    }
+    // Reflection is brighter than transmission here, and both are there.
+    assert!(rows[0][0] > rows[1][0] && rows[1][0] > 0.0);
+}
+
+#[test]
+fn bsdf_eval_errors_name_the_line_and_the_parameter() {
+    let out = drawloom_stdin(&["bsdf", "eval"], "0 0 0.1 0 0.2 0\n1 2 3\n");
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("<stdin>:2:"));
+    let out = drawloom_stdin(&["bsdf", "eval", "--param", "glossiness=2"], "");
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("glossiness"));
+    let out = drawloom_stdin(&["bsdf", "eval", "--param", "tau=-1"], "");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("tau"));
+}
+
+#[test]
+fn bsdf_plot_writes_its_images() {
+    let dir = scratch("plot");
+    let out = drawloom(&["bsdf", "plot", "-o", dir.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names.len(), 8, "{names:?}");
+    assert!(names.iter().all(|n| n.ends_with(".png")));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn maps_writes_every_level_and_a_contact_sheet() {
+    let dir = scratch("maps");
+    let f = fixtures().join("satin5.wif");
+    let out = drawloom(&["maps", f.to_str().unwrap(), "-o", dir.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // 5 × 5 cells: levels of 5, 3, 2 and 1 texels; four maps each, and the sheet.
+    let count = std::fs::read_dir(&dir).unwrap().count();
+    assert_eq!(count, 4 * 4 + 1);
+    assert!(dir.join("contact.png").exists() && dir.join("grammar-L3.png").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,0 +1,285 @@
+//! `drawloom bsdf`: the cloth BSDF for material work and debugging.
+//!
+//! - `eval` reads lines of `u v theta_i phi_i theta_o phi_o` (fabric position in millimetres,
+//!   angles in radians, `phi` from the warp direction, `theta > π/2` on the far side) and prints,
+//!   for each, `r g b pdf pass`: the BSDF value without the cosine, the sampling density, and
+//!   the weight of light passing straight through the gaps (gaps let light through uncoloured,
+//!   so one number). A view from the far side (`theta_o > π/2`) is the other face's BSDF.
+//! - `plot` writes PNGs into a folder: hemispherical images of the lobes of a warp-faced and a
+//!   weft-faced region of the draft, lit in the warp plane and in the weft plane, the
+//!   transmission lobe, and polar slices of them all.
+
+use std::f32::consts::{FRAC_PI_2, PI};
+use std::io::BufRead;
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use drawloom_cloth::{Bsdf, ClothMaterial, ClothParams, Footprint, Side, luminance};
+use drawloom_weave::Texel;
+use glam::Vec3;
+
+use crate::output::Image;
+
+/// A direction from polar angle and azimuth (from the warp).
+pub fn dir(theta: f32, phi: f32) -> Vec3 {
+    Vec3::new(
+        theta.sin() * phi.cos(),
+        theta.sin() * phi.sin(),
+        theta.cos(),
+    )
+}
+
+/// Parse `NAME=VALUE` material parameters.
+pub fn params(pairs: &[String]) -> Result<ClothParams> {
+    let mut p = ClothParams::default();
+    for pair in pairs {
+        let Some((k, v)) = pair.split_once('=') else {
+            bail!("--param {pair:?}: expected NAME=VALUE");
+        };
+        p.set(k.trim(), v)
+            .with_context(|| format!("--param {pair}"))?;
+    }
+    p.validate().context("cloth parameters")?;
+    Ok(p)
+}
+
+/// The other face's frame: the same warp, the normal and `t_weft` flipped.
+fn other_face(w: Vec3) -> Vec3 {
+    Vec3::new(w.x, -w.y, -w.z)
+}
+
+/// `drawloom bsdf eval`.
+pub fn eval(
+    material: &ClothMaterial,
+    side: Side,
+    footprint: f32,
+    input: &mut dyn BufRead,
+    name: &str,
+    out: &mut dyn std::io::Write,
+) -> Result<()> {
+    let mut line = String::new();
+    let mut number = 0;
+    loop {
+        line.clear();
+        if input
+            .read_line(&mut line)
+            .with_context(|| format!("reading {name}"))?
+            == 0
+        {
+            break;
+        }
+        number += 1;
+        let text = line.trim();
+        if text.is_empty() || text.starts_with('#') {
+            continue;
+        }
+        let values: Vec<f32> = text
+            .split_whitespace()
+            .map(str::parse::<f32>)
+            .collect::<Result<_, _>>()
+            .ok()
+            .filter(|v: &Vec<f32>| v.len() == 6 && v.iter().all(|x| x.is_finite()))
+            .with_context(|| {
+                format!("{name}:{number}: expected six numbers `u v theta_i phi_i theta_o phi_o`, got {text:?}")
+            })?;
+        let (u, v) = (values[0], values[1]);
+        let mut wi = dir(values[2], values[3]);
+        let mut wo = dir(values[4], values[5]);
+        let mut face = side;
+        if wo.z < 0.0 {
+            face = side.flip();
+            wi = other_face(wi);
+            wo = other_face(wo);
+        }
+        let bsdf = material.bsdf(face, u, v, Footprint::round(footprint));
+        let f = bsdf.eval(wo, wi);
+        let pdf = bsdf.pdf(wo, wi);
+        let pass = bsdf.pass_through(wo).x;
+        writeln!(out, "{} {} {} {} {}", f.x, f.y, f.z, pdf, pass)?;
+    }
+    Ok(())
+}
+
+/// The level-0 texels of the most warp-faced and the most weft-faced cells of the front.
+fn regions(material: &ClothMaterial) -> (Texel, Texel) {
+    let l0 = &material.maps().levels()[0];
+    let (mut warp, mut weft) = ((f32::MIN, Texel::default()), (f32::MAX, Texel::default()));
+    for r in 0..l0.height {
+        for c in 0..l0.width {
+            let t = l0.texel(Side::Front, c, r);
+            let g = t.grammar();
+            if g > warp.0 {
+                warp = (g, t);
+            }
+            if g < weft.0 {
+                weft = (g, t);
+            }
+        }
+    }
+    (warp.1, weft.1)
+}
+
+/// A false-colour ramp for a BSDF value relative to a white Lambertian (`π f`), on a log
+/// scale from 0.01 (black) through 1 (green) to 100 (white).
+fn ramp(v: f32) -> [u8; 3] {
+    let t = ((v.max(1e-6).log10() + 2.0) / 4.0).clamp(0.0, 1.0);
+    let stops = [
+        (0.0, [0.0, 0.0, 0.0]),
+        (0.25, [0.15, 0.1, 0.5]),
+        (0.5, [0.1, 0.6, 0.4]),
+        (0.75, [0.95, 0.8, 0.2]),
+        (1.0, [1.0, 1.0, 1.0]),
+    ];
+    for w in stops.windows(2) {
+        let ((t0, c0), (t1, c1)) = (w[0], w[1]);
+        if t <= t1 {
+            let f = (t - t0) / (t1 - t0);
+            return [0, 1, 2].map(|k| ((c0[k] + (c1[k] - c0[k]) * f) * 255.0) as u8);
+        }
+    }
+    [255; 3]
+}
+
+/// A hemisphere seen from above (orthographic): each pixel is a view direction `wo`.
+fn hemisphere(f: &dyn Fn(Vec3) -> f32, size: usize, light: Option<Vec3>) -> Image {
+    let mut img = Image::new(size, size, [60, 60, 60]);
+    let half = size as f32 / 2.0;
+    for py in 0..size {
+        for px in 0..size {
+            let x = (px as f32 + 0.5 - half) / half;
+            let y = (half - py as f32 - 0.5) / half;
+            let r2 = x * x + y * y;
+            if r2 >= 1.0 {
+                continue;
+            }
+            let wo = Vec3::new(x, y, (1.0 - r2).sqrt());
+            img.pixels[py * size + px] = ramp(PI * f(wo));
+        }
+    }
+    if let Some(l) = light {
+        // Mark where the light's mirror direction lands.
+        let (mx, my) = (-l.x, -l.y);
+        let (cx, cy) = ((half + mx * half) as usize, (half - my * half) as usize);
+        img.fill_rect(cx.saturating_sub(4), cy, 9, 1, [255, 60, 60]);
+        img.fill_rect(cx, cy.saturating_sub(4), 1, 9, [255, 60, 60]);
+    }
+    img
+}
+
+fn line(img: &mut Image, a: (f32, f32), b: (f32, f32), c: [u8; 3]) {
+    let n = ((b.0 - a.0).abs().max((b.1 - a.1).abs()).ceil() as usize).max(1);
+    for k in 0..=n {
+        let t = k as f32 / n as f32;
+        let (x, y) = (a.0 + (b.0 - a.0) * t, a.1 + (b.1 - a.1) * t);
+        if x >= 0.0 && y >= 0.0 {
+            img.fill_rect(x as usize, y as usize, 2, 2, c);
+        }
+    }
+}
+
+/// A polar slice: `π f · cos θo` (unit irradiance) against the view angle in one plane, one
+/// curve per function, and the incident direction as a grey ray.
+/// One curve of a polar plot: value against angle, and its colour.
+type Curve<'a> = (&'a dyn Fn(f32) -> f32, [u8; 3]);
+
+fn polar(curves: &[Curve<'_>], incident: f32, below: bool) -> Image {
+    let (w, h) = (640usize, 340usize);
+    let mut img = Image::new(w, h, [250, 250, 250]);
+    let (cx, cy) = (w as f32 / 2.0, h as f32 - 20.0);
+    let mut top = 1e-3f32;
+    let samples = 361;
+    let values: Vec<Vec<f32>> = curves
+        .iter()
+        .map(|(f, _)| {
+            (0..samples)
+                .map(|k| {
+                    let t = -FRAC_PI_2 + PI * k as f32 / (samples - 1) as f32;
+                    f(t).max(0.0) * t.cos()
+                })
+                .collect()
+        })
+        .collect();
+    for v in &values {
+        top = top.max(v.iter().copied().fold(0.0, f32::max));
+    }
+    // Scale to the curves; the white Lambertian reference (a circle through the origin, of
+    // diameter 1) is drawn when it fits.
+    let scale = 290.0 / top;
+    for k in (0..samples).filter(|_| top >= 0.5) {
+        let t = -FRAC_PI_2 + PI * k as f32 / (samples - 1) as f32;
+        let r = t.cos() * scale;
+        let (x, y) = (cx + r * t.sin(), cy - r * t.cos());
+        img.fill_rect(x as usize, y as usize, 1, 1, [180, 180, 180]);
+    }
+    line(&mut img, (20.0, cy), (w as f32 - 20.0, cy), [120, 120, 120]);
+    // The light: where it comes from, or (from behind) where it would go straight on.
+    let (sx, sy) = if below {
+        (incident.sin(), incident.cos())
+    } else {
+        (-incident.sin(), incident.cos())
+    };
+    line(
+        &mut img,
+        (cx, cy),
+        (cx + 270.0 * sx, cy - 270.0 * sy),
+        [150, 150, 150],
+    );
+    for (v, (_, color)) in values.iter().zip(curves) {
+        let mut prev = None;
+        for (k, &r) in v.iter().enumerate() {
+            let t = -FRAC_PI_2 + PI * k as f32 / (samples - 1) as f32;
+            let p = (cx + r * scale * t.sin(), cy - r * scale * t.cos());
+            if let Some(q) = prev {
+                line(&mut img, q, p, *color);
+            }
+            prev = Some(p);
+        }
+    }
+    img
+}
+
+/// `drawloom bsdf plot`.
+pub fn plot(material: &ClothMaterial, theta_i: f32, dir_out: &Path) -> Result<Vec<String>> {
+    std::fs::create_dir_all(dir_out)
+        .with_context(|| format!("{}: cannot create", dir_out.display()))?;
+    let (warp_t, weft_t) = regions(material);
+    let warp = Bsdf::Distant(material.distant_from_texel(Side::Front, &warp_t));
+    let weft = Bsdf::Distant(material.distant_from_texel(Side::Front, &weft_t));
+    let mut written = Vec::new();
+    let mut save = |img: Image, name: &str| -> Result<()> {
+        img.save_png(&dir_out.join(name))?;
+        written.push(name.to_string());
+        Ok(())
+    };
+    for (plane, phi) in [("warp-plane", 0.0f32), ("weft-plane", FRAC_PI_2)] {
+        let wi = dir(theta_i, phi + PI);
+        for (region, b) in [("warp-faced", &warp), ("weft-faced", &weft)] {
+            let img = hemisphere(&|wo| luminance(b.eval(wo, wi)), 320, Some(wi));
+            save(img, &format!("hemi-{region}-{plane}.png"))?;
+        }
+        let fw = |t: f32| luminance(warp.eval(dir(t, phi), wi)) * PI;
+        let ff = |t: f32| luminance(weft.eval(dir(t, phi), wi)) * PI;
+        let img = polar(
+            &[(&fw, [200, 40, 40]), (&ff, [40, 70, 200])],
+            theta_i,
+            false,
+        );
+        save(img, &format!("polar-{plane}.png"))?;
+    }
+    // Transmission: light from behind, at theta_i on the far side, in the warp plane.
+    let wi = dir(PI - theta_i, PI);
+    let mean = Bsdf::Distant(material.distant(Side::Front, 0.0, 0.0, Footprint::round(1e4)));
+    save(
+        hemisphere(&|wo| luminance(mean.eval(wo, wi)), 320, None),
+        "hemi-transmission.png",
+    )?;
+    let (tw, tf) = (
+        |t: f32| luminance(warp.eval(dir(t, 0.0), wi)) * PI,
+        |t: f32| luminance(weft.eval(dir(t, 0.0), wi)) * PI,
+    );
+    save(
+        polar(&[(&tw, [200, 40, 40]), (&tf, [40, 70, 200])], theta_i, true),
+        "polar-transmission.png",
+    )?;
+    Ok(written)
+}
