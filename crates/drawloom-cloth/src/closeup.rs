@@ -223,7 +223,7 @@ impl CloseUp<'_> {
             }
             pdf += w[1] * wi.z / PI;
         } else if wi.z < 0.0 {
-            pdf += w[2] * (-wi.z) / PI;
+            pdf += w[2] * self.hg.pdf((-wi).dot(wo));
         }
         pdf / total
     }
@@ -234,7 +234,7 @@ impl CloseUp<'_> {
             return None;
         }
         let w = self.weights(wo);
-        let (lobe, _) = pick(&w, u_lobe)?;
+        let (lobe, u_within) = pick(&w, u_lobe)?;
         let (wi, kind) = match lobe {
             0 => {
                 let Surface::Thread { frame, .. } = &self.surface else {
@@ -257,8 +257,12 @@ impl CloseUp<'_> {
             }
             1 => (sample_cosine(u), Lobe::DiffuseReflection),
             _ => {
-                let mut wi = sample_cosine(u);
-                wi.z = -wi.z;
+                // Light leaving towards wo came along −wi: draw that from the phase function
+                // about wo; it must come from the far side.
+                let wi = -self.hg.sample(wo, u_within, u);
+                if wi.z >= 0.0 {
+                    return None;
+                }
                 (wi, Lobe::DiffuseTransmission)
             }
         };

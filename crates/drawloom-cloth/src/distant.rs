@@ -16,7 +16,8 @@
 //!   population's own `D_p`). A mip texel averages the cells below it; with lobes mixed, its
 //!   BSDF is exactly the average of theirs and its albedo the average albedo, which is what
 //!   lets the diffuse coupling below be exact and keeps filtering honest.
-//! - **Fresnel** is Schlick's, with base reflectance `specular · lerp(1, c_p, specular_tint)`.
+//! - **Fresnel** is Schlick's, with base reflectance `specular · lerp(1, c_p, specular_tint)`;
+//!   at grazing angles the warp's moves towards the weft's (below).
 //! - **Diffuse** follows Kelemen and Szirmay-Kalos's coupling: the body only receives what the
 //!   lobes did not reflect, `E(w) = Σ f̂_p E_p(w)` from tabulated albedos (with the larger
 //!   base reflectance of the two populations, an upper bound), so that reflection never
@@ -28,7 +29,8 @@
 //!   c_p ⊙ c_pc_o`, `τ_p = (1 − χ_p) T̄ c_p + χ_p T̄² c_p c_o`, with `χ_p` the share of the
 //!   population lying over a crossing thread.
 //! - **Shot colour.** At grazing angles the lower-lying warp hides behind the weft: the body's
-//!   colour moves `Δ = κ t · 2 f̂_warp f̂_weft` of the warp's weight to the weft, with
+//!   colour moves `Δ = κ t · 2 f̂_warp f̂_weft` of the warp's weight to the weft, and the warp
+//!   lobe's base reflectance moves the share `κ t · 2 f̂_weft` towards the weft's, with
 //!   `t = 1 − √(cos θi cos θo)` (symmetric, so reciprocal).
 //! - **Gaps** (§4.3) are taken square (`√f_gap` of the cell each way) and closed, as seen at
 //!   `θ`, by the cloth's thickness `δ` in cells: opaque at grazing angles.
@@ -104,9 +106,14 @@ impl<'a> Distant<'a> {
         e.min(Rgb::splat(0.999))
     }
 
+    /// How grazing the pair of directions is: 0 at the normal, 1 when either lies in the plane.
+    #[inline]
+    fn grazing(&self, wo: Vec3, wi: Vec3) -> f32 {
+        1.0 - (wo.z.abs() * wi.z.abs()).sqrt()
+    }
+
     fn body_color(&self, wo: Vec3, wi: Vec3) -> Rgb {
-        let t = 1.0 - (wo.z.abs() * wi.z.abs()).sqrt();
-        let delta = self.shot * t * 2.0 * self.frac[0] * self.frac[1];
+        let delta = self.shot * self.grazing(wo, wi) * 2.0 * self.frac[0] * self.frac[1];
         (self.frac[0] - delta) * self.body_r[0] + (self.frac[1] + delta) * self.body_r[1]
     }
 
@@ -125,11 +132,15 @@ impl<'a> Distant<'a> {
             let ti = self.lookups(wi);
             let h = (wo + wi).normalize_or_zero();
             let fresnel_c = wi.dot(h);
+            // At grazing angles the warp's highlight takes the weft's colour (the weft stands
+            // higher); the same share as the body's shift below, and bounded by `f0_bound`.
+            let q = (self.shot * self.grazing(wo, wi) * 2.0 * self.frac[1]).min(1.0);
+            let f0 = [self.f0[0].lerp(self.f0[1], q), self.f0[1]];
             let mut spec = Rgb::ZERO;
             for p in 0..2 {
                 if self.frac[p] > 0.0 {
                     let lobe = self.pops[p].ashikhmin_with(in_frame(p, h), to[p][0], ti[p][0]);
-                    spec += (self.frac[p] * self.shade[p] * lobe) * schlick(self.f0[p], fresnel_c);
+                    spec += (self.frac[p] * self.shade[p] * lobe) * schlick(f0[p], fresnel_c);
                 }
             }
             let e_i = self.spec_albedo(&ti);
@@ -193,7 +204,7 @@ impl<'a> Distant<'a> {
             }
             pdf += w[2] * wi.z / PI;
         } else if wi.z < 0.0 {
-            pdf += w[3] * (-wi.z) / PI;
+            pdf += w[3] * self.hg.pdf((-wi).dot(wo));
         }
         pdf / total
     }
@@ -205,7 +216,7 @@ impl<'a> Distant<'a> {
         }
         let to = self.lookups(wo);
         let w = self.weights(&to);
-        let (lobe, _) = pick(&w, u_lobe)?;
+        let (lobe, u_within) = pick(&w, u_lobe)?;
         let (wi, kind) = match lobe {
             0 | 1 => {
                 let h = in_frame(lobe, self.pops[lobe].sample_h(u));
@@ -217,8 +228,12 @@ impl<'a> Distant<'a> {
             }
             2 => (sample_cosine(u), Lobe::DiffuseReflection),
             _ => {
-                let mut wi = sample_cosine(u);
-                wi.z = -wi.z;
+                // Light leaving towards wo came along −wi: draw that from the phase function
+                // about wo; it must come from the far side.
+                let wi = -self.hg.sample(wo, u_within, u);
+                if wi.z >= 0.0 {
+                    return None;
+                }
                 (wi, Lobe::DiffuseTransmission)
             }
         };

@@ -418,6 +418,28 @@ impl TwoLobeHg {
         self.w * hg(self.g1) + (1.0 - self.w) * hg(self.g2)
     }
 
+    /// Solid-angle density of [`TwoLobeHg::sample`] at scattering cosine `c`.
+    #[inline]
+    pub fn pdf(&self, c: f32) -> f32 {
+        self.eval(c) / (4.0 * PI)
+    }
+
+    /// Draw a direction scattered from `axis` (the direction light travels before scattering):
+    /// the lobe by `u_lobe`, the angle to `axis` by inverting each lobe's CDF.
+    pub fn sample(&self, axis: Vec3, u_lobe: f32, u: [f32; 2]) -> Vec3 {
+        let g = if u_lobe < self.w { self.g1 } else { self.g2 };
+        let c = if g.abs() < 1e-3 {
+            1.0 - 2.0 * u[0]
+        } else {
+            let s = (1.0 - g * g) / (1.0 - g + 2.0 * g * u[0]);
+            ((1.0 + g * g - s * s) / (2.0 * g)).clamp(-1.0, 1.0)
+        };
+        let sin = (1.0 - c * c).max(0.0).sqrt();
+        let phi = 2.0 * PI * u[1];
+        let (t, b) = axis.any_orthonormal_pair();
+        (axis * c + t * (sin * phi.cos()) + b * (sin * phi.sin())).normalize()
+    }
+
     /// `1 / max over wo of ∫ eval(−wi·wo) |cos θi| dωi / π` over the far hemisphere: the factor
     /// that keeps a diffuse transmission lobe shaped by this phase function at or below the
     /// light it is given, whatever the exit direction.
@@ -488,6 +510,46 @@ mod tests {
         let p = Population::new(0.3);
         let total: f32 = p.quadrature().iter().map(|&(h, dw)| p.pdf_h(h) * dw).sum();
         assert!((total - 1.0).abs() < 0.03, "{total}");
+    }
+
+    #[test]
+    fn phase_sampling_follows_its_density() {
+        // Histogram of cos θ against the density, in 20 bins.
+        let hg = TwoLobeHg {
+            g1: 0.6,
+            g2: -0.3,
+            w: 0.4,
+        };
+        let n = 200_000;
+        let mut bins = [0f64; 20];
+        let mut state = 12345u32;
+        let mut rnd = || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            (state >> 8) as f32 / (1u32 << 24) as f32
+        };
+        for _ in 0..n {
+            let d = hg.sample(Vec3::Z, rnd(), [rnd(), rnd()]);
+            bins[(((d.z + 1.0) * 10.0) as usize).min(19)] += 1.0;
+        }
+        for (k, count) in bins.iter().enumerate() {
+            // ∫ over the band of cos θ: 2π ∫ pdf dc.
+            let (a, b) = (-1.0 + k as f32 * 0.1, -1.0 + (k + 1) as f32 * 0.1);
+            let m = 50;
+            let expected: f32 = (0..m)
+                .map(|i| hg.pdf(a + (b - a) * (i as f32 + 0.5) / m as f32))
+                .sum::<f32>()
+                * (b - a)
+                / m as f32
+                * 2.0
+                * PI;
+            let got = *count as f32 / n as f32;
+            assert!(
+                (got - expected).abs() < 0.004,
+                "bin {k}: {got} vs {expected}"
+            );
+        }
     }
 
     #[test]

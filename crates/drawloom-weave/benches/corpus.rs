@@ -54,6 +54,28 @@ fn main() {
         });
         return;
     }
+    if std::env::var("DRAWLOOM_PROFILE").as_deref() == Ok("files") {
+        let mut times: Vec<(f64, String)> = data
+            .iter()
+            .zip(&paths)
+            .filter_map(|(d, p)| {
+                let r = read_bytes(d, &limits).ok()?;
+                let t = best_of(5, || {
+                    black_box(Weave::from_draft(&r.draft, &options));
+                });
+                Some((
+                    t * 1e3,
+                    format!("{} ({}×{})", p.display(), r.draft.ends(), r.draft.picks()),
+                ))
+            })
+            .collect();
+        times.sort_by(|a, b| b.0.total_cmp(&a.0));
+        for (t, name) in times.iter().take(8) {
+            println!("{t:7.3} ms  {name}");
+        }
+        println!("total {:.2} ms", times.iter().map(|t| t.0).sum::<f64>());
+        return;
+    }
     if std::env::var("DRAWLOOM_PROFILE").as_deref() == Ok("weave") {
         let drafts: Vec<_> = data
             .iter()

@@ -69,6 +69,9 @@ pub enum WarningKind {
     MissingUnits,
     /// `Units` names no unit WIF knows; spacing and thickness are ignored.
     UnknownUnits,
+    /// A thread thicker than its spacing (WIF says nothing of overlap); it is woven as thick as
+    /// its slot.
+    ThicknessOverSpacing,
     /// A negative spacing, thickness or zoom; ignored.
     BadMeasure,
     /// The file's `Version` is not 1.1 (read as 1.1 all the same).
@@ -110,6 +113,7 @@ impl WarningKind {
             PaletteEntriesExceeded => "palette-entries-exceeded",
             MissingUnits => "missing-units",
             UnknownUnits => "unknown-units",
+            ThicknessOverSpacing => "thickness-over-spacing",
             BadMeasure => "bad-measure",
             OtherVersion => "other-version",
             ObsoleteForm => "obsolete-form",

@@ -156,11 +156,13 @@ impl ThreadSet {
     }
 
     /// The colour index of thread `i` (0-based), override or default.
+    #[inline]
     pub fn color_index(&self, i: usize) -> Option<u32> {
         self.colors.get(i).copied().flatten().or(self.color)
     }
 
-    /// Millimetres per unit, or `None` when the file gives no usable unit.
+    /// Millimetres per unit (centimetres when the file names none).
+    #[inline]
     fn unit_mm(&self) -> f64 {
         self.units.unwrap_or(Units::Centimeters).mm()
     }
@@ -169,6 +171,7 @@ impl ThreadSet {
     ///
     /// A zoom multiplies the base value: WIF calls zoom "a magnification factor applied to
     /// the base" and gives no other rule; no program in our corpus writes one.
+    #[inline]
     pub fn spacing_mm(&self, i: usize) -> Option<f64> {
         let base = self.spacings.get(i).copied().flatten().or(self.spacing)?;
         let zoom = self
@@ -182,6 +185,7 @@ impl ThreadSet {
     }
 
     /// Thickness of thread `i` (0-based) in millimetres, when the file gives one.
+    #[inline]
     pub fn thickness_mm(&self, i: usize) -> Option<f64> {
         let base = self
             .thicknesses

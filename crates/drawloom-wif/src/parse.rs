@@ -369,7 +369,15 @@ impl<'a> Reader<'a> {
                 format!("WIF version {version:?}; read as 1.1"),
             );
         }
-        for name in ["WIF", "WEAVING", "WARP", "WEFT", "COLOR PALETTE", "TEXT"] {
+        for name in [
+            "WIF",
+            "CONTENTS",
+            "WEAVING",
+            "WARP",
+            "WEFT",
+            "COLOR PALETTE",
+            "TEXT",
+        ] {
             if let Some(s) = self.section(name) {
                 warn_duplicate_keys(s, &mut self.diag);
             }
@@ -786,7 +794,12 @@ impl<'a> Reader<'a> {
         what: &str,
         from_data: usize,
     ) -> Result<()> {
-        let line = self.section(name).map_or(0, |s| s.line);
+        let section = self.section(name);
+        let line = section
+            .and_then(|s| s.get("THREADS"))
+            .map(|e| e.line)
+            .or(section.map(|s| s.line))
+            .unwrap_or(0);
         if set.count == usize::MAX {
             self.diag.warn(
                 line,
@@ -1056,6 +1069,24 @@ impl<'a> Reader<'a> {
                 self.section(name).map_or(0, |s| s.line),
                 WarningKind::MissingUnits,
                 format!("[{name}] gives spacing or thickness without Units; centimetres assumed"),
+            );
+        }
+        let over = (0..set.count).filter(|&i| {
+            matches!((set.thickness_mm(i), set.spacing_mm(i)), (Some(t), Some(s)) if t > s * (1.0 + 1e-9))
+        });
+        let (first, n) = over.fold((None, 0usize), |(f, n), i| (f.or(Some(i)), n + 1));
+        if let Some(i) = first {
+            let line = self
+                .section(&format!("{name} THICKNESS"))
+                .or(self.section(name))
+                .map_or(0, |s| s.line);
+            self.diag.warn(
+                line,
+                WarningKind::ThicknessOverSpacing,
+                format!(
+                    "{n} [{name}] thread(s), the first thread {}, thicker than their spacing; woven as thick as their slots",
+                    i + 1
+                ),
             );
         }
         Ok(())
