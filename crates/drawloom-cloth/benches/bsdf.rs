@@ -1,7 +1,9 @@
 //! The cloth BSDF's speed: building it at a hit, `eval` and `sample`, distant and close-up.
 //!
 //! `cargo bench -p drawloom-cloth --bench bsdf`. The baseline, measured in the same run, is a
-//! Lambertian `eval` through the same enum.
+//! Lambertian `eval` through the same enum. As in a renderer, where a BSDF is built at a hit and
+//! used there at once, `eval` and `sample` cycle over 16 BSDFs (hot in cache) and 1024
+//! direction pairs; building cycles over 1024 points.
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -82,21 +84,21 @@ fn main() {
     });
     let eval_far = per_call(n, |k| {
         let (wo, wi) = pairs[k & 1023];
-        black_box(distant[k & 1023].eval(wo, wi));
+        black_box(distant[k & 15].eval(wo, wi));
     });
     let eval_near = per_call(n, |k| {
         let (wo, wi) = pairs[k & 1023];
-        black_box(close[(k * 7) & 1023].eval(wo, wi));
+        black_box(close[(k * 7) & 15].eval(wo, wi));
     });
     let sample_far = per_call(n, |k| {
         let (wo, _) = pairs[k & 1023];
         let u = us[(k * 3) & 1023];
-        black_box(distant[k & 1023].sample(wo, u[0], [u[1], u[2]]));
+        black_box(distant[k & 15].sample(wo, u[0], [u[1], u[2]]));
     });
     let sample_near = per_call(n, |k| {
         let (wo, _) = pairs[k & 1023];
         let u = us[(k * 3) & 1023];
-        black_box(close[(k * 7) & 1023].sample(wo, u[0], [u[1], u[2]]));
+        black_box(close[(k * 7) & 15].sample(wo, u[0], [u[1], u[2]]));
     });
     println!("material build (tables):   {build_ms:8.1} ms");
     println!("baseline Lambert eval:     {base:8.1} ns");

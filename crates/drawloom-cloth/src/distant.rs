@@ -49,7 +49,7 @@ use std::f32::consts::PI;
 
 use glam::Vec3;
 
-use crate::microfacet::{Population, TwoLobeHg, schlick};
+use crate::microfacet::{HemiPoint, Population, TwoLobeHg, schlick};
 
 use crate::{BsdfSample, Lobe, Rgb, luminance, pick, reflect, sample_cosine};
 
@@ -89,9 +89,10 @@ impl<'a> Distant<'a> {
     /// `[g, E₁, E₅]` of a direction for both populations.
     #[inline]
     fn lookups(&self, w: Vec3) -> [[f32; 3]; 2] {
+        let p = HemiPoint::of(w);
         [
-            self.pops[0].ash_lookup(in_frame(0, w)),
-            self.pops[1].ash_lookup(in_frame(1, w)),
+            self.pops[0].ash_lookup_point(&p, true),
+            self.pops[1].ash_lookup_point(&p, false),
         ]
     }
 

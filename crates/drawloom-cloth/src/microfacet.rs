@@ -81,14 +81,13 @@ impl<const N: usize> HemiTable<N> {
     /// Bilinear lookup for a direction `w` given in the (axis, across, normal) frame.
     #[inline(always)]
     pub fn at(&self, w: Vec3) -> [f32; N] {
-        let c = w.z.clamp(0.0, 1.0) * (TAB_COS - 1) as f32;
-        let horiz = (w.x * w.x + w.y * w.y).sqrt();
-        let sp = if horiz > 1e-12 {
-            w.y.abs() / horiz
-        } else {
-            0.0
-        };
-        let (c0, fc) = split(c, TAB_COS);
+        let p = HemiPoint::of(w);
+        self.at_point(p.c0, p.fc, p.sin_y)
+    }
+
+    /// Bilinear lookup at a precomputed elevation cell (`c0`, `fc`) and azimuth sine.
+    #[inline(always)]
+    pub fn at_point(&self, c0: usize, fc: f32, sp: f32) -> [f32; N] {
         let (p0, fp) = split(sp * (TAB_PHI - 1) as f32, TAB_PHI);
         let at = |i: usize, j: usize| &self.v[i * TAB_PHI + j];
         let (a, b, cc, d) = (
@@ -121,6 +120,39 @@ impl<const N: usize> HemiTable<N> {
         }
         // (1/π) ∫∫ T μ dμ dφ over φ ∈ [0, 2π] = 2 · mean(T μ) over the unit square.
         2.0 * sum / (n * n) as f32
+    }
+}
+
+/// A direction's table coordinates, computed once and used for both populations (whose
+/// frames differ by exchanging `x` and `y`).
+#[derive(Clone, Copy, Debug)]
+pub struct HemiPoint {
+    c0: usize,
+    fc: f32,
+    /// `|w.y| / |w_xy|`: the azimuth sine to the `x` axis.
+    pub sin_y: f32,
+    /// `|w.x| / |w_xy|`: the azimuth sine to the `y` axis.
+    pub sin_x: f32,
+}
+
+impl HemiPoint {
+    /// The coordinates of `w` (upper hemisphere).
+    #[inline(always)]
+    pub fn of(w: Vec3) -> HemiPoint {
+        let (c0, fc) = split(w.z.clamp(0.0, 1.0) * (TAB_COS - 1) as f32, TAB_COS);
+        let h2 = w.x * w.x + w.y * w.y;
+        let (sin_y, sin_x) = if h2 > 1e-24 {
+            let inv = 1.0 / h2.sqrt();
+            (w.y.abs() * inv, w.x.abs() * inv)
+        } else {
+            (0.0, 0.0)
+        };
+        HemiPoint {
+            c0,
+            fc,
+            sin_y,
+            sin_x,
+        }
     }
 }
 
@@ -305,6 +337,16 @@ impl Population {
     #[inline]
     pub fn ash_lookup(&self, w: Vec3) -> [f32; 3] {
         let mut v = self.ash.at(w);
+        v[0] = v[0].max(1e-4);
+        v
+    }
+
+    /// [`Population::ash_lookup`] at precomputed coordinates; `across_y` is true when the
+    /// population's axis is `x` (its azimuth sine is then `sin_y`).
+    #[inline(always)]
+    pub fn ash_lookup_point(&self, p: &HemiPoint, axis_x: bool) -> [f32; 3] {
+        let sp = if axis_x { p.sin_y } else { p.sin_x };
+        let mut v = self.ash.at_point(p.c0, p.fc, sp);
         v[0] = v[0].max(1e-4);
         v
     }
