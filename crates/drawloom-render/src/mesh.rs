@@ -1,0 +1,200 @@
+//! Triangle meshes with UVs and normals, and the built-in shapes: a plane, a sphere, and a
+//! draped cloth with real folds.
+//!
+//! The warp follows the mesh's `v`: at a hit, `t_warp` is `∂p/∂v` made orthogonal to the
+//! normal, so tangents come from the UVs (per triangle, from its UV edges).
+
+use std::f32::consts::{PI, TAU};
+
+use glam::{Vec2, Vec3};
+
+/// A triangle mesh. Every vertex has a position, a normal and a UV.
+#[derive(Clone, Debug, Default)]
+pub struct Mesh {
+    /// Vertex positions.
+    pub positions: Vec<Vec3>,
+    /// Vertex normals (unit).
+    pub normals: Vec<Vec3>,
+    /// Vertex UVs.
+    pub uvs: Vec<Vec2>,
+    /// Triangles, counter-clockwise seen from the side the normals point to.
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// What a mesh cannot be.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum MeshError {
+    /// The mesh has no UVs, so cloth cannot be laid on it.
+    NoUvs,
+    /// A triangle names a vertex the mesh does not have.
+    BadIndex {
+        /// The triangle.
+        triangle: usize,
+    },
+    /// Attribute arrays of different lengths.
+    Mismatch,
+    /// A position, normal or UV is NaN or infinite.
+    NotFinite,
+}
+
+impl std::fmt::Display for MeshError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            MeshError::NoUvs => write!(f, "the mesh has no UVs; cloth needs them to lay out the weave"),
+            MeshError::BadIndex { triangle } => {
+                write!(f, "triangle {triangle} names a vertex the mesh does not have")
+            }
+            MeshError::Mismatch => write!(f, "positions, normals and UVs differ in number"),
+            MeshError::NotFinite => write!(f, "a position, normal or UV is not a finite number"),
+        }
+    }
+}
+
+impl std::error::Error for MeshError {}
+
+impl Mesh {
+    /// Check the mesh; compute face normals where it has none.
+    pub fn validated(mut self) -> Result<Mesh, MeshError> {
+        if self.uvs.is_empty() && !self.positions.is_empty() {
+            return Err(MeshError::NoUvs);
+        }
+        if self.uvs.len() != self.positions.len() {
+            return Err(MeshError::Mismatch);
+        }
+        let n = self.positions.len() as u32;
+        for (k, t) in self.triangles.iter().enumerate() {
+            if t.iter().any(|&i| i >= n) {
+                return Err(MeshError::BadIndex { triangle: k });
+            }
+        }
+        if self.normals.is_empty() {
+            self.normals = vec![Vec3::ZERO; self.positions.len()];
+            for t in &self.triangles {
+                let [a, b, c] = t.map(|i| self.positions[i as usize]);
+                let n = (b - a).cross(c - a);
+                for &i in t {
+                    self.normals[i as usize] += n;
+                }
+            }
+            for n in &mut self.normals {
+                *n = n.normalize_or(Vec3::Z);
+            }
+        }
+        if self.normals.len() != self.positions.len() {
+            return Err(MeshError::Mismatch);
+        }
+        let finite = self.positions.iter().all(|p| p.is_finite())
+            && self.normals.iter().all(|p| p.is_finite())
+            && self.uvs.iter().all(|p| p.is_finite());
+        if !finite {
+            return Err(MeshError::NotFinite);
+        }
+        Ok(self)
+    }
+
+    /// Apply a transform (positions by `m`, normals by its inverse transpose).
+    pub fn transformed(mut self, m: glam::Affine3A) -> Mesh {
+        let nm = glam::Mat3::from(m.matrix3).inverse().transpose();
+        for p in &mut self.positions {
+            *p = m.transform_point3(*p);
+        }
+        for n in &mut self.normals {
+            *n = (nm * *n).normalize_or(Vec3::Z);
+        }
+        self
+    }
+
+    /// A `w × h` rectangle in the `xy` plane, centred on the origin, facing `+z`, with UVs
+    /// from 0 to 1.
+    pub fn plane(w: f32, h: f32) -> Mesh {
+        Mesh::grid(1, 1, |u, v| {
+            (Vec3::new((u - 0.5) * w, (v - 0.5) * h, 0.0), Vec3::Z)
+        })
+    }
+
+    /// A sphere of radius `r` at the origin, `v` from pole to pole (so the warp runs along
+    /// meridians) and `u` around.
+    pub fn sphere(r: f32, segments: u32) -> Mesh {
+        let seg = segments.max(4);
+        Mesh::grid(2 * seg, seg, |u, v| {
+            let (phi, theta) = (u * TAU, v * PI);
+            let n = Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), -theta.cos());
+            (n * r, n)
+        })
+    }
+
+    /// A cloth draped over a bar, as a curtain or a tablecloth's edge hangs: `w × h`, hanging
+    /// from the top edge at `z = 0` along `x`, falling in folds along `−y` and billowing in
+    /// `z`; `folds` deep folds across its width, with smaller ripples, so both faces show.
+    pub fn drape(w: f32, h: f32, folds: f32, depth: f32, res: u32) -> Mesh {
+        let f = |u: f32, v: f32| -> Vec3 {
+            // v = 1 at the top edge. Folds deepen towards the hem; the hem swings forward.
+            let hang = 1.0 - v;
+            let amp = depth * (0.35 + 0.65 * hang);
+            let x = (u - 0.5) * w;
+            let phase = TAU * folds * u;
+            let z = amp * phase.sin() + 0.25 * amp * (2.3 * phase + 1.3 * hang).sin()
+                + 0.3 * depth * hang * hang;
+            let y = -hang * h + 0.02 * h * (phase * 0.5).cos() * hang;
+            Vec3::new(x, y, z)
+        };
+        let e = 1e-3;
+        Mesh::grid(res.max(2), res.max(2), |u, v| {
+            let p = f(u, v);
+            let du = f(u + e, v) - f(u - e, v);
+            let dv = f(u, v + e) - f(u, v - e);
+            (p, du.cross(dv).normalize_or(Vec3::Z))
+        })
+    }
+
+    /// A grid of `nu × nv` quads over `(u, v) ∈ [0, 1]²`.
+    fn grid(nu: u32, nv: u32, f: impl Fn(f32, f32) -> (Vec3, Vec3)) -> Mesh {
+        let mut m = Mesh::default();
+        for j in 0..=nv {
+            for i in 0..=nu {
+                let (u, v) = (i as f32 / nu as f32, j as f32 / nv as f32);
+                let (p, n) = f(u, v);
+                m.positions.push(p);
+                m.normals.push(n);
+                m.uvs.push(Vec2::new(u, v));
+            }
+        }
+        let row = nu + 1;
+        for j in 0..nv {
+            for i in 0..nu {
+                let a = j * row + i;
+                let (b, c, d) = (a + 1, a + row, a + row + 1);
+                m.triangles.push([a, b, d]);
+                m.triangles.push([a, d, c]);
+            }
+        }
+        m
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shapes_are_valid_and_face_their_normals() {
+        for mesh in [Mesh::plane(2.0, 1.0), Mesh::sphere(1.0, 16), Mesh::drape(2.0, 3.0, 3.0, 0.2, 40)] {
+            let mesh = mesh.validated().unwrap();
+            for t in &mesh.triangles {
+                let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
+                let face = (b - a).cross(c - a);
+                let n = mesh.normals[t[0] as usize] + mesh.normals[t[1] as usize] + mesh.normals[t[2] as usize];
+                if face.length() > 1e-9 {
+                    assert!(face.dot(n) > 0.0, "a triangle faces away from its normals");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_mesh_without_uvs_is_an_error() {
+        let mut m = Mesh::plane(1.0, 1.0);
+        m.uvs.clear();
+        assert_eq!(m.validated().unwrap_err(), MeshError::NoUvs);
+    }
+}
