@@ -332,7 +332,11 @@ fn intersect_tri(t: &Tri, o: Vec3A, d: Vec3A, t_max: f32) -> Option<(f32, f32, f
 #[inline]
 pub fn offset_origin(p: Vec3, ng: Vec3, d: Vec3) -> Vec3 {
     let eps = 1e-4 * (1.0 + p.abs().max_element());
-    if d.dot(ng) >= 0.0 { p + ng * eps } else { p - ng * eps }
+    if d.dot(ng) >= 0.0 {
+        p + ng * eps
+    } else {
+        p - ng * eps
+    }
 }
 
 #[cfg(test)]
@@ -377,7 +381,9 @@ mod tests {
             let fast = bvh.intersect(o, d, f32::INFINITY);
             let slow = tris
                 .iter()
-                .filter_map(|t| intersect_tri(t, o.into(), d.into(), f32::INFINITY).map(|h| (h.0, t.index)))
+                .filter_map(|t| {
+                    intersect_tri(t, o.into(), d.into(), f32::INFINITY).map(|h| (h.0, t.index))
+                })
                 .min_by(|a, b| a.0.total_cmp(&b.0));
             assert_eq!(fast.map(|h| h.index), slow.map(|h| h.1));
         }
@@ -387,9 +393,14 @@ mod tests {
     fn no_self_intersection_after_offset() {
         let t = tri([0.0, 0.0, 100.0], [1.0, 0.0, 100.0], [0.0, 1.0, 100.0], 0);
         let bvh = Bvh::new(vec![t]);
-        let hit = bvh.intersect(Vec3::new(0.2, 0.2, 99.0), Vec3::Z, f32::INFINITY).unwrap();
+        let hit = bvh
+            .intersect(Vec3::new(0.2, 0.2, 99.0), Vec3::Z, f32::INFINITY)
+            .unwrap();
         let p = Vec3::new(0.2, 0.2, 99.0) + Vec3::Z * hit.t;
-        for d in [Vec3::new(0.3, 0.1, 1.0).normalize(), Vec3::new(0.0, 0.5, -1.0).normalize()] {
+        for d in [
+            Vec3::new(0.3, 0.1, 1.0).normalize(),
+            Vec3::new(0.0, 0.5, -1.0).normalize(),
+        ] {
             let o = offset_origin(p, Vec3::Z, d);
             assert!(bvh.intersect(o, d, f32::INFINITY).is_none());
         }

@@ -40,9 +40,15 @@ pub enum MeshError {
 impl std::fmt::Display for MeshError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            MeshError::NoUvs => write!(f, "the mesh has no UVs; cloth needs them to lay out the weave"),
+            MeshError::NoUvs => write!(
+                f,
+                "the mesh has no UVs; cloth needs them to lay out the weave"
+            ),
             MeshError::BadIndex { triangle } => {
-                write!(f, "triangle {triangle} names a vertex the mesh does not have")
+                write!(
+                    f,
+                    "triangle {triangle} names a vertex the mesh does not have"
+                )
             }
             MeshError::Mismatch => write!(f, "positions, normals and UVs differ in number"),
             MeshError::NotFinite => write!(f, "a position, normal or UV is not a finite number"),
@@ -118,7 +124,11 @@ impl Mesh {
         let seg = segments.max(4);
         Mesh::grid(2 * seg, seg, |u, v| {
             let (phi, theta) = (u * TAU, v * PI);
-            let n = Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), -theta.cos());
+            let n = Vec3::new(
+                theta.sin() * phi.cos(),
+                theta.sin() * phi.sin(),
+                -theta.cos(),
+            );
             (n * r, n)
         })
     }
@@ -133,7 +143,8 @@ impl Mesh {
             let amp = depth * (0.35 + 0.65 * hang);
             let x = (u - 0.5) * w;
             let phase = TAU * folds * u;
-            let z = amp * phase.sin() + 0.25 * amp * (2.3 * phase + 1.3 * hang).sin()
+            let z = amp * phase.sin()
+                + 0.25 * amp * (2.3 * phase + 1.3 * hang).sin()
                 + 0.3 * depth * hang * hang;
             let y = -hang * h + 0.02 * h * (phase * 0.5).cos() * hang;
             Vec3::new(x, y, z)
@@ -178,14 +189,24 @@ mod tests {
 
     #[test]
     fn shapes_are_valid_and_face_their_normals() {
-        for mesh in [Mesh::plane(2.0, 1.0), Mesh::sphere(1.0, 16), Mesh::drape(2.0, 3.0, 3.0, 0.2, 40)] {
+        for (name, mesh) in [
+            ("plane", Mesh::plane(2.0, 1.0)),
+            ("sphere", Mesh::sphere(1.0, 16)),
+            ("drape", Mesh::drape(2.0, 3.0, 3.0, 0.2, 40)),
+        ] {
             let mesh = mesh.validated().unwrap();
             for t in &mesh.triangles {
                 let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
                 let face = (b - a).cross(c - a);
-                let n = mesh.normals[t[0] as usize] + mesh.normals[t[1] as usize] + mesh.normals[t[2] as usize];
-                if face.length() > 1e-9 {
-                    assert!(face.dot(n) > 0.0, "a triangle faces away from its normals");
+                let n = mesh.normals[t[0] as usize]
+                    + mesh.normals[t[1] as usize]
+                    + mesh.normals[t[2] as usize];
+                // Triangles at a sphere's poles are degenerate.
+                if face.length() > 1e-6 {
+                    assert!(
+                        face.dot(n) > 0.0,
+                        "{name}: a triangle faces away from its normals"
+                    );
                 }
             }
         }
