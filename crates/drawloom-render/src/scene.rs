@@ -1,0 +1,307 @@
+//! A scene: a camera, lights, objects with materials, and a background; and the geometry of a
+//! hit (position, normals, UV, tangents, and the footprint from ray differentials).
+
+use std::sync::Arc;
+
+use drawloom_cloth::{Bsdf, ClothMaterial, Diffuse, Footprint, Rgb, Side};
+use glam::{Vec2, Vec3, Vec3A};
+
+use crate::bvh::{Bvh, Tri, TriHit};
+use crate::mesh::Mesh;
+
+/// A pinhole camera.
+#[derive(Clone, Copy, Debug)]
+pub struct Camera {
+    /// Eye position.
+    pub position: Vec3,
+    forward: Vec3,
+    right: Vec3,
+    up: Vec3,
+    tan_half: f32,
+    aspect: f32,
+}
+
+impl Camera {
+    /// A camera at `position` looking at `target`, with vertical field of view `fov_deg` and
+    /// image aspect `width / height`.
+    pub fn look_at(position: Vec3, target: Vec3, up: Vec3, fov_deg: f32, aspect: f32) -> Camera {
+        let forward = (target - position).normalize_or(Vec3::NEG_Z);
+        let right = forward.cross(up).normalize_or(Vec3::X);
+        let up = right.cross(forward);
+        Camera {
+            position,
+            forward,
+            right,
+            up,
+            tan_half: (0.5 * fov_deg.to_radians()).tan(),
+            aspect,
+        }
+    }
+
+    /// The direction through film point `(sx, sy)`, each in `[−1, 1]` (`sy` up).
+    pub fn direction(&self, sx: f32, sy: f32) -> Vec3 {
+        (self.forward
+            + self.right * (sx * self.tan_half * self.aspect)
+            + self.up * (sy * self.tan_half))
+            .normalize()
+    }
+}
+
+/// What a surface is made of.
+#[derive(Clone, Debug)]
+pub enum Material {
+    /// Lambertian, optionally translucent.
+    Diffuse(Diffuse),
+    /// Woven cloth: the weave lies on the UVs at `mm_per_uv` millimetres per UV unit (`u`
+    /// across the ends, `v` along the warp).
+    Cloth {
+        /// The cloth model.
+        cloth: Arc<ClothMaterial>,
+        /// Millimetres of fabric per UV unit, `(u, v)`.
+        mm_per_uv: Vec2,
+    },
+}
+
+/// A light.
+#[derive(Clone, Copy, Debug)]
+pub enum Light {
+    /// A point light of radiant intensity `intensity` (W/sr).
+    Point {
+        /// Position.
+        position: Vec3,
+        /// Intensity.
+        intensity: Rgb,
+    },
+    /// A spot light: a point light within a cone, falling off smoothly between the inner and
+    /// outer angles.
+    Spot {
+        /// Position.
+        position: Vec3,
+        /// Direction the spot points to.
+        direction: Vec3,
+        /// Intensity on the axis.
+        intensity: Rgb,
+        /// Cosine of the inner angle (full intensity).
+        cos_inner: f32,
+        /// Cosine of the outer angle (none).
+        cos_outer: f32,
+    },
+    /// A distant light: `irradiance` on a surface facing it, arriving from `direction`.
+    Directional {
+        /// Direction towards the light.
+        direction: Vec3,
+        /// Irradiance, W/m².
+        irradiance: Rgb,
+    },
+    /// A one-sided rectangular area light: `corner + s·edge_u + t·edge_v`, emitting `radiance`
+    /// towards `edge_u × edge_v`.
+    Rect {
+        /// A corner.
+        corner: Vec3,
+        /// First edge.
+        edge_u: Vec3,
+        /// Second edge.
+        edge_v: Vec3,
+        /// Emitted radiance.
+        radiance: Rgb,
+    },
+}
+
+/// An object: a mesh and the index of its material.
+#[derive(Clone, Debug)]
+pub struct Object {
+    /// The mesh.
+    pub mesh: Mesh,
+    /// Index into [`Scene::materials`].
+    pub material: usize,
+}
+
+/// A scene ready to render.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    /// The camera.
+    pub camera: Camera,
+    /// Objects.
+    pub objects: Vec<Object>,
+    /// Materials.
+    pub materials: Vec<Material>,
+    /// Lights.
+    pub lights: Vec<Light>,
+    /// Constant radiance arriving from everywhere no object is.
+    pub environment: Rgb,
+    bvh: Bvh,
+    /// Seconds spent building the BVH.
+    pub bvh_seconds: f64,
+}
+
+/// The geometry of a hit.
+#[derive(Clone, Copy, Debug)]
+pub struct Hit {
+    /// Distance.
+    pub t: f32,
+    /// Position.
+    pub p: Vec3,
+    /// Geometric normal (of the triangle, as wound).
+    pub ng: Vec3,
+    /// Interpolated shading normal.
+    pub ns: Vec3,
+    /// UV.
+    pub uv: Vec2,
+    /// `∂p/∂u`.
+    pub dpdu: Vec3,
+    /// `∂p/∂v`.
+    pub dpdv: Vec3,
+    /// The object.
+    pub object: usize,
+}
+
+impl Scene {
+    /// Assemble a scene and build its BVH.
+    pub fn new(
+        camera: Camera,
+        objects: Vec<Object>,
+        materials: Vec<Material>,
+        lights: Vec<Light>,
+        environment: Rgb,
+    ) -> Scene {
+        let start = std::time::Instant::now();
+        let mut tris = Vec::new();
+        for (k, o) in objects.iter().enumerate() {
+            for (i, t) in o.mesh.triangles.iter().enumerate() {
+                let [a, b, c] = t.map(|v| Vec3A::from(o.mesh.positions[v as usize]));
+                tris.push(Tri {
+                    a,
+                    e1: b - a,
+                    e2: c - a,
+                    object: k as u32,
+                    index: i as u32,
+                });
+            }
+        }
+        let bvh = Bvh::new(tris);
+        Scene {
+            camera,
+            objects,
+            materials,
+            lights,
+            environment,
+            bvh,
+            bvh_seconds: start.elapsed().as_secs_f64(),
+        }
+    }
+
+    /// Number of triangles.
+    pub fn triangles(&self) -> usize {
+        self.bvh.len()
+    }
+
+    /// The closest surface along the ray.
+    pub fn intersect(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<Hit> {
+        let h = self.bvh.intersect(o, d, t_max)?;
+        Some(self.hit_geometry(&h))
+    }
+
+    fn hit_geometry(&self, h: &TriHit) -> Hit {
+        let mesh = &self.objects[h.object as usize].mesh;
+        let tri = mesh.triangles[h.index as usize];
+        let [i0, i1, i2] = tri.map(|v| v as usize);
+        let (b0, b1, b2) = (1.0 - h.b1 - h.b2, h.b1, h.b2);
+        let (p0, p1, p2) = (mesh.positions[i0], mesh.positions[i1], mesh.positions[i2]);
+        let p = b0 * p0 + b1 * p1 + b2 * p2;
+        let ng = (p1 - p0).cross(p2 - p0).normalize_or(Vec3::Z);
+        let ns = (b0 * mesh.normals[i0] + b1 * mesh.normals[i1] + b2 * mesh.normals[i2])
+            .normalize_or(ng);
+        let (t0, t1, t2) = (mesh.uvs[i0], mesh.uvs[i1], mesh.uvs[i2]);
+        let uv = b0 * t0 + b1 * t1 + b2 * t2;
+        // ∂p/∂u, ∂p/∂v from the UV edges.
+        let (duv1, duv2) = (t1 - t0, t2 - t0);
+        let (e1, e2) = (p1 - p0, p2 - p0);
+        let det = duv1.x * duv2.y - duv1.y * duv2.x;
+        let (dpdu, dpdv) = if det.abs() > 1e-12 {
+            let inv = 1.0 / det;
+            (
+                (e1 * duv2.y - e2 * duv1.y) * inv,
+                (e2 * duv1.x - e1 * duv2.x) * inv,
+            )
+        } else {
+            let t = ng.any_orthonormal_vector();
+            (t, ng.cross(t))
+        };
+        Hit {
+            t: h.t,
+            p,
+            ng,
+            ns,
+            uv,
+            dpdu,
+            dpdv,
+            object: h.object as usize,
+        }
+    }
+}
+
+/// The shading frame and the BSDF at a hit seen along `d`, for a footprint of radius
+/// `footprint_uv` in UV units (from ray differentials).
+pub struct Shading<'a> {
+    /// The BSDF.
+    pub bsdf: Bsdf<'a>,
+    /// Frame rows: `t_warp`, `t_weft`, `n` (world space), for the side facing the viewer.
+    pub frame: [Vec3; 3],
+    /// The side's geometric normal (facing the viewer).
+    pub ng: Vec3,
+}
+
+impl Shading<'_> {
+    /// World → local.
+    #[inline]
+    pub fn to_local(&self, w: Vec3) -> Vec3 {
+        Vec3::new(
+            self.frame[0].dot(w),
+            self.frame[1].dot(w),
+            self.frame[2].dot(w),
+        )
+    }
+
+    /// Local → world.
+    #[inline]
+    pub fn to_world(&self, w: Vec3) -> Vec3 {
+        self.frame[0] * w.x + self.frame[1] * w.y + self.frame[2] * w.z
+    }
+}
+
+impl Scene {
+    /// The shading at `hit` for a viewer along `d` (the ray's direction).
+    pub fn shade(&self, hit: &Hit, d: Vec3, footprint_uv: Vec2) -> Shading<'_> {
+        // The side facing the viewer: the front where the geometric normal faces it.
+        let front = hit.ng.dot(d) < 0.0;
+        let ng = if front { hit.ng } else { -hit.ng };
+        let mut n = if hit.ns.dot(ng) < 0.0 {
+            -hit.ns
+        } else {
+            hit.ns
+        };
+        if n.dot(-d) <= 0.0 {
+            // A shading normal turned from the viewer: fall back to the geometric one.
+            n = ng;
+        }
+        let t_warp = (hit.dpdv - n * n.dot(hit.dpdv)).normalize_or(n.any_orthonormal_vector());
+        let t_weft = t_warp.cross(n);
+        let side = if front { Side::Front } else { Side::Back };
+        let bsdf = match &self.materials[self.objects[hit.object].material] {
+            Material::Diffuse(d) => Bsdf::Diffuse(*d),
+            Material::Cloth { cloth, mm_per_uv } => {
+                let (x, y) = (hit.uv.x * mm_per_uv.x, hit.uv.y * mm_per_uv.y);
+                let fp = Footprint {
+                    a: [footprint_uv.x * mm_per_uv.x, 0.0],
+                    b: [0.0, footprint_uv.y * mm_per_uv.y],
+                };
+                cloth.bsdf(side, x, y, fp)
+            }
+        };
+        Shading {
+            bsdf,
+            frame: [t_warp, t_weft, n],
+            ng,
+        }
+    }
+}

@@ -1,0 +1,215 @@
+//! Scenes with known answers, checked within their statistical error; determinism; no NaN.
+
+use drawloom_cloth::{ClothMaterial, ClothParams, Diffuse, Rgb};
+use drawloom_render::{Camera, Light, Material, Mesh, Object, Scene, Settings};
+use drawloom_weave::Weave;
+use drawloom_wif::Rgb8;
+use glam::{Vec2, Vec3};
+
+fn diffuse(r: f32) -> Material {
+    Material::Diffuse(Diffuse {
+        reflectance: Rgb::splat(r),
+        transmittance: Rgb::ZERO,
+    })
+}
+
+/// A camera 1 m above a 100 m plane, looking straight down, 0.5° field of view.
+fn plane_scene(material: Material, lights: Vec<Light>, env: Rgb) -> Scene {
+    let camera = Camera::look_at(Vec3::new(0.0, 0.0, 1.0), Vec3::ZERO, Vec3::Y, 0.5, 1.0);
+    let plane = Mesh::plane(100.0, 100.0).validated().unwrap();
+    Scene::new(
+        camera,
+        vec![Object {
+            mesh: plane,
+            material: 0,
+        }],
+        vec![material],
+        lights,
+        env,
+    )
+}
+
+fn mean(film: &drawloom_render::Film) -> Rgb {
+    film.pixels.iter().copied().sum::<Rgb>() / film.pixels.len() as f32
+}
+
+#[test]
+fn diffuse_plane_under_a_uniform_sky_reflects_albedo_times_sky() {
+    // L = ρ · L_sky for an unoccluded Lambertian plane.
+    for rho in [0.3f32, 1.0] {
+        let scene = plane_scene(diffuse(rho), vec![], Rgb::splat(2.0));
+        let film = scene.render(&Settings {
+            width: 16,
+            height: 16,
+            spp: 64,
+            max_depth: 2,
+            seed: 1,
+        });
+        let m = mean(&film);
+        assert!((m.x - 2.0 * rho).abs() < 0.02 * 2.0 * rho, "ρ={rho}: {m}");
+    }
+}
+
+#[test]
+fn diffuse_plane_under_a_point_light_has_the_known_irradiance() {
+    // A light of intensity I at height h: E = I / h² below it, L = ρ E / π.
+    let (i, h, rho) = (10.0f32, 2.0f32, 0.8f32);
+    let light = Light::Point {
+        position: Vec3::new(0.0, 0.0, h),
+        intensity: Rgb::splat(i),
+    };
+    let scene = plane_scene(diffuse(rho), vec![light], Rgb::ZERO);
+    // A very narrow view of the point below the light: E varies by under 0.01 % over it.
+    let film = scene.render(&Settings {
+        width: 4,
+        height: 4,
+        spp: 4,
+        max_depth: 2,
+        seed: 2,
+    });
+    let expected = rho * i / (h * h) / std::f32::consts::PI;
+    let m = mean(&film);
+    assert!(
+        (m.x - expected).abs() < 1e-3 * expected,
+        "{m} vs {expected}"
+    );
+}
+
+#[test]
+fn an_area_light_seen_through_mis_matches_its_radiance_integral() {
+    // A 2 m × 2 m light 1 m above the plane's centre, facing down: the irradiance at the
+    // centre has a closed form (a rectangle's view factor).
+    let (a, b, c) = (1.0f32, 1.0f32, 1.0f32); // half-widths and height
+    let light = Light::Rect {
+        corner: Vec3::new(-a, -b, c),
+        edge_u: Vec3::new(0.0, 2.0 * b, 0.0),
+        edge_v: Vec3::new(2.0 * a, 0.0, 0.0),
+        radiance: Rgb::splat(1.0),
+    };
+    let camera = Camera::look_at(Vec3::new(0.0, 0.0, 0.5), Vec3::ZERO, Vec3::Y, 0.5, 1.0);
+    let plane = Mesh::plane(100.0, 100.0).validated().unwrap();
+    let scene = Scene::new(
+        camera,
+        vec![Object {
+            mesh: plane,
+            material: 0,
+        }],
+        vec![diffuse(1.0)],
+        vec![light],
+        Rgb::ZERO,
+    );
+    let film = scene.render(&Settings {
+        width: 8,
+        height: 8,
+        spp: 256,
+        max_depth: 2,
+        seed: 3,
+    });
+    // E = 4 L [ x/√(1+x²) atan(y/√(1+x²)) + y/√(1+y²) atan(x/√(1+y²)) ] / 2 with x = a/c, y = b/c,
+    // for the four quadrants of a rectangle centred above the point.
+    let (x, y) = (a / c, b / c);
+    let quadrant = 0.5
+        * (x / (1.0 + x * x).sqrt() * (y / (1.0 + x * x).sqrt()).atan()
+            + y / (1.0 + y * y).sqrt() * (x / (1.0 + y * y).sqrt()).atan());
+    let e = 4.0 * quadrant; // times L = 1
+    let expected = e / std::f32::consts::PI;
+    let m = mean(&film);
+    assert!(
+        (m.x - expected).abs() < 0.02 * expected,
+        "{m} vs {expected}"
+    );
+}
+
+fn cloth_scene() -> Scene {
+    let twill: Vec<Vec<bool>> = ["##..", ".##.", "..##", "#..#"]
+        .iter()
+        .map(|r| r.chars().map(|c| c == '#').collect())
+        .collect();
+    let weave = Weave::from_drawdown(&twill, Rgb8([200, 40, 40]), Rgb8([240, 230, 200]), 0.5, 0.7);
+    let cloth = ClothMaterial::new(&weave, ClothParams::default()).unwrap();
+    let camera = Camera::look_at(Vec3::new(0.3, -1.2, 1.0), Vec3::ZERO, Vec3::Z, 40.0, 1.0);
+    let drape = Mesh::drape(1.5, 1.2, 3.0, 0.15, 24).validated().unwrap();
+    Scene::new(
+        camera,
+        vec![Object {
+            mesh: drape,
+            material: 0,
+        }],
+        vec![Material::Cloth {
+            cloth: std::sync::Arc::new(cloth),
+            mm_per_uv: Vec2::new(60.0, 60.0),
+        }],
+        vec![
+            Light::Directional {
+                direction: Vec3::new(0.3, -0.6, 0.7),
+                irradiance: Rgb::splat(2.0),
+            },
+            Light::Point {
+                position: Vec3::new(0.0, 1.0, 0.5),
+                intensity: Rgb::splat(1.0),
+            },
+        ],
+        Rgb::splat(0.3),
+    )
+}
+
+#[test]
+fn the_same_seed_gives_the_same_image_bit_for_bit_and_no_pixel_is_nan() {
+    let scene = cloth_scene();
+    let s = Settings {
+        width: 24,
+        height: 24,
+        spp: 4,
+        max_depth: 3,
+        seed: 7,
+    };
+    let a = scene.render(&s);
+    let b = scene.render(&s);
+    assert_eq!(a, b);
+    assert!(
+        a.pixels
+            .iter()
+            .all(|p| p.is_finite() && p.min_element() >= 0.0)
+    );
+    let c = scene.render(&Settings { seed: 8, ..s });
+    assert_ne!(a, c);
+    // Some light reaches the camera, front and back of the drape both.
+    assert!(mean(&a).max_element() > 0.01);
+}
+
+#[test]
+fn light_passes_through_the_gaps_of_an_open_cloth() {
+    // A sheet of open cloth between the camera and a bright sky: the sky shows through.
+    let plain: Vec<Vec<bool>> = ["#.", ".#"]
+        .iter()
+        .map(|r| r.chars().map(|c| c == '#').collect())
+        .collect();
+    let weave = Weave::from_drawdown(&plain, Rgb8([20, 20, 20]), Rgb8([20, 20, 20]), 0.5, 0.5);
+    let cloth = ClothMaterial::new(&weave, ClothParams::default()).unwrap();
+    let camera = Camera::look_at(Vec3::new(0.0, 0.0, 1.0), Vec3::ZERO, Vec3::Y, 20.0, 1.0);
+    let sheet = Mesh::plane(10.0, 10.0).validated().unwrap();
+    let scene = Scene::new(
+        camera,
+        vec![Object {
+            mesh: sheet,
+            material: 0,
+        }],
+        vec![Material::Cloth {
+            cloth: std::sync::Arc::new(cloth),
+            mm_per_uv: Vec2::new(10_000.0, 10_000.0),
+        }],
+        vec![],
+        Rgb::splat(1.0),
+    );
+    let film = scene.render(&Settings {
+        width: 16,
+        height: 16,
+        spp: 64,
+        max_depth: 3,
+        seed: 4,
+    });
+    // Gaps are a quarter of the cloth (cover 0.5 each way), seen straight on; dark threads
+    // add a little. The sky behind shows through at about that fraction.
+    let m = mean(&film).x;
+    assert!(m > 0.2 && m < 0.45, "{m}");
+}
