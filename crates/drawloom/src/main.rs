@@ -3,11 +3,14 @@
 //! - `drawloom info FILE [--json]`: what the draft is, its colours, density, floats, warnings.
 //! - `drawloom draft [FILE] [-o draft.png] [--back] [--cell N]`: the draft as weaving programs
 //!   draw it; with no FILE, the built-in example draft.
+//! - `drawloom render [FILE.wif]`: the demo scene (a draped cloth) with the built-in draft or
+//!   the one given, path traced.
 //! - `drawloom bsdf eval|plot [FILE]`: the cloth BSDF for material work and debugging.
 //! - `drawloom maps [FILE] -o DIR`: the weave maps (colour front and back, grammar, gaps) at
 //!   every mip level, and a contact sheet of them all.
 
 mod bsdf_tool;
+mod demo;
 mod draft_image;
 mod info;
 mod maps_image;
@@ -59,6 +62,41 @@ enum Command {
         /// Pixels per cell (automatic when left out).
         #[arg(long, value_parser = clap::value_parser!(u16).range(1..=64))]
         cell: Option<u16>,
+    },
+    /// Render the demo scene (a draped cloth) with the built-in draft, or with FILE.wif's.
+    Render {
+        /// A WIF draft to put on the demo scene; the built-in draft when left out.
+        file: Option<PathBuf>,
+        /// Output PNG.
+        #[arg(short, long, default_value = "drawloom-demo.png")]
+        output: PathBuf,
+        /// Image width.
+        #[arg(long, default_value_t = 720)]
+        width: usize,
+        /// Image height.
+        #[arg(long, default_value_t = 576)]
+        height: usize,
+        /// Samples per pixel.
+        #[arg(long, default_value_t = 16)]
+        spp: usize,
+        /// Longest path in segments (Mitsuba's max_depth).
+        #[arg(long, default_value_t = 3)]
+        depth: usize,
+        /// Seed.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Exposure in stops.
+        #[arg(long, default_value_t = 0.0)]
+        exposure: f32,
+        /// Worker threads (all cores when left out).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Print the render time, samples per second and BVH build time.
+        #[arg(long)]
+        stats: bool,
+        /// A cloth parameter, `NAME=VALUE` (repeatable).
+        #[arg(long = "param", value_name = "NAME=VALUE")]
+        params: Vec<String>,
     },
     /// The cloth BSDF of a draft, for material work and debugging.
     Bsdf {
@@ -173,6 +211,72 @@ fn run(cli: Cli) -> Result<()> {
                 image.width,
                 image.height
             );
+        }
+        Command::Render {
+            file,
+            output,
+            width,
+            height,
+            spp,
+            depth,
+            seed,
+            exposure,
+            threads,
+            stats,
+            params,
+        } => {
+            if file
+                .as_ref()
+                .is_some_and(|f| !f.extension().is_some_and(|e| e.eq_ignore_ascii_case("wif")))
+            {
+                anyhow::bail!(
+                    "{}: expected a .wif draft (scene files are not read yet)",
+                    file.as_ref()
+                        .map(|f| f.display().to_string())
+                        .unwrap_or_default()
+                );
+            }
+            if width == 0
+                || height == 0
+                || width > 16384
+                || height > 16384
+                || spp == 0
+                || depth == 0
+            {
+                anyhow::bail!("--width/--height must be 1..16384, --spp and --depth at least 1");
+            }
+            let read = load_warning(file.as_deref())?;
+            let params = bsdf_tool::params(&params)?;
+            let load = std::time::Instant::now();
+            let scene = demo::scene(&read.draft, params, width as f32 / height as f32)?;
+            let load_s = load.elapsed().as_secs_f64();
+            let settings = drawloom_render::Settings {
+                width,
+                height,
+                spp,
+                max_depth: depth,
+                seed,
+            };
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads.unwrap_or(0))
+                .build()
+                .context("starting the worker threads")?;
+            let start = std::time::Instant::now();
+            let film = pool.install(|| scene.render(&settings));
+            let render_s = start.elapsed().as_secs_f64();
+            let image = output::film_to_image(&film, exposure);
+            image
+                .save_png(&output)
+                .with_context(|| format!("writing {}", output.display()))?;
+            if stats {
+                eprintln!(
+                    "render {render_s:.3} s ({:.2} M samples/s), scene {load_s:.3} s, BVH {:.1} ms for {} triangles",
+                    (width * height * spp) as f64 / render_s / 1e6,
+                    scene.bvh_seconds * 1e3,
+                    scene.triangles()
+                );
+            }
+            eprintln!("wrote {} ({width}×{height}, {spp} spp)", output.display());
         }
         Command::Bsdf { action } => match action {
             BsdfAction::Eval {

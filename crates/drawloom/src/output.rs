@@ -80,6 +80,20 @@ impl Image {
     }
 }
 
+/// A linear film as an 8-bit sRGB image, `exposure` stops brighter.
+pub fn film_to_image(film: &drawloom_render::Film, exposure: f32) -> Image {
+    let scale = 2f32.powf(exposure);
+    Image {
+        width: film.width,
+        height: film.height,
+        pixels: film
+            .pixels
+            .iter()
+            .map(|p| drawloom_weave::color::linear_to_srgb8((*p * scale).to_array()))
+            .collect(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

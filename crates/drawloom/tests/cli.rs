@@ -236,3 +236,37 @@ fn maps_writes_every_level_and_a_contact_sheet() {
     assert!(dir.join("contact.png").exists() && dir.join("grammar-L3.png").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn render_writes_the_demo_and_its_stats() {
+    let dir = scratch("render");
+    let out_path = dir.join("demo.png");
+    let f = fixtures().join("twill22.wif");
+    let out = drawloom(&[
+        "render",
+        f.to_str().unwrap(),
+        "-o",
+        out_path.to_str().unwrap(),
+        "--width",
+        "48",
+        "--height",
+        "32",
+        "--spp",
+        "2",
+        "--stats",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("samples/s"));
+    assert_eq!(
+        &std::fs::read(&out_path).unwrap()[..8],
+        b"\x89PNG\r\n\x1a\n"
+    );
+    let bad = drawloom(&["render", "scene.toml"]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("scene.toml"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
