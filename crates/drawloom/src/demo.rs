@@ -25,10 +25,10 @@ pub fn scene(draft: &Draft, params: ClothParams, aspect: f32) -> Result<Scene> {
         Affine3A::from_translation(Vec3::new(0.0, -0.3, 0.0))
             * Affine3A::from_rotation_x(-std::f32::consts::FRAC_PI_2),
     );
-    // From the side and a little below: the folds turn both faces to the camera.
+    // From the side: the folds turn their faces to and from the camera and the light.
     let camera = Camera::look_at(
-        Vec3::new(0.55, -0.02, 0.5),
-        Vec3::new(-0.02, 0.04, 0.0),
+        Vec3::new(0.5, -0.02, 0.48),
+        Vec3::new(-0.03, 0.03, 0.0),
         Vec3::Y,
         44.0,
         aspect,
@@ -47,8 +47,8 @@ pub fn scene(draft: &Draft, params: ClothParams, aspect: f32) -> Result<Scene> {
         // A key light raking across the folds, and a window behind the cloth to light it
         // through.
         Light::Directional {
-            direction: Vec3::new(0.6, 0.5, 0.62),
-            irradiance: Rgb::new(2.6, 2.5, 2.3),
+            direction: Vec3::new(0.75, 0.45, 0.5),
+            irradiance: Rgb::new(3.4, 3.2, 3.0),
         },
         Light::Rect {
             corner: Vec3::new(-0.5, -0.2, -0.8),
@@ -71,6 +71,6 @@ pub fn scene(draft: &Draft, params: ClothParams, aspect: f32) -> Result<Scene> {
         ],
         materials,
         lights,
-        Rgb::new(0.12, 0.13, 0.15),
+        Rgb::new(0.07, 0.08, 0.1),
     ))
 }
