@@ -135,9 +135,16 @@ impl Mesh {
 
     /// A cloth draped over a bar, as a curtain or a tablecloth's edge hangs: `w × h`, hanging
     /// from the top edge at `z = 0` along `x`, falling in folds along `−y` and billowing in
-    /// `z`; `folds` deep folds across its width, with smaller ripples, so both faces show.
+    /// `z`; `folds` deep folds across its width, with smaller ripples. Its lowest `curl` of
+    /// height turns up and towards `+z`, so the back of the cloth faces the front there.
     pub fn drape(w: f32, h: f32, folds: f32, depth: f32, res: u32) -> Mesh {
-        let f = |u: f32, v: f32| -> Vec3 {
+        Mesh::drape_curled(w, h, folds, depth, 0.0, res)
+    }
+
+    /// [`Mesh::drape`] with the lowest `curl` (a fraction of `h`) of the cloth turned up.
+    pub fn drape_curled(w: f32, h: f32, folds: f32, depth: f32, curl: f32, res: u32) -> Mesh {
+        let curl = curl.clamp(0.0, 0.5);
+        let flat = |u: f32, v: f32| -> Vec3 {
             // v = 1 at the top edge. Folds deepen towards the hem; the hem swings forward.
             let hang = 1.0 - v;
             let amp = depth * (0.35 + 0.65 * hang);
@@ -148,6 +155,19 @@ impl Mesh {
                 + 0.3 * depth * hang * hang;
             let y = -hang * h + 0.02 * h * (phase * 0.5).cos() * hang;
             Vec3::new(x, y, z)
+        };
+        // The hem curls up over an arc of 160°, rising most at the middle of the width.
+        let f = |u: f32, v: f32| -> Vec3 {
+            let v0 = curl;
+            if curl <= 0.0 || v >= v0 {
+                return flat(u, v);
+            }
+            let start = flat(u, v0);
+            let len = curl * h;
+            let lift = 0.6 + 0.4 * (PI * u).sin();
+            let radius = len / (0.9 * PI) * lift.max(0.3);
+            let a = (v0 - v) * h / radius;
+            start + Vec3::new(0.0, -radius * a.sin(), radius * (1.0 - a.cos()))
         };
         let e = 1e-3;
         Mesh::grid(res.max(2), res.max(2), |u, v| {
@@ -193,6 +213,10 @@ mod tests {
             ("plane", Mesh::plane(2.0, 1.0)),
             ("sphere", Mesh::sphere(1.0, 16)),
             ("drape", Mesh::drape(2.0, 3.0, 3.0, 0.2, 40)),
+            (
+                "curled drape",
+                Mesh::drape_curled(2.0, 3.0, 3.0, 0.2, 0.25, 60),
+            ),
         ] {
             let mesh = mesh.validated().unwrap();
             for t in &mesh.triangles {

@@ -18,7 +18,7 @@ pub fn scene(draft: &Draft, params: ClothParams, aspect: f32) -> Result<Scene> {
     // A third of real scale: the drape is 0.6 m wide, and its threads three times as thick
     // as the draft's sett, so the pattern reads across the image.
     let mm_per_uv = width_m * 1000.0 / 3.0;
-    let drape = Mesh::drape(width_m, 0.55, 2.5, 0.06, 160)
+    let drape = Mesh::drape_curled(width_m, 0.55, 2.5, 0.06, 0.22, 160)
         .validated()?
         .transformed(Affine3A::from_translation(Vec3::new(0.0, 0.3, 0.0)));
     let floor = Mesh::plane(4.0, 4.0).validated()?.transformed(
