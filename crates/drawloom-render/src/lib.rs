@@ -12,7 +12,9 @@ pub mod bvh;
 pub mod integrator;
 pub mod mesh;
 pub mod scene;
+pub mod scene_file;
 
 pub use integrator::{Film, Settings};
 pub use mesh::{Mesh, MeshError};
 pub use scene::{Camera, Light, Material, Object, Scene};
+pub use scene_file::{LoadedScene, SceneError, load_scene, parse_scene};

@@ -38,6 +38,11 @@ impl Camera {
         }
     }
 
+    /// The same camera for an image of aspect `width / height`.
+    pub fn with_aspect(self, aspect: f32) -> Camera {
+        Camera { aspect, ..self }
+    }
+
     /// The direction through film point `(sx, sy)`, each in `[−1, 1]` (`sy` up).
     pub fn direction(&self, sx: f32, sy: f32) -> Vec3 {
         (self.forward

@@ -63,28 +63,29 @@ enum Command {
         #[arg(long, value_parser = clap::value_parser!(u16).range(1..=64))]
         cell: Option<u16>,
     },
-    /// Render the demo scene (a draped cloth) with the built-in draft, or with FILE.wif's.
+    /// Render the demo scene (a draped cloth) with the built-in draft, FILE.wif's draft on the
+    /// demo scene, or a SCENE.toml.
     Render {
-        /// A WIF draft to put on the demo scene; the built-in draft when left out.
+        /// A WIF draft to put on the demo scene, or a TOML scene; the demo when left out.
         file: Option<PathBuf>,
         /// Output PNG.
         #[arg(short, long, default_value = "drawloom-demo.png")]
         output: PathBuf,
-        /// Image width.
-        #[arg(long, default_value_t = 720)]
-        width: usize,
-        /// Image height.
-        #[arg(long, default_value_t = 576)]
-        height: usize,
-        /// Samples per pixel.
-        #[arg(long, default_value_t = 16)]
-        spp: usize,
-        /// Longest path in segments (Mitsuba's max_depth).
-        #[arg(long, default_value_t = 3)]
-        depth: usize,
-        /// Seed.
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
+        /// Image width (the scene's, else 720).
+        #[arg(long)]
+        width: Option<usize>,
+        /// Image height (the scene's, else 576).
+        #[arg(long)]
+        height: Option<usize>,
+        /// Samples per pixel (the scene's, else 16).
+        #[arg(long)]
+        spp: Option<usize>,
+        /// Longest path in segments, as Mitsuba's max_depth (the scene's, else 3).
+        #[arg(long)]
+        depth: Option<usize>,
+        /// Seed (the scene's, else 0).
+        #[arg(long)]
+        seed: Option<u64>,
         /// Exposure in stops.
         #[arg(long, default_value_t = 0.0)]
         exposure: f32,
@@ -225,38 +226,40 @@ fn run(cli: Cli) -> Result<()> {
             stats,
             params,
         } => {
-            if file
-                .as_ref()
-                .is_some_and(|f| !f.extension().is_some_and(|e| e.eq_ignore_ascii_case("wif")))
-            {
-                anyhow::bail!(
-                    "{}: expected a .wif draft (scene files are not read yet)",
-                    file.as_ref()
-                        .map(|f| f.display().to_string())
-                        .unwrap_or_default()
-                );
-            }
-            if width == 0
-                || height == 0
-                || width > 16384
-                || height > 16384
+            let is_scene = file.as_ref().is_some_and(|f| {
+                f.extension()
+                    .is_some_and(|e| e.eq_ignore_ascii_case("toml"))
+            });
+            let load = std::time::Instant::now();
+            let defaults = drawloom_render::Settings::default();
+            let (mut scene, mut settings) = if is_scene {
+                if !params.is_empty() {
+                    anyhow::bail!(
+                        "--param is for the demo; a scene file sets its materials' params"
+                    );
+                }
+                let loaded = drawloom_render::load_scene(file.as_deref().expect("a scene file"))?;
+                (loaded.scene, loaded.settings)
+            } else {
+                let read = load_warning(file.as_deref())?;
+                let params = bsdf_tool::params(&params)?;
+                (demo::scene(&read.draft, params, 1.0)?, defaults)
+            };
+            let load_s = load.elapsed().as_secs_f64();
+            settings.width = width.unwrap_or(settings.width);
+            settings.height = height.unwrap_or(settings.height);
+            settings.spp = spp.unwrap_or(settings.spp);
+            settings.max_depth = depth.unwrap_or(settings.max_depth);
+            settings.seed = seed.unwrap_or(settings.seed);
+            let (width, height, spp) = (settings.width, settings.height, settings.spp);
+            if !(1..=16384).contains(&width)
+                || !(1..=16384).contains(&height)
                 || spp == 0
-                || depth == 0
+                || settings.max_depth == 0
             {
                 anyhow::bail!("--width/--height must be 1..16384, --spp and --depth at least 1");
             }
-            let read = load_warning(file.as_deref())?;
-            let params = bsdf_tool::params(&params)?;
-            let load = std::time::Instant::now();
-            let scene = demo::scene(&read.draft, params, width as f32 / height as f32)?;
-            let load_s = load.elapsed().as_secs_f64();
-            let settings = drawloom_render::Settings {
-                width,
-                height,
-                spp,
-                max_depth: depth,
-                seed,
-            };
+            scene.camera = scene.camera.with_aspect(width as f32 / height as f32);
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads.unwrap_or(0))
                 .build()
