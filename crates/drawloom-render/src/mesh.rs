@@ -35,6 +35,8 @@ pub enum MeshError {
     Mismatch,
     /// A position, normal or UV is NaN or infinite.
     NotFinite,
+    /// The mesh file could not be read.
+    File(String),
 }
 
 impl std::fmt::Display for MeshError {
@@ -52,6 +54,7 @@ impl std::fmt::Display for MeshError {
             }
             MeshError::Mismatch => write!(f, "positions, normals and UVs differ in number"),
             MeshError::NotFinite => write!(f, "a position, normal or UV is not a finite number"),
+            MeshError::File(e) => write!(f, "{e}"),
         }
     }
 }
@@ -96,6 +99,53 @@ impl Mesh {
             return Err(MeshError::NotFinite);
         }
         Ok(self)
+    }
+
+    /// Read a Wavefront OBJ file: every object in it, triangulated, with one index per
+    /// vertex (positions, UVs and normals unified). OBJ's `v = 0` is the bottom of a texture;
+    /// drawloom's `v` runs the same way, so the warp follows the file's `v`.
+    pub fn load_obj(path: &std::path::Path) -> Result<Mesh, MeshError> {
+        let (models, _) = tobj::load_obj(path, &tobj::GPU_LOAD_OPTIONS)
+            .map_err(|e| MeshError::File(format!("{}: {e}", path.display())))?;
+        let mut mesh = Mesh::default();
+        let mut any_uvs = true;
+        for m in &models {
+            let g = &m.mesh;
+            let base = mesh.positions.len() as u32;
+            let n = g.positions.len() / 3;
+            if g.texcoords.len() / 2 != n {
+                any_uvs = false;
+            }
+            for k in 0..n {
+                mesh.positions.push(Vec3::new(
+                    g.positions[3 * k],
+                    g.positions[3 * k + 1],
+                    g.positions[3 * k + 2],
+                ));
+                if g.normals.len() == 3 * n {
+                    mesh.normals.push(Vec3::new(
+                        g.normals[3 * k],
+                        g.normals[3 * k + 1],
+                        g.normals[3 * k + 2],
+                    ));
+                }
+                if g.texcoords.len() == 2 * n {
+                    mesh.uvs
+                        .push(Vec2::new(g.texcoords[2 * k], g.texcoords[2 * k + 1]));
+                }
+            }
+            for t in g.indices.chunks_exact(3) {
+                mesh.triangles.push([base + t[0], base + t[1], base + t[2]]);
+            }
+        }
+        if !any_uvs {
+            return Err(MeshError::NoUvs);
+        }
+        if mesh.normals.len() != mesh.positions.len() {
+            // Some objects without normals: compute them all from the faces.
+            mesh.normals.clear();
+        }
+        mesh.validated()
     }
 
     /// Apply a transform (positions by `m`, normals by its inverse transpose).
@@ -234,6 +284,30 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn obj_files_read_with_uvs_and_without_them_fail() {
+        let dir = std::env::temp_dir().join(format!("drawloom-obj-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let good = dir.join("quad.obj");
+        std::fs::write(
+            &good,
+            "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n\
+             vn 0 0 1\nf 1/1/1 2/2/1 3/3/1 4/4/1\n",
+        )
+        .unwrap();
+        let m = Mesh::load_obj(&good).unwrap();
+        assert_eq!((m.positions.len(), m.triangles.len()), (4, 2));
+        assert_eq!(m.uvs[2], Vec2::new(1.0, 1.0));
+        let bare = dir.join("bare.obj");
+        std::fs::write(&bare, "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n").unwrap();
+        assert_eq!(Mesh::load_obj(&bare).unwrap_err(), MeshError::NoUvs);
+        assert!(matches!(
+            Mesh::load_obj(&dir.join("none.obj")),
+            Err(MeshError::File(_))
+        ));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

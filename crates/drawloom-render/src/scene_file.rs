@@ -180,6 +180,10 @@ enum ShapeDef {
         #[serde(default = "segments")]
         segments: u32,
     },
+    Mesh {
+        /// A Wavefront OBJ file, relative to the scene.
+        file: String,
+    },
     Drape {
         #[serde(default = "one")]
         width: f32,
@@ -558,6 +562,8 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<LoadedScene, SceneError> {
                 }
                 Mesh::sphere(radius, segments)
             }
+            ShapeDef::Mesh { file } => Mesh::load_obj(&base.join(&file))
+                .map_err(|err| e(format!("file = {file:?}: {err}")))?,
             ShapeDef::Drape {
                 width,
                 height,
