@@ -78,6 +78,17 @@ struct CameraDef {
     up: [f32; 3],
     #[serde(default = "default_fov")]
     fov: f32,
+    /// Which extent of the image `fov` spans: `"y"` (vertical, the default) or `"x"`.
+    #[serde(default)]
+    fov_axis: FovAxis,
+}
+
+#[derive(Deserialize, Debug, Default, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+enum FovAxis {
+    X,
+    #[default]
+    Y,
 }
 
 fn default_up() -> [f32; 3] {
@@ -351,12 +362,21 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<LoadedScene, SceneError> {
     if Vec3::from(cam.position) == Vec3::from(cam.look_at) {
         return Err(ctx.err(cam_span, "camera: position and look_at are the same point"));
     }
+    let aspect = settings.width as f32 / settings.height as f32;
+    let fov_y = match cam.fov_axis {
+        FovAxis::Y => cam.fov,
+        FovAxis::X => {
+            2.0 * ((0.5 * cam.fov.to_radians()).tan() / aspect)
+                .atan()
+                .to_degrees()
+        }
+    };
     let camera = Camera::look_at(
         cam.position.into(),
         cam.look_at.into(),
         cam.up.into(),
-        cam.fov,
-        settings.width as f32 / settings.height as f32,
+        fov_y,
+        aspect,
     );
 
     let environment = match def.background.radiance {
