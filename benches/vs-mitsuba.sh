@@ -11,13 +11,18 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PYTHON=${PYTHON:-python3}
-BENCH=../shared/bench
 OUT=benches/scenes/generated
 REPEATS=${REPEATS:-3}
-mkdir -p "$OUT"
+# The Mitsuba harness writes next to itself (bench/scenes, bench/out): run a copy, since
+# ../shared is read-only.
+BENCH=$OUT/bench
+mkdir -p "$BENCH"
+cp ../shared/bench/*.py ../shared/bench/requirements.txt "$BENCH/"
 if [ ! -f "$OUT/drape.obj" ]; then
   "$PYTHON" "$BENCH/make_scenes.py" --out "$OUT"
 fi
+mkdir -p "$BENCH/scenes"
+cp "$OUT"/*.obj "$OUT"/*.json "$OUT"/*.png "$OUT"/*.ply "$BENCH/scenes/" 2>/dev/null || true
 cargo build --release -q -p drawloom
 have_mitsuba=0
 if "$PYTHON" -c "import mitsuba" 2>/dev/null; then have_mitsuba=1; fi
@@ -29,10 +34,11 @@ ours() { # scene spp -> seconds (render only)
     | sed -n 's/^render \([0-9.]*\) s.*/\1/p'
 }
 
-theirs() { # scene spp variant -> seconds
-  "$PYTHON" "$BENCH/mitsuba_bench.py" --variants "$3" --scenes "$1" --bsdfs diffuse --spp "$2" \
-    --repeats 1 --threads "$(nproc)" 2>/dev/null | awk -v s="$1" '$0 ~ s && /diffuse/ {print $0}' \
-    | grep -Eo '[0-9]+\.[0-9]+' | head -1
+theirs() { # scene spp variant -> seconds (the "median render s" column of its table)
+  (cd "$BENCH" && "$PYTHON" mitsuba_bench.py --variants "$3" --scenes "$1" --bsdfs diffuse \
+    --spp "$2" --repeats 1 --threads "$(nproc)" 2>/dev/null) \
+    | awk -F'|' -v s="$1" -v v="$3" -v n="$2" \
+      '{gsub(/ /, "")} $2 == s && $3 == v && $4 == "diffuse" && $5 == n {print $6}'
 }
 
 printf '%-8s %4s  %10s  %12s  %12s  %8s  %8s\n' scene spp drawloom llvm_ad_rgb scalar_rgb "÷llvm" "÷scalar"
