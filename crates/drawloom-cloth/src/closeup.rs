@@ -92,7 +92,7 @@ pub(crate) struct GapProbe<'a> {
 }
 
 impl GapProbe<'_> {
-    fn open(&self, wo: Vec3) -> bool {
+    pub(crate) fn open(&self, wo: Vec3) -> bool {
         if wo.z <= 0.0 {
             return false;
         }

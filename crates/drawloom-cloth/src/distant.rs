@@ -249,14 +249,19 @@ impl<'a> Distant<'a> {
 
     /// Light straight through the gaps along `−wo`.
     pub fn pass_through(&self, wo: Vec3) -> Rgb {
-        if self.gap_side <= 0.0 || wo.z <= 0.0 {
-            return Rgb::ZERO;
-        }
-        let tan = (1.0 - wo.z * wo.z).max(0.0).sqrt() / wo.z.max(1e-6);
-        let horiz = (wo.x * wo.x + wo.y * wo.y).sqrt().max(1e-12);
-        let (cx, cy) = ((wo.x / horiz).abs(), (wo.y / horiz).abs());
-        let shift = self.depth_cells * tan;
-        let open = (self.gap_side - shift * cx).max(0.0) * (self.gap_side - shift * cy).max(0.0);
-        Rgb::splat(open)
+        Rgb::splat(gap_open(self.gap_side, self.depth_cells, wo))
     }
+}
+
+/// The open fraction of a cell whose square gap is `gap_side` of it each way, in cloth
+/// `depth_cells` thick, seen along `−wo`: `max(0, g − δ tan θ |cos φ|) · max(0, g − δ tan θ |sin φ|)`.
+pub(crate) fn gap_open(gap_side: f32, depth_cells: f32, wo: Vec3) -> f32 {
+    if gap_side <= 0.0 || wo.z <= 0.0 {
+        return 0.0;
+    }
+    let tan = (1.0 - wo.z * wo.z).max(0.0).sqrt() / wo.z.max(1e-6);
+    let horiz = (wo.x * wo.x + wo.y * wo.y).sqrt().max(1e-12);
+    let (cx, cy) = ((wo.x / horiz).abs(), (wo.y / horiz).abs());
+    let shift = depth_cells * tan;
+    (gap_side - shift * cx).max(0.0) * (gap_side - shift * cy).max(0.0)
 }

@@ -319,6 +319,36 @@ impl ClothMaterial {
         }
     }
 
+    /// What [`Bsdf::pass_through`] of [`ClothMaterial::bsdf`] would give, without building the
+    /// BSDF: for shadow rays, which only need to know how much gets through.
+    pub fn pass_through(&self, side: Side, x: f32, y: f32, footprint: Footprint, wo: Vec3) -> Rgb {
+        let w = self.far_weight(footprint.radius());
+        let far = if w > 0.0 {
+            let t = self.maps.lookup_aniso(side, x, y, footprint.a, footprint.b);
+            let depth = self.depth_mm / self.maps.cell_mm();
+            crate::distant::gap_open(t.gap.max(0.0).sqrt(), depth, wo)
+        } else {
+            0.0
+        };
+        let near = if w < 1.0 {
+            let q = self.maps.query(side, x, y);
+            let open = q.visible.is_none()
+                && GapProbe {
+                    maps: &self.maps,
+                    side,
+                    x,
+                    y,
+                    depth_mm: self.depth_mm,
+                    cell: q.cell,
+                }
+                .open(wo);
+            if open { 1.0 } else { 0.0 }
+        } else {
+            0.0
+        };
+        Rgb::splat((1.0 - w) * near + w * far)
+    }
+
     /// The distant model from the maps filtered over `footprint`.
     pub fn distant(&self, side: Side, x: f32, y: f32, footprint: Footprint) -> Distant<'_> {
         let t = self.maps.lookup_aniso(side, x, y, footprint.a, footprint.b);

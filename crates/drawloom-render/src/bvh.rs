@@ -137,15 +137,18 @@ impl Bvh {
         let inv_d = d.recip();
         let mut best: Option<TriHit> = None;
         let mut t_best = t_max;
-        let mut stack = [0u32; 64];
+        // Each entry: a node and the distance at which the ray enters its box, so a node
+        // whose box starts beyond the best hit so far is skipped without another test.
+        let mut stack = [(0u32, 0.0f32); 64];
+        stack[0] = (0, self.nodes[0].bounds.hit(o, inv_d, t_best)?);
         let mut sp = 1usize;
         while sp > 0 {
             sp -= 1;
-            let here = stack[sp];
-            let node = &self.nodes[here as usize];
-            if node.bounds.hit(o, inv_d, t_best).is_none() {
+            let (here, t_enter) = stack[sp];
+            if t_enter > t_best {
                 continue;
             }
+            let node = &self.nodes[here as usize];
             if node.count > 0 {
                 let first = node.offset as usize;
                 for tri in &self.tris[first..first + node.count as usize] {
@@ -162,22 +165,26 @@ impl Bvh {
                 }
             } else if sp + 2 <= stack.len() {
                 let (left, right) = (here + 1, node.offset);
-                // Visit the nearer child first.
                 let tl = self.nodes[left as usize].bounds.hit(o, inv_d, t_best);
                 let tr = self.nodes[right as usize].bounds.hit(o, inv_d, t_best);
+                // Push the farther first, so the nearer is visited next.
                 match (tl, tr) {
                     (Some(a), Some(b)) => {
-                        let (near, far) = if a <= b { (left, right) } else { (right, left) };
+                        let (near, far) = if a <= b {
+                            ((left, a), (right, b))
+                        } else {
+                            ((right, b), (left, a))
+                        };
                         stack[sp] = far;
                         stack[sp + 1] = near;
                         sp += 2;
                     }
-                    (Some(_), None) => {
-                        stack[sp] = left;
+                    (Some(a), None) => {
+                        stack[sp] = (left, a);
                         sp += 1;
                     }
-                    (None, Some(_)) => {
-                        stack[sp] = right;
+                    (None, Some(b)) => {
+                        stack[sp] = (right, b);
                         sp += 1;
                     }
                     (None, None) => {}

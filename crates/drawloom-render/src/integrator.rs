@@ -109,8 +109,7 @@ impl Scene {
             let Some(hit) = self.intersect(o, d, left * (1.0 - 1e-4)) else {
                 return t;
             };
-            let s = self.shade(&hit, d, Vec2::splat(1.0));
-            let pass = s.bsdf.pass_through(s.to_local(-d));
+            let pass = self.pass_through(&hit, d, Vec2::splat(0.05));
             if pass.max_element() <= 0.0 {
                 return Rgb::ZERO;
             }

@@ -275,9 +275,26 @@ impl Shading<'_> {
 }
 
 impl Scene {
-    /// The shading at `hit` for a viewer along `d` (the ray's direction).
-    pub fn shade(&self, hit: &Hit, d: Vec3, footprint_uv: Vec2) -> Shading<'_> {
-        // The side facing the viewer: the front where the geometric normal faces it.
+    /// How much light passes straight through the surface at `hit` along `d`: the cloth's
+    /// gaps, nothing for an opaque material. Cheaper than [`Scene::shade`]: no BSDF is built.
+    pub fn pass_through(&self, hit: &Hit, d: Vec3, footprint_uv: Vec2) -> Rgb {
+        let Material::Cloth { cloth, mm_per_uv } =
+            &self.materials[self.objects[hit.object].material]
+        else {
+            return Rgb::ZERO;
+        };
+        let (side, frame) = self.frame(hit, d);
+        let wo = Vec3::new(frame[0].dot(-d), frame[1].dot(-d), frame[2].dot(-d));
+        let (x, y) = (hit.uv.x * mm_per_uv.x, hit.uv.y * mm_per_uv.y);
+        let fp = Footprint {
+            a: [footprint_uv.x * mm_per_uv.x, 0.0],
+            b: [0.0, footprint_uv.y * mm_per_uv.y],
+        };
+        cloth.pass_through(side, x, y, fp, wo)
+    }
+
+    /// The side facing a viewer along `d`, and its frame (`t_warp`, `t_weft`, `n`).
+    fn frame(&self, hit: &Hit, d: Vec3) -> (Side, [Vec3; 3]) {
         let front = hit.ng.dot(d) < 0.0;
         let ng = if front { hit.ng } else { -hit.ng };
         let mut n = if hit.ns.dot(ng) < 0.0 {
@@ -290,8 +307,15 @@ impl Scene {
             n = ng;
         }
         let t_warp = (hit.dpdv - n * n.dot(hit.dpdv)).normalize_or(n.any_orthonormal_vector());
-        let t_weft = t_warp.cross(n);
         let side = if front { Side::Front } else { Side::Back };
+        (side, [t_warp, t_warp.cross(n), n])
+    }
+
+    /// The shading at `hit` for a viewer along `d` (the ray's direction).
+    pub fn shade(&self, hit: &Hit, d: Vec3, footprint_uv: Vec2) -> Shading<'_> {
+        // The side facing the viewer: the front where the geometric normal faces it.
+        let (side, frame) = self.frame(hit, d);
+        let ng = if side == Side::Front { hit.ng } else { -hit.ng };
         let bsdf = match &self.materials[self.objects[hit.object].material] {
             Material::Diffuse(d) => Bsdf::Diffuse(*d),
             Material::Cloth { cloth, mm_per_uv } => {
@@ -303,10 +327,6 @@ impl Scene {
                 cloth.bsdf(side, x, y, fp)
             }
         };
-        Shading {
-            bsdf,
-            frame: [t_warp, t_weft, n],
-            ng,
-        }
+        Shading { bsdf, frame, ng }
     }
 }
