@@ -98,7 +98,67 @@ fn uv_delta(dp: Vec3, dpdu: Vec3, dpdv: Vec3) -> Vec2 {
     Vec2::new((bb * r0 - ab * r1) / det, (aa * r1 - ab * r0) / det)
 }
 
+/// What a pixel's centre sees first: the shading colour of the weave (or the diffuse
+/// reflectance), the shading normal of the side seen, and the cloth's level of detail there
+/// (the distant model's weight, 0 close-up to 1 distant).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Aovs {
+    /// Width.
+    pub width: usize,
+    /// Height.
+    pub height: usize,
+    /// Albedo, linear RGB.
+    pub albedo: Vec<Rgb>,
+    /// Normals, world space, in `[−1, 1]`.
+    pub normal: Vec<Vec3>,
+    /// Level of detail, `[0, 1]`.
+    pub level: Vec<f32>,
+}
+
 impl Scene {
+    /// The AOVs of a `width × height` image, one ray through each pixel's centre.
+    pub fn aovs(&self, width: usize, height: usize) -> Aovs {
+        let cam = self.camera;
+        let rows: Vec<Vec<(Rgb, Vec3, f32)>> = (0..height)
+            .into_par_iter()
+            .map(|y| {
+                (0..width)
+                    .map(|x| {
+                        let film = |px: f32, py: f32| {
+                            cam.direction(
+                                2.0 * px / width as f32 - 1.0,
+                                1.0 - 2.0 * py / height as f32,
+                            )
+                        };
+                        let (fx, fy) = (x as f32 + 0.5, y as f32 + 0.5);
+                        let d = film(fx, fy);
+                        let Some(hit) = self.intersect(cam.position, d, f32::INFINITY) else {
+                            return (Rgb::ZERO, Vec3::ZERO, 0.0);
+                        };
+                        let fp = self.footprint_uv(
+                            cam.position,
+                            d,
+                            film(fx + 1.0, fy) - d,
+                            film(fx, fy + 1.0) - d,
+                            &hit,
+                        );
+                        let (albedo, level) = self.weave_colour(&hit, d, fp);
+                        let n = if hit.ng.dot(d) < 0.0 { hit.ns } else { -hit.ns };
+                        (albedo, n, level)
+                    })
+                    .collect()
+            })
+            .collect();
+        let flat: Vec<(Rgb, Vec3, f32)> = rows.into_iter().flatten().collect();
+        Aovs {
+            width,
+            height,
+            albedo: flat.iter().map(|v| v.0).collect(),
+            normal: flat.iter().map(|v| v.1).collect(),
+            level: flat.iter().map(|v| v.2).collect(),
+        }
+    }
+
     /// How much light gets from `p` to `q` (or to infinity along `d` when `q` is `None`):
     /// 1 through empty space, the pass-through weights through cloth, 0 through anything else.
     fn transmittance(&self, p: Vec3, ng: Vec3, d: Vec3, dist: f32) -> Rgb {
@@ -383,6 +443,12 @@ impl Scene {
 
     /// Render the scene.
     pub fn render(&self, settings: &Settings) -> Film {
+        self.render_with_progress(settings, &|| {})
+    }
+
+    /// Render the scene, calling `row_done` as each row of pixels is finished (from any
+    /// thread).
+    pub fn render_with_progress(&self, settings: &Settings, row_done: &(dyn Fn() + Sync)) -> Film {
         let (w, h) = (settings.width.max(1), settings.height.max(1));
         let strata = (settings.spp.max(1) as f32).sqrt().ceil() as usize;
         let spp = settings.spp.max(1);
@@ -416,8 +482,9 @@ impl Scene {
                         }
                         sum / spp as f32
                     })
-                    .collect()
+                    .collect::<Vec<Rgb>>()
             })
+            .inspect(|_| row_done())
             .collect();
         Film {
             width: w,

@@ -14,7 +14,7 @@ pub mod mesh;
 pub mod scene;
 pub mod scene_file;
 
-pub use integrator::{Film, Settings};
+pub use integrator::{Aovs, Film, Settings};
 pub use mesh::{Mesh, MeshError};
 pub use scene::{Camera, Light, Material, Object, Scene};
 pub use scene_file::{LoadedScene, SceneError, load_scene, parse_scene};

@@ -95,6 +95,13 @@ enum Command {
         /// Print the render time, samples per second and BVH build time.
         #[arg(long)]
         stats: bool,
+        /// `path` (the full path tracer) or `direct` (direct light and transmission only, the
+        /// paper's ray tracer; the same as `--depth 2`).
+        #[arg(long, value_enum, default_value = "path")]
+        mode: ModeArg,
+        /// Extra images beside the output: any of `albedo`, `normal`, `level`, comma-separated.
+        #[arg(long, value_delimiter = ',')]
+        aov: Vec<AovArg>,
         /// A cloth parameter, `NAME=VALUE` (repeatable).
         #[arg(long = "param", value_name = "NAME=VALUE")]
         params: Vec<String>,
@@ -123,6 +130,19 @@ struct MaterialArgs {
     /// A cloth parameter, `NAME=VALUE` (repeatable); see `drawloom-cloth`'s parameter table.
     #[arg(long = "param", value_name = "NAME=VALUE")]
     params: Vec<String>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum ModeArg {
+    Path,
+    Direct,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum AovArg {
+    Albedo,
+    Normal,
+    Level,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -224,6 +244,8 @@ fn run(cli: Cli) -> Result<()> {
             exposure,
             threads,
             stats,
+            mode,
+            aov,
             params,
         } => {
             let is_scene = file.as_ref().is_some_and(|f| {
@@ -250,6 +272,12 @@ fn run(cli: Cli) -> Result<()> {
             settings.height = height.unwrap_or(settings.height);
             settings.spp = spp.unwrap_or(settings.spp);
             settings.max_depth = depth.unwrap_or(settings.max_depth);
+            if mode == ModeArg::Direct {
+                if depth.is_some_and(|d| d != 2) {
+                    anyhow::bail!("--mode direct is --depth 2; give one or the other");
+                }
+                settings.max_depth = 2;
+            }
             settings.seed = seed.unwrap_or(settings.seed);
             let (width, height, spp) = (settings.width, settings.height, settings.spp);
             if !(1..=16384).contains(&width)
@@ -264,13 +292,81 @@ fn run(cli: Cli) -> Result<()> {
                 .num_threads(threads.unwrap_or(0))
                 .build()
                 .context("starting the worker threads")?;
+            use std::io::IsTerminal;
+            let bar = if std::io::stderr().is_terminal() {
+                indicatif::ProgressBar::new(height as u64)
+            } else {
+                indicatif::ProgressBar::hidden()
+            };
             let start = std::time::Instant::now();
-            let film = pool.install(|| scene.render(&settings));
+            let film = pool.install(|| scene.render_with_progress(&settings, &|| bar.inc(1)));
             let render_s = start.elapsed().as_secs_f64();
-            let image = output::film_to_image(&film, exposure);
-            image
-                .save_png(&output)
-                .with_context(|| format!("writing {}", output.display()))?;
+            bar.finish_and_clear();
+            let exr = output
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
+            let save =
+                |path: &Path, w: usize, h: usize, px: Vec<[f32; 3]>, scale: f32| -> Result<()> {
+                    if exr {
+                        output::save_exr(path, w, h, &px)
+                    } else {
+                        let img = output::Image {
+                            width: w,
+                            height: h,
+                            pixels: px
+                                .iter()
+                                .map(|p| {
+                                    drawloom_weave::color::linear_to_srgb8(p.map(|c| c * scale))
+                                })
+                                .collect(),
+                        };
+                        img.save_png(path)
+                    }
+                    .with_context(|| format!("writing {}", path.display()))
+                };
+            let scale = 2f32.powf(exposure);
+            save(
+                &output,
+                film.width,
+                film.height,
+                film.pixels.iter().map(|p| p.to_array()).collect(),
+                scale,
+            )?;
+            if !aov.is_empty() {
+                let a = pool.install(|| scene.aovs(width, height));
+                let stem = output
+                    .file_stem()
+                    .map_or("render".into(), |s| s.to_string_lossy().into_owned());
+                let ext = if exr { "exr" } else { "png" };
+                for kind in &aov {
+                    let (name, px): (&str, Vec<[f32; 3]>) = match kind {
+                        AovArg::Albedo => {
+                            ("albedo", a.albedo.iter().map(|c| c.to_array()).collect())
+                        }
+                        // Normals map [−1, 1] to [0, 1]; as data, not as a colour.
+                        AovArg::Normal => (
+                            "normal",
+                            a.normal
+                                .iter()
+                                .map(|n| (*n * 0.5 + 0.5).to_array())
+                                .collect(),
+                        ),
+                        AovArg::Level => ("level", a.level.iter().map(|l| [*l; 3]).collect()),
+                    };
+                    let path = output.with_file_name(format!("{stem}-{name}.{ext}"));
+                    // Data AOVs go out as their values, not as colours to be encoded.
+                    let data_scale = if *kind == AovArg::Albedo { scale } else { 1.0 };
+                    let px = if exr || *kind == AovArg::Albedo {
+                        px
+                    } else {
+                        // Undo the sRGB encoding so PNG stores the value itself.
+                        px.iter()
+                            .map(|p| p.map(drawloom_weave::color::srgb_to_linear))
+                            .collect()
+                    };
+                    save(&path, width, height, px, data_scale)?;
+                }
+            }
             if stats {
                 eprintln!(
                     "render {render_s:.3} s ({:.2} M samples/s), scene {load_s:.3} s, BVH {:.1} ms for {} triangles",

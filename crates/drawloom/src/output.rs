@@ -8,18 +8,7 @@ use anyhow::{Context, Result};
 
 /// Write `bytes` to `path` through a temporary file and a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .with_context(|| format!("{}: not a file name", path.display()))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
+    let tmp = temporary_beside(path)?;
     let result = (|| -> Result<()> {
         let mut f = std::fs::File::create(&tmp)
             .with_context(|| format!("{}: cannot create", tmp.display()))?;
@@ -80,18 +69,38 @@ impl Image {
     }
 }
 
-/// A linear film as an 8-bit sRGB image, `exposure` stops brighter.
-pub fn film_to_image(film: &drawloom_render::Film, exposure: f32) -> Image {
-    let scale = 2f32.powf(exposure);
-    Image {
-        width: film.width,
-        height: film.height,
-        pixels: film
-            .pixels
-            .iter()
-            .map(|p| drawloom_weave::color::linear_to_srgb8((*p * scale).to_array()))
-            .collect(),
+/// A temporary path beside `path` (same folder, so the rename stays on one file system).
+fn temporary_beside(path: &Path) -> Result<std::path::PathBuf> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .with_context(|| format!("{}: not a file name", path.display()))?;
+    Ok(dir.join(format!(
+        ".{}.tmp-{}",
+        name.to_string_lossy(),
+        std::process::id()
+    )))
+}
+
+/// Write linear RGB pixels as a float EXR, atomically.
+pub fn save_exr(path: &Path, width: usize, height: usize, pixels: &[[f32; 3]]) -> Result<()> {
+    let tmp = temporary_beside(path)?;
+    let result = exr::prelude::write_rgb_file(&tmp, width, height, |x, y| {
+        let p = pixels[y * width + x];
+        (p[0], p[1], p[2])
+    })
+    .with_context(|| format!("{}: cannot write EXR", tmp.display()))
+    .and_then(|()| {
+        std::fs::rename(&tmp, path)
+            .with_context(|| format!("{}: cannot rename into place", path.display()))
+    });
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
     }
+    result
 }
 
 #[cfg(test)]

@@ -270,3 +270,39 @@ fn render_writes_the_demo_and_its_stats() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("scene.toml"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn render_writes_exr_aovs_and_direct_mode() {
+    let dir = scratch("render-exr");
+    let out_path = dir.join("r.exr");
+    let out = drawloom(&[
+        "render",
+        "-o",
+        out_path.to_str().unwrap(),
+        "--width",
+        "24",
+        "--height",
+        "16",
+        "--spp",
+        "1",
+        "--mode",
+        "direct",
+        "--aov",
+        "albedo,normal,level",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // EXR files start with the magic number 76 2f 31 01.
+    for name in ["r.exr", "r-albedo.exr", "r-normal.exr", "r-level.exr"] {
+        let bytes = std::fs::read(dir.join(name)).unwrap();
+        assert_eq!(&bytes[..4], &[0x76, 0x2f, 0x31, 0x01], "{name}");
+    }
+    let bad = drawloom(&[
+        "render", "--mode", "direct", "--depth", "3", "--width", "8", "--height", "8",
+    ]);
+    assert!(!bad.status.success());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
