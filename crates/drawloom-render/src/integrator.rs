@@ -210,8 +210,8 @@ impl Scene {
                 }
             }
             let Some(hit) = hit else {
-                let w = last_pdf.map_or(1.0, |p| power_heuristic(p, self.environment_pdf()));
-                radiance += throughput * self.environment * w;
+                let w = last_pdf.map_or(1.0, |p| power_heuristic(p, self.environment_pdf(d)));
+                radiance += throughput * self.environment_radiance(d) * w;
                 break;
             };
             let footprint = if primary {
@@ -290,12 +290,18 @@ impl Scene {
         Vec2::new(ux.x.abs().max(uy.x.abs()), ux.y.abs().max(uy.y.abs())) * 0.5
     }
 
-    fn environment_pdf(&self) -> f32 {
-        if self.environment.max_element() > 0.0 {
-            1.0 / (4.0 * std::f32::consts::PI)
-        } else {
-            0.0
+    /// The solid-angle density with which [`Scene::direct`] samples the environment towards
+    /// `d`, counting the choice of the environment among the lights.
+    fn environment_pdf(&self, d: Vec3) -> f32 {
+        if self.environment.max_element() <= 0.0 {
+            return 0.0;
         }
+        let choose = 1.0 / self.light_count() as f32;
+        choose
+            * match &self.environment_map {
+                Some(map) => map.pdf(d),
+                None => 1.0 / (4.0 * std::f32::consts::PI),
+            }
     }
 
     /// The nearest area light along a ray: distance, radiance and solid-angle density of
@@ -353,17 +359,20 @@ impl Scene {
         let (u0, u1) = (rng.unit(), rng.unit());
         // (direction, distance, radiance arriving (without visibility), pdf, is delta)
         let (wi, dist, li, pdf, delta) = if k == self.lights.len() {
-            let z = 1.0 - 2.0 * u0;
-            let r = (1.0 - z * z).max(0.0).sqrt();
-            let phi = 2.0 * std::f32::consts::PI * u1;
-            let wi = Vec3::new(r * phi.cos(), r * phi.sin(), z);
-            (
-                wi,
-                f32::INFINITY,
-                self.environment,
-                1.0 / (4.0 * std::f32::consts::PI),
-                false,
-            )
+            match &self.environment_map {
+                Some(map) => {
+                    let (wi, l, pdf) = map.sample(u0, u1);
+                    (wi, f32::INFINITY, l * self.environment, pdf, false)
+                }
+                None => {
+                    let z = 1.0 - 2.0 * u0;
+                    let r = (1.0 - z * z).max(0.0).sqrt();
+                    let phi = 2.0 * std::f32::consts::PI * u1;
+                    let wi = Vec3::new(r * phi.cos(), r * phi.sin(), z);
+                    let pdf = 1.0 / (4.0 * std::f32::consts::PI);
+                    (wi, f32::INFINITY, self.environment, pdf, false)
+                }
+            }
         } else {
             match self.lights[k] {
                 Light::Point {

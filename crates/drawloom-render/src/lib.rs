@@ -2,18 +2,20 @@
 //!
 //! A path tracer for woven cloth (work in progress): triangle meshes with UVs and the built-in
 //! shapes, a binned-SAH bounding volume hierarchy, a pinhole camera with ray differentials,
-//! point, spot, directional and rectangular area lights with a constant environment, and a
+//! point, spot, directional and rectangular area lights with a constant or an EXR environment, and a
 //! path tracer with next-event estimation and multiple importance sampling that treats cloth
 //! as two-sided, lets light through its gaps and from behind through its threads.
 
 #![warn(missing_docs)]
 
 pub mod bvh;
+pub mod envmap;
 pub mod integrator;
 pub mod mesh;
 pub mod scene;
 pub mod scene_file;
 
+pub use envmap::EnvMap;
 pub use integrator::{Aovs, Film, Settings};
 pub use mesh::{Mesh, MeshError};
 pub use scene::{Camera, Light, Material, Object, Scene};

@@ -132,8 +132,10 @@ pub struct Scene {
     pub materials: Vec<Material>,
     /// Lights.
     pub lights: Vec<Light>,
-    /// Constant radiance arriving from everywhere no object is.
+    /// Constant radiance arriving from everywhere no object is (with a map, its scale).
     pub environment: Rgb,
+    /// An environment map, scaled by `environment`.
+    pub environment_map: Option<Arc<crate::envmap::EnvMap>>,
     bvh: Bvh,
     /// Seconds spent building the BVH.
     pub bvh_seconds: f64,
@@ -190,8 +192,18 @@ impl Scene {
             materials,
             lights,
             environment,
+            environment_map: None,
             bvh,
             bvh_seconds: start.elapsed().as_secs_f64(),
+        }
+    }
+
+    /// Light from the environment along `d`.
+    #[inline]
+    pub fn environment_radiance(&self, d: Vec3) -> Rgb {
+        match &self.environment_map {
+            Some(map) => map.eval(d) * self.environment,
+            None => self.environment,
         }
     }
 

@@ -103,6 +103,8 @@ fn default_fov() -> f32 {
 #[serde(deny_unknown_fields)]
 struct BackgroundDef {
     radiance: Option<Color>,
+    /// An equirectangular EXR (+y up), scaled by `radiance` (default 1).
+    map: Option<String>,
 }
 
 #[derive(Deserialize, Debug)]
@@ -388,7 +390,18 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<LoadedScene, SceneError> {
             });
         }
         Some(c) => c.rgb(),
+        None if def.background.map.is_some() => Rgb::ONE,
         None => Rgb::ZERO,
+    };
+    let environment_map = match &def.background.map {
+        Some(file) => Some(Arc::new(
+            crate::envmap::EnvMap::load(&base.join(file)).map_err(|e| SceneError {
+                path: path.to_path_buf(),
+                line: 0,
+                message: format!("background.map = {file:?}: {e}"),
+            })?,
+        )),
+        None => None,
     };
 
     let mut lights = Vec::new();
@@ -629,8 +642,7 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<LoadedScene, SceneError> {
             message: "the scene has no [[object]]".into(),
         });
     }
-    Ok(LoadedScene {
-        scene: Scene::new(camera, objects, materials, lights, environment),
-        settings,
-    })
+    let mut scene = Scene::new(camera, objects, materials, lights, environment);
+    scene.environment_map = environment_map;
+    Ok(LoadedScene { scene, settings })
 }

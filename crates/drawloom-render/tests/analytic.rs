@@ -213,3 +213,28 @@ fn light_passes_through_the_gaps_of_an_open_cloth() {
     let m = mean(&film).x;
     assert!(m > 0.2 && m < 0.45, "{m}");
 }
+
+#[test]
+fn a_uniform_environment_map_lights_like_a_constant_sky() {
+    // The map's importance sampling and MIS must give the same answer as the constant sky.
+    let mut scene = plane_scene(
+        diffuse(0.5),
+        vec![Light::Point {
+            position: Vec3::new(3.0, 0.0, 3.0),
+            intensity: Rgb::splat(0.0),
+        }],
+        Rgb::ONE,
+    );
+    let (w, h) = (16, 8);
+    let map = drawloom_render::EnvMap::new(w, h, vec![Rgb::splat(2.0); w * h]).unwrap();
+    scene.environment_map = Some(std::sync::Arc::new(map));
+    let film = scene.render(&Settings {
+        width: 16,
+        height: 16,
+        spp: 1024,
+        max_depth: 2,
+        seed: 5,
+    });
+    let m = mean(&film);
+    assert!((m.x - 1.0).abs() < 0.03, "{m}");
+}

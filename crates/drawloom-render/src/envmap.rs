@@ -1,0 +1,198 @@
+//! An equirectangular environment map (read from EXR), importance-sampled by its luminance.
+//!
+//! Directions map to the image with `+y` up: `θ = acos(y)` runs down the rows from the top,
+//! `φ = atan2(z, x)` across the columns. Sampling picks a row by its marginal distribution and
+//! a column within it, each weighted by luminance × `sin θ` (the solid angle of a row), so the
+//! pdf in solid angle is `p(u, v) / (2π² sin θ)`.
+
+use std::f32::consts::PI;
+use std::path::Path;
+
+use drawloom_cloth::{Rgb, luminance};
+use glam::Vec3;
+
+/// An environment map.
+#[derive(Clone, Debug)]
+pub struct EnvMap {
+    width: usize,
+    height: usize,
+    pixels: Vec<Rgb>,
+    /// Cumulative row weights, `height + 1` entries, normalised.
+    marginal: Vec<f32>,
+    /// Cumulative column weights per row, `(width + 1) × height`, normalised per row.
+    conditional: Vec<f32>,
+    /// The sum of all weights (for the pdf).
+    row_mass: Vec<f32>,
+}
+
+impl EnvMap {
+    /// Read an EXR file's first RGB(A) layer.
+    pub fn load(path: &Path) -> Result<EnvMap, String> {
+        let image = exr::prelude::read_first_rgba_layer_from_file(
+            path,
+            |size, _| (size.0, vec![Rgb::ZERO; size.0 * size.1]),
+            |(w, px): &mut (usize, Vec<Rgb>), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
+                px[pos.1 * *w + pos.0] = Rgb::new(r, g, b);
+            },
+        )
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+        let (w, pixels) = image.layer_data.channel_data.pixels;
+        let h = pixels.len() / w.max(1);
+        EnvMap::new(w, h, pixels)
+    }
+
+    /// A map from pixels (row by row from the top).
+    pub fn new(width: usize, height: usize, pixels: Vec<Rgb>) -> Result<EnvMap, String> {
+        if width == 0 || height == 0 || pixels.len() != width * height {
+            return Err(format!(
+                "an environment map of {width}×{height} with {} pixels",
+                pixels.len()
+            ));
+        }
+        if pixels
+            .iter()
+            .any(|p| !p.is_finite() || p.min_element() < 0.0)
+        {
+            return Err("the environment map has a NaN, infinite or negative pixel".into());
+        }
+        let mut conditional = Vec::with_capacity((width + 1) * height);
+        let mut row_mass = Vec::with_capacity(height);
+        for y in 0..height {
+            let sin = (PI * (y as f32 + 0.5) / height as f32).sin();
+            let mut acc = 0.0f32;
+            conditional.push(0.0);
+            for x in 0..width {
+                acc += luminance(pixels[y * width + x]).max(0.0) * sin;
+                conditional.push(acc);
+            }
+            row_mass.push(acc);
+            let row = &mut conditional[y * (width + 1)..(y + 1) * (width + 1)];
+            if acc > 0.0 {
+                row.iter_mut().for_each(|c| *c /= acc);
+            } else {
+                for (k, c) in row.iter_mut().enumerate() {
+                    *c = k as f32 / width as f32;
+                }
+            }
+        }
+        let total: f32 = row_mass.iter().sum();
+        let mut marginal = Vec::with_capacity(height + 1);
+        marginal.push(0.0);
+        let mut acc = 0.0;
+        for m in &row_mass {
+            acc += if total > 0.0 {
+                m / total
+            } else {
+                1.0 / height as f32
+            };
+            marginal.push(acc);
+        }
+        Ok(EnvMap {
+            width,
+            height,
+            pixels,
+            marginal,
+            conditional,
+            row_mass,
+        })
+    }
+
+    fn texel(&self, d: Vec3) -> (usize, usize) {
+        let theta = d.y.clamp(-1.0, 1.0).acos();
+        let phi = d.z.atan2(d.x).rem_euclid(2.0 * PI);
+        let x = ((phi / (2.0 * PI) * self.width as f32) as usize).min(self.width - 1);
+        let y = ((theta / PI * self.height as f32) as usize).min(self.height - 1);
+        (x, y)
+    }
+
+    /// Radiance arriving from direction `d` (unit).
+    pub fn eval(&self, d: Vec3) -> Rgb {
+        let (x, y) = self.texel(d);
+        self.pixels[y * self.width + x]
+    }
+
+    /// The solid-angle density of [`EnvMap::sample`] for direction `d`.
+    pub fn pdf(&self, d: Vec3) -> f32 {
+        let (x, y) = self.texel(d);
+        let total: f32 = self.row_mass.iter().sum();
+        if total <= 0.0 {
+            return 1.0 / (4.0 * PI);
+        }
+        let sin_row = (PI * (y as f32 + 0.5) / self.height as f32).sin();
+        let w = luminance(self.pixels[y * self.width + x]).max(0.0) * sin_row;
+        // The texel's probability over its (u, v) area 1/(W·H), then over the solid angle
+        // dω = 2π² sin θ du dv at d itself: samples are uniform in (u, v) within a texel.
+        let p_uv = w / total * (self.width * self.height) as f32;
+        let sin = (1.0 - d.y * d.y).max(0.0).sqrt();
+        p_uv / (2.0 * PI * PI * sin.max(1e-6))
+    }
+
+    /// Draw a direction: `(direction, radiance, pdf)`.
+    pub fn sample(&self, u0: f32, u1: f32) -> (Vec3, Rgb, f32) {
+        let pick = |cdf: &[f32], u: f32| -> (usize, f32) {
+            let n = cdf.len() - 1;
+            let k = cdf.partition_point(|&c| c <= u).clamp(1, n) - 1;
+            let (a, b) = (cdf[k], cdf[k + 1]);
+            (k, if b > a { (u - a) / (b - a) } else { 0.5 })
+        };
+        let (y, fy) = pick(&self.marginal, u0);
+        let row = &self.conditional[y * (self.width + 1)..(y + 1) * (self.width + 1)];
+        let (x, fx) = pick(row, u1);
+        let theta = PI * (y as f32 + fy) / self.height as f32;
+        let phi = 2.0 * PI * (x as f32 + fx) / self.width as f32;
+        let d = Vec3::new(
+            theta.sin() * phi.cos(),
+            theta.cos(),
+            theta.sin() * phi.sin(),
+        );
+        (d, self.pixels[y * self.width + x], self.pdf(d))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sky() -> EnvMap {
+        // A dim sky with one bright patch.
+        let (w, h) = (32, 16);
+        let mut px = vec![Rgb::splat(0.2); w * h];
+        for y in 3..5 {
+            for x in 20..23 {
+                px[y * w + x] = Rgb::splat(50.0);
+            }
+        }
+        EnvMap::new(w, h, px).unwrap()
+    }
+
+    #[test]
+    fn pdf_integrates_to_one_and_samples_land_where_the_light_is() {
+        let m = sky();
+        let n = 400;
+        let mut sum = 0.0;
+        for i in 0..n {
+            let z = 1.0 - 2.0 * (i as f32 + 0.5) / n as f32;
+            let r = (1.0 - z * z).sqrt();
+            for j in 0..2 * n {
+                let phi = (j as f32 + 0.5) / (2 * n) as f32 * 2.0 * PI;
+                sum += m.pdf(Vec3::new(r * phi.cos(), z, r * phi.sin()));
+            }
+        }
+        let integral = sum * (2.0 / n as f32) * (2.0 * PI / (2 * n) as f32);
+        assert!((integral - 1.0).abs() < 0.02, "{integral}");
+        let mut bright = 0;
+        for k in 0..1000 {
+            let (d, l, pdf) = m.sample(
+                (k as f32 + 0.5) / 1000.0,
+                ((k * 7919) % 1000) as f32 / 1000.0,
+            );
+            assert!((d.length() - 1.0).abs() < 1e-4 && pdf > 0.0);
+            assert_eq!(l, m.eval(d));
+            if l.x > 1.0 {
+                bright += 1;
+            }
+        }
+        // The patch holds about 76 % of the sky's luminance × solid angle.
+        assert!((700..830).contains(&bright), "{bright}");
+    }
+}
