@@ -135,3 +135,29 @@ fn the_scenes_shipped_in_scenes_load() {
     }
     assert!(n >= 1);
 }
+
+#[test]
+fn an_exr_environment_map_loads_from_the_scene_folder() {
+    let dir = std::env::temp_dir().join(format!("drawloom-env-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    exr::prelude::write_rgb_file(dir.join("sky.exr"), 8, 4, |x, y| {
+        if y == 0 {
+            (4.0f32, 4.0f32, 4.0f32)
+        } else {
+            (0.1 * x as f32, 0.2, 0.3)
+        }
+    })
+    .unwrap();
+    let text = scene(DRAPE).replace("radiance = 0.5", "map = \"sky.exr\"\nradiance = 2.0");
+    let path = dir.join("scene.toml");
+    std::fs::write(&path, &text).unwrap();
+    let loaded = drawloom_render::load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert!(loaded.scene.environment_map.is_some());
+    // Straight up is the top row: 4, scaled by 2.
+    assert_eq!(loaded.scene.environment_radiance(glam::Vec3::Y).x, 8.0);
+    let missing = text.replace("sky.exr", "none.exr");
+    std::fs::write(&path, &missing).unwrap();
+    let e = drawloom_render::load_scene(&path).err().unwrap();
+    assert!(e.message.contains("none.exr"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
