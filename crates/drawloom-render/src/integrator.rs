@@ -41,6 +41,41 @@ pub struct Settings {
     pub max_depth: usize,
     /// Seed of every pixel's random numbers.
     pub seed: u64,
+    /// The pixel filter.
+    pub filter: Filter,
+}
+
+/// The pixel filter. Samples are drawn where the filter weighs (filter importance sampling),
+/// so each pixel is the plain mean of its own samples and stays independent of its
+/// neighbours: determinism and parallelism come for free.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Filter {
+    /// Uniform over the pixel.
+    Box,
+    /// A Gaussian of standard deviation `sigma` pixels, truncated at 3σ.
+    Gaussian {
+        /// Standard deviation in pixels.
+        sigma: f32,
+    },
+}
+
+impl Filter {
+    /// The offset from the pixel's centre of a sample drawn with stratified `(jx, jy)` in
+    /// `[0, 1)²`.
+    #[inline]
+    fn offset(self, jx: f32, jy: f32) -> (f32, f32) {
+        match self {
+            Filter::Box => (jx - 0.5, jy - 0.5),
+            Filter::Gaussian { sigma } => {
+                // Box–Muller on the stratified pair, truncated by rejection-free clamping of
+                // the radius to 3σ (the tail beyond holds 1 % of the weight).
+                let r = sigma * (-2.0 * (1.0 - jx).max(1e-12).ln()).sqrt();
+                let r = r.min(3.0 * sigma);
+                let phi = 2.0 * std::f32::consts::PI * jy;
+                (r * phi.cos(), r * phi.sin())
+            }
+        }
+    }
 }
 
 impl Default for Settings {
@@ -51,6 +86,7 @@ impl Default for Settings {
             spp: 16,
             max_depth: 3,
             seed: 0,
+            filter: Filter::Box,
         }
     }
 }
@@ -476,7 +512,8 @@ impl Scene {
                             let film = |px: f32, py: f32| {
                                 cam.direction(2.0 * px / w as f32 - 1.0, 1.0 - 2.0 * py / h as f32)
                             };
-                            let (fx, fy) = (x as f32 + jx, y as f32 + jy);
+                            let (ox, oy) = settings.filter.offset(jx, jy);
+                            let (fx, fy) = (x as f32 + 0.5 + ox, y as f32 + 0.5 + oy);
                             let d = film(fx, fy);
                             let ddx = film(fx + 1.0, fy) - d;
                             let ddy = film(fx, fy + 1.0) - d;

@@ -67,6 +67,17 @@ struct RenderDef {
     spp: Option<usize>,
     max_depth: Option<usize>,
     seed: Option<u64>,
+    /// `"box"` (default) or `"gaussian"`.
+    filter: Option<FilterDef>,
+    /// The Gaussian's standard deviation in pixels (default 0.5).
+    filter_sigma: Option<f32>,
+}
+
+#[derive(Deserialize, Debug, Clone, Copy)]
+#[serde(rename_all = "lowercase")]
+enum FilterDef {
+    Box,
+    Gaussian,
 }
 
 #[derive(Deserialize, Debug)]
@@ -328,6 +339,20 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<LoadedScene, SceneError> {
         spp: r.spp.unwrap_or(defaults.spp),
         max_depth: r.max_depth.unwrap_or(defaults.max_depth),
         seed: r.seed.unwrap_or(defaults.seed),
+        filter: match r.filter {
+            Some(FilterDef::Gaussian) => {
+                let sigma = r.filter_sigma.unwrap_or(0.5);
+                if !(sigma.is_finite() && sigma > 0.0 && sigma <= 4.0) {
+                    return Err(SceneError {
+                        path: path.to_path_buf(),
+                        line: 0,
+                        message: format!("render.filter_sigma = {sigma}: must be in (0, 4] pixels"),
+                    });
+                }
+                crate::integrator::Filter::Gaussian { sigma }
+            }
+            _ => crate::integrator::Filter::Box,
+        },
     };
     for (key, v, lo, hi) in [
         ("render.width", settings.width, 1, 16384),

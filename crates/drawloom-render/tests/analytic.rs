@@ -44,6 +44,7 @@ fn diffuse_plane_under_a_uniform_sky_reflects_albedo_times_sky() {
             spp: 64,
             max_depth: 2,
             seed: 1,
+            filter: drawloom_render::Filter::Box,
         });
         let m = mean(&film);
         assert!((m.x - 2.0 * rho).abs() < 0.02 * 2.0 * rho, "ρ={rho}: {m}");
@@ -66,6 +67,7 @@ fn diffuse_plane_under_a_point_light_has_the_known_irradiance() {
         spp: 4,
         max_depth: 2,
         seed: 2,
+        filter: drawloom_render::Filter::Box,
     });
     let expected = rho * i / (h * h) / std::f32::consts::PI;
     let m = mean(&film);
@@ -104,6 +106,7 @@ fn an_area_light_seen_through_mis_matches_its_radiance_integral() {
         spp: 256,
         max_depth: 2,
         seed: 3,
+        filter: drawloom_render::Filter::Box,
     });
     // E = 4 L [ x/√(1+x²) atan(y/√(1+x²)) + y/√(1+y²) atan(x/√(1+y²)) ] / 2 with x = a/c, y = b/c,
     // for the four quadrants of a rectangle centred above the point.
@@ -162,6 +165,7 @@ fn the_same_seed_gives_the_same_image_bit_for_bit_and_no_pixel_is_nan() {
         spp: 4,
         max_depth: 3,
         seed: 7,
+        filter: drawloom_render::Filter::Box,
     };
     let a = scene.render(&s);
     let b = scene.render(&s);
@@ -171,7 +175,11 @@ fn the_same_seed_gives_the_same_image_bit_for_bit_and_no_pixel_is_nan() {
             .iter()
             .all(|p| p.is_finite() && p.min_element() >= 0.0)
     );
-    let c = scene.render(&Settings { seed: 8, ..s });
+    let c = scene.render(&Settings {
+        seed: 8,
+        filter: drawloom_render::Filter::Box,
+        ..s
+    });
     assert_ne!(a, c);
     // Some light reaches the camera, front and back of the drape both.
     assert!(mean(&a).max_element() > 0.01);
@@ -207,6 +215,7 @@ fn light_passes_through_the_gaps_of_an_open_cloth() {
         spp: 64,
         max_depth: 3,
         seed: 4,
+        filter: drawloom_render::Filter::Box,
     });
     // Gaps are a quarter of the cloth (cover 0.5 each way), seen straight on; dark threads
     // add a little. The sky behind shows through at about that fraction.
@@ -234,7 +243,25 @@ fn a_uniform_environment_map_lights_like_a_constant_sky() {
         spp: 1024,
         max_depth: 2,
         seed: 5,
+        filter: drawloom_render::Filter::Box,
     });
     let m = mean(&film);
     assert!((m.x - 1.0).abs() < 0.03, "{m}");
+}
+
+#[test]
+fn the_gaussian_filter_keeps_a_uniform_image_uniform() {
+    let scene = plane_scene(diffuse(0.5), vec![], Rgb::splat(2.0));
+    let s = Settings {
+        width: 8,
+        height: 8,
+        spp: 64,
+        max_depth: 2,
+        seed: 6,
+        filter: drawloom_render::Filter::Gaussian { sigma: 0.6 },
+    };
+    let a = scene.render(&s);
+    assert_eq!(a, scene.render(&s));
+    let m = mean(&a);
+    assert!((m.x - 1.0).abs() < 0.02, "{m}");
 }

@@ -99,6 +99,9 @@ enum Command {
         /// paper's ray tracer; the same as `--depth 2`).
         #[arg(long, value_enum, default_value = "path")]
         mode: ModeArg,
+        /// Pixel filter (the scene's, else box); `gaussian` has a standard deviation of 0.5 px.
+        #[arg(long, value_enum)]
+        filter: Option<FilterArg>,
         /// Extra images beside the output: any of `albedo`, `normal`, `level`, comma-separated.
         #[arg(long, value_delimiter = ',')]
         aov: Vec<AovArg>,
@@ -136,6 +139,12 @@ struct MaterialArgs {
 enum ModeArg {
     Path,
     Direct,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum FilterArg {
+    Box,
+    Gaussian,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -245,6 +254,7 @@ fn run(cli: Cli) -> Result<()> {
             threads,
             stats,
             mode,
+            filter,
             aov,
             params,
         } => {
@@ -279,6 +289,13 @@ fn run(cli: Cli) -> Result<()> {
                 settings.max_depth = 2;
             }
             settings.seed = seed.unwrap_or(settings.seed);
+            match filter {
+                Some(FilterArg::Box) => settings.filter = drawloom_render::Filter::Box,
+                Some(FilterArg::Gaussian) => {
+                    settings.filter = drawloom_render::Filter::Gaussian { sigma: 0.5 }
+                }
+                None => {}
+            }
             let (width, height, spp) = (settings.width, settings.height, settings.spp);
             if !(1..=16384).contains(&width)
                 || !(1..=16384).contains(&height)
