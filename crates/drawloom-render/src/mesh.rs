@@ -148,6 +148,125 @@ impl Mesh {
         mesh.validated()
     }
 
+    /// Read a glTF 2.0 file (`.gltf` with its buffers as files or data URIs, or `.glb`): every
+    /// triangle primitive of the default scene, with its node transforms applied. glTF's UV
+    /// `v` runs down an image, so it is flipped to drawloom's (and OBJ's) upward `v`.
+    pub fn load_gltf(path: &std::path::Path) -> Result<Mesh, MeshError> {
+        let fail = |m: String| MeshError::File(format!("{}: {m}", path.display()));
+        let bytes = std::fs::read(path).map_err(|e| fail(e.to_string()))?;
+        let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| fail(e.to_string()))?;
+        let base = path.parent().unwrap_or(std::path::Path::new("."));
+        let mut buffers: Vec<Vec<u8>> = Vec::new();
+        for buffer in gltf.buffers() {
+            let data = match buffer.source() {
+                gltf::buffer::Source::Bin => gltf
+                    .blob
+                    .clone()
+                    .ok_or_else(|| fail("a buffer refers to a missing GLB binary chunk".into()))?,
+                gltf::buffer::Source::Uri(uri) => {
+                    if let Some(rest) = uri.strip_prefix("data:") {
+                        let b64 = rest
+                            .split_once(";base64,")
+                            .map(|(_, d)| d)
+                            .ok_or_else(|| fail("a data URI that is not base64".into()))?;
+                        decode_base64(b64)
+                            .ok_or_else(|| fail("a data URI with bad base64".into()))?
+                    } else {
+                        std::fs::read(base.join(uri)).map_err(|e| fail(format!("{uri}: {e}")))?
+                    }
+                }
+            };
+            if data.len() < buffer.length() {
+                return Err(fail(format!(
+                    "buffer {} is shorter than it says",
+                    buffer.index()
+                )));
+            }
+            buffers.push(data);
+        }
+        let mut mesh = Mesh::default();
+        let scene = gltf
+            .default_scene()
+            .or_else(|| gltf.scenes().next())
+            .ok_or_else(|| fail("no scene".into()))?;
+        let mut stack: Vec<(gltf::Node<'_>, glam::Mat4)> =
+            scene.nodes().map(|n| (n, glam::Mat4::IDENTITY)).collect();
+        let mut missing_uvs = false;
+        let mut guard = 0;
+        while let Some((node, parent)) = stack.pop() {
+            guard += 1;
+            if guard > 1_000_000 {
+                return Err(fail("too many nodes".into()));
+            }
+            let m = parent * glam::Mat4::from_cols_array_2d(&node.transform().matrix());
+            for child in node.children() {
+                stack.push((child, m));
+            }
+            let Some(gmesh) = node.mesh() else { continue };
+            let nm = glam::Mat3::from_mat4(m).inverse().transpose();
+            for prim in gmesh.primitives() {
+                if prim.mode() != gltf::mesh::Mode::Triangles {
+                    continue;
+                }
+                let reader = prim.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
+                let Some(positions) = reader.read_positions() else {
+                    continue;
+                };
+                let base_index = mesh.positions.len() as u32;
+                let positions: Vec<Vec3> = positions
+                    .map(|p| m.transform_point3(Vec3::from(p)))
+                    .collect();
+                let n = positions.len();
+                let uvs: Vec<Vec2> = match reader.read_tex_coords(0) {
+                    Some(t) => t.into_f32().map(|t| Vec2::new(t[0], 1.0 - t[1])).collect(),
+                    None => {
+                        missing_uvs = true;
+                        Vec::new()
+                    }
+                };
+                let normals: Vec<Vec3> = reader
+                    .read_normals()
+                    .map(|ns| {
+                        ns.map(|v| (nm * Vec3::from(v)).normalize_or(Vec3::Z))
+                            .collect()
+                    })
+                    .unwrap_or_default();
+                if uvs.len() != n || (!normals.is_empty() && normals.len() != n) {
+                    missing_uvs |= uvs.len() != n;
+                    if missing_uvs {
+                        continue;
+                    }
+                }
+                let indices: Vec<u32> = match reader.read_indices() {
+                    Some(i) => i.into_u32().collect(),
+                    None => (0..n as u32).collect(),
+                };
+                if indices.iter().any(|&i| i as usize >= n) {
+                    return Err(fail("an index past the vertices of its primitive".into()));
+                }
+                mesh.positions.extend(positions);
+                mesh.uvs.extend(uvs);
+                if normals.len() == n {
+                    mesh.normals.extend(normals);
+                }
+                for t in indices.chunks_exact(3) {
+                    mesh.triangles
+                        .push([base_index + t[0], base_index + t[1], base_index + t[2]]);
+                }
+            }
+        }
+        if missing_uvs && mesh.uvs.is_empty() {
+            return Err(MeshError::NoUvs);
+        }
+        if mesh.normals.len() != mesh.positions.len() {
+            mesh.normals.clear();
+        }
+        if mesh.triangles.is_empty() {
+            return Err(fail("no triangles with UVs".into()));
+        }
+        mesh.validated()
+    }
+
     /// Apply a transform (positions by `m`, normals by its inverse transpose).
     pub fn transformed(mut self, m: glam::Affine3A) -> Mesh {
         let nm = glam::Mat3::from(m.matrix3).inverse().transpose();
@@ -253,6 +372,43 @@ impl Mesh {
     }
 }
 
+/// Standard base64 (with or without padding); `None` on a character outside the alphabet.
+fn decode_base64(text: &str) -> Option<Vec<u8>> {
+    let value = |c: u8| -> Option<u32> {
+        Some(match c {
+            b'A'..=b'Z' => c - b'A',
+            b'a'..=b'z' => c - b'a' + 26,
+            b'0'..=b'9' => c - b'0' + 52,
+            b'+' => 62,
+            b'/' => 63,
+            _ => return None,
+        } as u32)
+    };
+    let bytes: Vec<u8> = text
+        .bytes()
+        .filter(|&c| c != b'=' && !c.is_ascii_whitespace())
+        .collect();
+    let mut out = Vec::with_capacity(bytes.len() * 3 / 4);
+    for chunk in bytes.chunks(4) {
+        let mut acc = 0u32;
+        for (k, &c) in chunk.iter().enumerate() {
+            acc |= value(c)? << (18 - 6 * k as u32);
+        }
+        let n = chunk.len();
+        if n < 2 {
+            return None;
+        }
+        out.push((acc >> 16) as u8);
+        if n > 2 {
+            out.push((acc >> 8) as u8);
+        }
+        if n > 3 {
+            out.push(acc as u8);
+        }
+    }
+    Some(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -308,6 +464,19 @@ mod tests {
             Err(MeshError::File(_))
         ));
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn gltf_files_read_with_their_transforms() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../tests/fixtures/meshes/quad.gltf");
+        let m = Mesh::load_gltf(&path).unwrap();
+        assert_eq!((m.positions.len(), m.triangles.len()), (4, 2));
+        // The node moves it up by 1; glTF's v is flipped.
+        assert!((m.positions[2] - Vec3::new(1.0, 2.0, 0.0)).length() < 1e-6);
+        assert_eq!(m.uvs[2], Vec2::new(1.0, 0.0));
+        assert_eq!(decode_base64("aGVsbG8="), Some(b"hello".to_vec()));
+        assert_eq!(decode_base64("a$=="), None);
     }
 
     #[test]

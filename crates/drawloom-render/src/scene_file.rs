@@ -620,8 +620,18 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<LoadedScene, SceneError> {
                 }
                 Mesh::sphere(radius, segments)
             }
-            ShapeDef::Mesh { file } => Mesh::load_obj(&base.join(&file))
-                .map_err(|err| e(format!("file = {file:?}: {err}")))?,
+            ShapeDef::Mesh { file } => {
+                let p = base.join(&file);
+                let ext = p
+                    .extension()
+                    .map(|x| x.to_string_lossy().to_ascii_lowercase());
+                let loaded = match ext.as_deref() {
+                    Some("obj") => Mesh::load_obj(&p),
+                    Some("gltf") | Some("glb") => Mesh::load_gltf(&p),
+                    _ => return Err(e(format!("file = {file:?}: expected .obj, .gltf or .glb"))),
+                };
+                loaded.map_err(|err| e(format!("file = {file:?}: {err}")))?
+            }
             ShapeDef::Drape {
                 width,
                 height,
