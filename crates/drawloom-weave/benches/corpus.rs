@@ -4,38 +4,17 @@
 //! measured in the same run, the time to merely split the same bytes into lines and find each
 //! line's `=` (the least any reader must do), so the figure can be compared across noisy runs.
 
+#[path = "../support/common.rs"]
+mod common;
+
 use std::hint::black_box;
-use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 use drawloom_weave::{Side, Weave, WeaveOptions};
 use drawloom_wif::{Limits, read_bytes};
 
-fn files(dir: &Path, out: &mut Vec<PathBuf>) {
-    for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
-        let p = e.path();
-        if p.is_dir() {
-            files(&p, out);
-        } else if p.extension().is_some_and(|x| x.eq_ignore_ascii_case("wif")) {
-            out.push(p);
-        }
-    }
-}
-
-fn best_of(rounds: usize, mut f: impl FnMut()) -> f64 {
-    (0..rounds)
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed().as_secs_f64()
-        })
-        .fold(f64::INFINITY, f64::min)
-}
-
 fn main() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpus/wif");
-    let mut paths = Vec::new();
-    files(&dir, &mut paths);
+    let dir = common::corpus_dir();
+    let paths = common::wif_files(&dir);
     if paths.is_empty() {
         println!("skipped: no corpus at {}", dir.display());
         return;
@@ -47,7 +26,7 @@ fn main() {
 
     // For profiling: DRAWLOOM_PROFILE=read loops over the reader alone.
     if std::env::var("DRAWLOOM_PROFILE").as_deref() == Ok("read") {
-        best_of(100, || {
+        common::best_of(100, || {
             for d in &data {
                 black_box(read_bytes(d, &limits).ok());
             }
@@ -60,7 +39,7 @@ fn main() {
             .zip(&paths)
             .filter_map(|(d, p)| {
                 let r = read_bytes(d, &limits).ok()?;
-                let t = best_of(5, || {
+                let t = common::best_of(5, || {
                     black_box(Weave::from_draft(&r.draft, &options));
                 });
                 Some((
@@ -81,14 +60,14 @@ fn main() {
             .iter()
             .filter_map(|d| read_bytes(d, &limits).ok())
             .collect();
-        best_of(100, || {
+        common::best_of(100, || {
             for r in &drafts {
                 black_box(Weave::from_draft(&r.draft, &options));
             }
         });
         return;
     }
-    let read_and_weave = best_of(15, || {
+    let read_and_weave = common::best_of(15, || {
         for d in &data {
             if let Ok(read) = read_bytes(d, &limits) {
                 let w = Weave::from_draft(&read.draft, &options);
@@ -96,12 +75,12 @@ fn main() {
             }
         }
     });
-    let read_only = best_of(15, || {
+    let read_only = common::best_of(15, || {
         for d in &data {
             black_box(read_bytes(d, &limits).ok());
         }
     });
-    let floats = best_of(5, || {
+    let floats = common::best_of(5, || {
         for d in &data {
             if let Ok(read) = read_bytes(d, &limits) {
                 let w = Weave::from_draft(&read.draft, &options);
@@ -109,7 +88,7 @@ fn main() {
             }
         }
     });
-    let baseline = best_of(15, || {
+    let baseline = common::best_of(15, || {
         let mut n = 0usize;
         for d in &data {
             let text = String::from_utf8_lossy(d);

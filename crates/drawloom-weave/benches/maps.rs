@@ -5,8 +5,10 @@
 //! build, writing the same number of bytes (level 0, both sides) into a fresh buffer; for the
 //! lookups, one random read from a flat 1000 × 1000 array.
 
+#[path = "../support/common.rs"]
+mod common;
+
 use std::hint::black_box;
-use std::time::Instant;
 
 use drawloom_weave::{Side, Weave, WeaveMaps, WeaveOptions};
 use drawloom_wif::{Draft, Units};
@@ -49,24 +51,14 @@ fn draft(ends: usize, picks: usize) -> Draft {
     d
 }
 
-fn best_of(rounds: usize, mut f: impl FnMut()) -> f64 {
-    (0..rounds)
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed().as_secs_f64()
-        })
-        .fold(f64::INFINITY, f64::min)
-}
-
 fn main() {
     let d = draft(1000, 1000);
     let weave = Weave::from_draft(&d, &WeaveOptions::default());
-    let build = best_of(7, || {
+    let build = common::best_of(7, || {
         black_box(WeaveMaps::new(&weave));
     });
     let bytes = 2 * 1000 * 1000 * std::mem::size_of::<drawloom_weave::Texel>();
-    let fill = best_of(7, || {
+    let fill = common::best_of(7, || {
         let v = vec![1u8; bytes];
         black_box(&v);
     });
@@ -79,17 +71,17 @@ fn main() {
         .collect();
     let per = |t: f64| t / n as f64 * 1e9;
 
-    let query = best_of(5, || {
+    let query = common::best_of(5, || {
         for &(x, y, _) in &points {
             black_box(maps.query(Side::Front, x, y));
         }
     });
-    let lookup = best_of(5, || {
+    let lookup = common::best_of(5, || {
         for &(x, y, r) in &points {
             black_box(maps.lookup(Side::Front, x, y, r));
         }
     });
-    let aniso = best_of(5, || {
+    let aniso = common::best_of(5, || {
         for &(x, y, r) in &points {
             black_box(maps.lookup_aniso(Side::Front, x, y, [r, 0.3 * r], [-0.1 * r, 0.25 * r]));
         }
@@ -110,23 +102,23 @@ fn main() {
             )
         })
         .collect();
-    let query_raster = best_of(5, || {
+    let query_raster = common::best_of(5, || {
         for &(x, y, _) in &raster {
             black_box(maps.query(Side::Front, x, y));
         }
     });
-    let lookup_raster = best_of(5, || {
+    let lookup_raster = common::best_of(5, || {
         for &(x, y, r) in &raster {
             black_box(maps.lookup(Side::Front, x, y, r));
         }
     });
-    let aniso_raster = best_of(5, || {
+    let aniso_raster = common::best_of(5, || {
         for &(x, y, r) in &raster {
             black_box(maps.lookup_aniso(Side::Front, x, y, [r, 0.0], [0.0, 0.3 * r]));
         }
     });
     let flat: Vec<f32> = (0..1000 * 1000).map(|k| k as f32).collect();
-    let baseline = best_of(5, || {
+    let baseline = common::best_of(5, || {
         for &(x, y, _) in &points {
             let i = ((x / w * 1000.0) as usize).min(999);
             let j = ((y / h * 1000.0) as usize).min(999);

@@ -2,27 +2,15 @@
 //! their slots, level 0 of the maps is the drawdown, in the threads' colours, on both sides;
 //! and every level keeps the mean.
 
-use std::path::{Path, PathBuf};
+#[path = "../support/common.rs"]
+mod common;
 
 use drawloom_weave::{Side, Weave, WeaveMaps, WeaveOptions};
 use drawloom_wif::{Limits, read_file};
 
-fn files(dir: &Path, out: &mut Vec<PathBuf>) {
-    for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
-        let p = e.path();
-        if p.is_dir() {
-            files(&p, out);
-        } else if p.extension().is_some_and(|x| x.eq_ignore_ascii_case("wif")) {
-            out.push(p);
-        }
-    }
-}
-
 #[test]
 fn level0_is_the_drawdown_in_thread_colours() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpus/wif");
-    let mut paths = Vec::new();
-    files(&dir, &mut paths);
+    let paths = common::wif_files(&common::corpus_dir());
     if paths.is_empty() {
         eprintln!("skipped: ../shared/corpus/wif is not here");
         return;
