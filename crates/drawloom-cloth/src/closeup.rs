@@ -256,15 +256,10 @@ impl CloseUp<'_> {
                 (wi, Lobe::GlossyReflection)
             }
             1 => (sample_cosine(u), Lobe::DiffuseReflection),
-            _ => {
-                // Light leaving towards wo came along −wi: draw that from the phase function
-                // about wo; it must come from the far side.
-                let wi = -self.hg.sample(wo, u_within, u);
-                if wi.z >= 0.0 {
-                    return None;
-                }
-                (wi, Lobe::DiffuseTransmission)
-            }
+            _ => (
+                self.hg.sample_transmission(wo, u_within, u)?,
+                Lobe::DiffuseTransmission,
+            ),
         };
         let pdf = self.pdf(wo, wi);
         (pdf > 0.0).then(|| BsdfSample {

@@ -482,6 +482,14 @@ impl TwoLobeHg {
         (axis * c + t * (sin * phi.cos()) + b * (sin * phi.sin())).normalize()
     }
 
+    /// A direction `wi` on the far side for light leaving towards `wo` after passing through:
+    /// the light came along `−wi`, drawn from the phase function about `wo`. `None` when the
+    /// draw lands on the near side. Its density is [`TwoLobeHg::pdf`] of `(−wi)·wo`.
+    pub fn sample_transmission(&self, wo: Vec3, u_lobe: f32, u: [f32; 2]) -> Option<Vec3> {
+        let wi = -self.sample(wo, u_lobe, u);
+        (wi.z < 0.0).then_some(wi)
+    }
+
     /// `1 / max over wo of ∫ eval(−wi·wo) |cos θi| dωi / π` over the far hemisphere: the factor
     /// that keeps a diffuse transmission lobe shaped by this phase function at or below the
     /// light it is given, whatever the exit direction.
