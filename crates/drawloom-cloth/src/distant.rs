@@ -35,6 +35,8 @@
 //! - **Gaps** (§4.3) are taken square (`√f_gap` of the cell each way) and closed, as seen at
 //!   `θ`, by the cloth's thickness `δ` in cells: opaque at grazing angles.
 //!
+//! - **Stray fibres.** The fraction `φ` of the cloth the close-up model's fibres cover takes
+//!   their albedo in place of the threads', in the body and the lobes alike.
 //! - **Shadowing.** The close-up model's shadow mask, averaged per population and side over
 //!   the repeat when the material is built, darkens each population's lobe and body, so that
 //!   the two models agree where they blend.

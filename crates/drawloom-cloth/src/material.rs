@@ -103,6 +103,10 @@ pub struct ClothMaterial {
     mean_thickness_mm: f32,
     /// `[lobe, body][side][population]`: the close-up model's mean shadow mask.
     masks: [[[f32; 2]; 2]; 2],
+    /// The stray fibres, when there are any.
+    fibres: Option<FibreMask>,
+    /// The fraction of each side they cover.
+    fibre_cover: [f32; 2],
 }
 
 /// Fibre density across a yarn (`u ∈ [−1, 1]`) at twist phase `phase` (turns): thickest on
@@ -168,6 +172,105 @@ fn shadow_mask(p: &ClothParams, q: &PointQuery, v: &Visible) -> f32 {
     let beside_gap = if single { 1.0 - 0.3 * p.shadow } else { 1.0 };
     let edges = 1.0 - 0.5 * p.shadow * v.across.powi(4);
     (ends * beside_gap * edges).clamp(0.0, 1.0)
+}
+
+/// The stray fibres (eq. 4), drawn once into a periodic bit mask per side, so that asking
+/// whether a point is under a fibre is one lookup. The fibres come from a hash per 1 mm tile
+/// (start, angle, length, bend: short sine-bent strands); the layer repeats every 16 mm or so
+/// (a whole number of tiles), far beyond what reads as a pattern.
+#[derive(Clone, Debug)]
+struct FibreMask {
+    period_mm: f32,
+    res: usize,
+    bits: [Vec<u64>; 2],
+}
+
+impl FibreMask {
+    fn new(p: &ClothParams) -> Option<FibreMask> {
+        if p.fibre_density <= 0.0 || p.fibre_length_mm <= 0.0 || p.fibre_width_mm <= 0.0 {
+            return None;
+        }
+        let tile = p.fibre_length_mm.max(1.0);
+        let tiles = ((16.0 / tile).round() as i32).max(1);
+        let period_mm = tiles as f32 * tile;
+        let res =
+            ((period_mm / (p.fibre_width_mm / 1.5).min(0.008)).ceil() as usize).clamp(64, 4096);
+        let px = period_mm / res as f32;
+        let words = (res * res).div_ceil(64);
+        let per_tile = p.fibre_density * tile * tile;
+        let half_w = 0.5 * p.fibre_width_mm;
+        let reach = (half_w / px).ceil() as i64 + 1;
+        let mut bits = [vec![0u64; words], vec![0u64; words]];
+        for (k_side, mask) in bits.iter_mut().enumerate() {
+            let seed = p.seed ^ if k_side == 0 { 0 } else { 0x9e37_79b9 };
+            for cy in 0..tiles {
+                for cx in 0..tiles {
+                    let base =
+                        hash(seed ^ hash((cx as u32).wrapping_mul(73_856_093) ^ hash(cy as u32)));
+                    let count = ((per_tile + unit(base)).floor() as u32).min(256);
+                    for k in 0..count {
+                        let bits = hash(base.wrapping_add(k.wrapping_mul(0x9e37_79b9)));
+                        let byte = |n: u32| ((bits >> (8 * n)) & 0xff) as f32 / 256.0;
+                        let len = p.fibre_length_mm * (0.5 + byte(3));
+                        let p0 = [(cx as f32 + byte(0)) * tile, (cy as f32 + byte(1)) * tile];
+                        let angle = byte(2) * PI;
+                        let amp = 0.15 * len * (unit(hash(bits)) - 0.5);
+                        let (d, n) = ([angle.cos(), angle.sin()], [-angle.sin(), angle.cos()]);
+                        let steps = ((len / (0.5 * px)).ceil() as usize).max(2);
+                        for st in 0..=steps {
+                            let sv = len * st as f32 / steps as f32;
+                            let bend = amp * (PI * sv / len).sin();
+                            let c = [
+                                p0[0] + sv * d[0] + bend * n[0],
+                                p0[1] + sv * d[1] + bend * n[1],
+                            ];
+                            let (ix, iy) = ((c[0] / px).floor() as i64, (c[1] / px).floor() as i64);
+                            for oy in -reach..=reach {
+                                for ox in -reach..=reach {
+                                    let (qx, qy) = (ix + ox, iy + oy);
+                                    let (dx, dy) = (
+                                        (qx as f32 + 0.5) * px - c[0],
+                                        (qy as f32 + 0.5) * px - c[1],
+                                    );
+                                    if dx * dx + dy * dy > half_w * half_w {
+                                        continue;
+                                    }
+                                    let (wx, wy) = (
+                                        qx.rem_euclid(res as i64) as usize,
+                                        qy.rem_euclid(res as i64) as usize,
+                                    );
+                                    let bit = wy * res + wx;
+                                    mask[bit / 64] |= 1 << (bit % 64);
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        Some(FibreMask {
+            period_mm,
+            res,
+            bits,
+        })
+    }
+
+    /// The fraction of each side the fibres cover.
+    fn coverage(&self) -> [f32; 2] {
+        let total = (self.res * self.res) as f32;
+        self.bits
+            .each_ref()
+            .map(|b| b.iter().map(|w| w.count_ones()).sum::<u32>() as f32 / total)
+    }
+
+    #[inline]
+    fn covers(&self, side: Side, x: f32, y: f32) -> bool {
+        let scale = self.res as f32 / self.period_mm;
+        let wrap = |v: f32| ((v * scale).floor() as i64).rem_euclid(self.res as i64) as usize;
+        let bit = wrap(y) * self.res + wrap(x);
+        let mask = &self.bits[usize::from(side == Side::Back)];
+        mask[bit / 64] >> (bit % 64) & 1 != 0
+    }
 }
 
 /// The mean shadow mask of each population on each side, `[lobe, body][side][warp, weft]`, over a grid of
@@ -253,8 +356,12 @@ impl ClothMaterial {
             .sum::<f32>()
             / (weave.warp.len() + weave.weft.len()).max(1) as f32;
         let masks = mean_masks(&params, &maps);
+        let fibres = FibreMask::new(&params);
+        let fibre_cover = fibres.as_ref().map_or([0.0; 2], FibreMask::coverage);
         Ok(ClothMaterial {
             masks,
+            fibres,
+            fibre_cover,
             depth_mm: params.thickness_scale * thickness,
             mean_thickness_mm: thickness.max(1e-3),
             params,
@@ -401,10 +508,18 @@ impl ClothMaterial {
             // each body's reflection within what the more transmissive one leaves.
             r.min(Rgb::ONE - t_max)
         });
-        let shade = self.masks[0][s];
+        // Stray fibres cover `φ` of the cloth, in the close-up model's Lambertian albedo
+        // k_r (1 + c)/2 over each thread: the distant model mixes them in, so the two agree.
+        let phi = self.fibre_cover[s];
+        let open = 1.0 - phi;
+        let shade = self.masks[0][s].map(|m| m * open);
         let body_shade = self.masks[1][s];
-        let body_r = [body_r[0] * body_shade[0], body_r[1] * body_shade[1]];
-        let body_t = frac[0] * body_shade[0] * body_t_p[0] + frac[1] * body_shade[1] * body_t_p[1];
+        let fibre = |c: Rgb| p.fibre_kr * (Rgb::ONE + c) * 0.5;
+        let body_r = [0, 1].map(|k| {
+            (open * body_r[k] * body_shade[k] + phi * fibre(colors[k])).min(Rgb::ONE - t_max)
+        });
+        let body_t =
+            open * (frac[0] * body_shade[0] * body_t_p[0] + frac[1] * body_shade[1] * body_t_p[1]);
         let f0 = colors.map(|c| p.specular * Rgb::ONE.lerp(c, p.specular_tint));
         let pops = [
             &self.populations[self.distant_pop[s][0]],
@@ -433,50 +548,9 @@ impl ClothMaterial {
     }
 
     /// Whether a stray fibre covers `(x, y)` on `side`.
+    #[inline]
     pub fn fibre_at(&self, side: Side, x: f32, y: f32) -> bool {
-        let p = &self.params;
-        if p.fibre_density <= 0.0 || p.fibre_length_mm <= 0.0 || p.fibre_width_mm <= 0.0 {
-            return false;
-        }
-        let tile = p.fibre_length_mm.max(1.0);
-        let (tx, ty) = ((x / tile).floor() as i32, (y / tile).floor() as i32);
-        let per_tile = p.fibre_density * tile * tile;
-        let seed = p.seed ^ if side == Side::Front { 0 } else { 0x9e37_79b9 };
-        for dy in -1..=1 {
-            for dx in -1..=1 {
-                let (cx, cy) = (tx + dx, ty + dy);
-                let base =
-                    hash(seed ^ hash((cx as u32).wrapping_mul(73_856_093) ^ hash(cy as u32)));
-                let count = (per_tile + unit(base)).floor() as u32;
-                for k in 0..count.min(64) {
-                    // One hash per fibre, its bytes for start, angle, length and bend; the
-                    // start alone rules most fibres out.
-                    let bits = hash(base.wrapping_add(k.wrapping_mul(0x9e37_79b9)));
-                    let byte = |n: u32| ((bits >> (8 * n)) & 0xff) as f32 / 256.0;
-                    let len = p.fibre_length_mm * (0.5 + byte(3));
-                    let p0 = [
-                        (cx as f32 + byte(0) + 0.5 / 256.0) * tile,
-                        (cy as f32 + byte(1) + 0.5 / 256.0) * tile,
-                    ];
-                    let (rx, ry) = (x - p0[0], y - p0[1]);
-                    if rx * rx + ry * ry > 1.2 * len * len {
-                        continue;
-                    }
-                    let angle = byte(2) * PI;
-                    let amp = 0.15 * len * (unit(hash(bits)) - 0.5);
-                    let (d, n) = ([angle.cos(), angle.sin()], [-angle.sin(), angle.cos()]);
-                    let s = rx * d[0] + ry * d[1];
-                    if !(0.0..=len).contains(&s) {
-                        continue;
-                    }
-                    let off = rx * n[0] + ry * n[1] - amp * (PI * s / len).sin();
-                    if off.abs() < 0.5 * p.fibre_width_mm {
-                        return true;
-                    }
-                }
-            }
-        }
-        false
+        self.fibres.as_ref().is_some_and(|m| m.covers(side, x, y))
     }
 
     /// The close-up model at fabric point `(x, y)` mm on `side`.

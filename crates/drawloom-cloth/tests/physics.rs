@@ -381,3 +381,42 @@ fn self_design_in_white() {
     };
     assert!((body(&warp_faced) - body(&weft_faced)).abs().max_element() < 1e-3);
 }
+
+#[test]
+fn stray_fibres_cover_what_their_density_says_and_differ_by_side() {
+    let white = [255, 255, 255];
+    let m = ClothMaterial::new(&weave(&TWILL, white, white, 1.0), ClothParams::default()).unwrap();
+    let p = m.params();
+    // Density × mean length × width: the area a layer of non-overlapping fibres would cover.
+    let expected = p.fibre_density * p.fibre_length_mm * p.fibre_width_mm;
+    let n = 600;
+    let (mut front, mut back, mut both) = (0, 0, 0);
+    for a in 0..n {
+        for b in 0..n {
+            let (x, y) = (a as f32 * 0.01 + 0.003, b as f32 * 0.01 + 0.007);
+            let (f, k) = (m.fibre_at(Side::Front, x, y), m.fibre_at(Side::Back, x, y));
+            front += usize::from(f);
+            back += usize::from(k);
+            both += usize::from(f && k);
+        }
+    }
+    let cover = front as f32 / (n * n) as f32;
+    assert!(
+        cover > 0.5 * expected && cover < 1.5 * expected,
+        "{cover} vs {expected}"
+    );
+    assert!(
+        back > 0 && both < front / 4,
+        "front {front}, back {back}, both {both}"
+    );
+    // No fibres when there are none.
+    let none = ClothMaterial::new(
+        &weave(&TWILL, white, white, 1.0),
+        ClothParams {
+            fibre_density: 0.0,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(!none.fibre_at(Side::Front, 0.3, 0.3));
+}
