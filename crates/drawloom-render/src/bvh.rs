@@ -195,6 +195,60 @@ impl Bvh {
     }
 }
 
+impl Bvh {
+    /// Every hit along `o + t d`, `t ∈ (0, t_max)`, in no particular order, until `visit`
+    /// returns false. Returns whether it was stopped.
+    pub fn for_each_hit(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        t_max: f32,
+        visit: &mut dyn FnMut(&TriHit) -> bool,
+    ) -> bool {
+        let (o, d) = (Vec3A::from(o), Vec3A::from(d));
+        let inv_d = d.recip();
+        let mut stack = [0u32; 64];
+        let mut sp = 0usize;
+        if self.nodes[0].bounds.hit(o, inv_d, t_max).is_some() {
+            sp = 1;
+        }
+        while sp > 0 {
+            sp -= 1;
+            let here = stack[sp];
+            let node = &self.nodes[here as usize];
+            if node.count > 0 {
+                let first = node.offset as usize;
+                for tri in &self.tris[first..first + node.count as usize] {
+                    if let Some((t, b1, b2)) = intersect_tri(tri, o, d, t_max) {
+                        let hit = TriHit {
+                            t,
+                            object: tri.object,
+                            index: tri.index,
+                            b1,
+                            b2,
+                        };
+                        if !visit(&hit) {
+                            return true;
+                        }
+                    }
+                }
+            } else if sp + 2 <= stack.len() {
+                for child in [here + 1, node.offset] {
+                    if self.nodes[child as usize]
+                        .bounds
+                        .hit(o, inv_d, t_max)
+                        .is_some()
+                    {
+                        stack[sp] = child;
+                        sp += 1;
+                    }
+                }
+            }
+        }
+        false
+    }
+}
+
 fn tri_bounds(t: &Tri) -> Aabb {
     let mut b = Aabb::EMPTY;
     b.grow(t.a);

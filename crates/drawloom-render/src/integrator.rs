@@ -198,22 +198,18 @@ impl Scene {
     /// How much light gets from `p` to `q` (or to infinity along `d` when `q` is `None`):
     /// 1 through empty space, the pass-through weights through cloth, 0 through anything else.
     fn transmittance(&self, p: Vec3, ng: Vec3, d: Vec3, dist: f32) -> Rgb {
-        let mut o = offset_origin(p, ng, d);
-        let mut left = dist;
+        // The product of the layers' pass-through does not depend on their order, so any hit
+        // will do, and the first opaque one ends the search.
+        let o = offset_origin(p, ng, d);
         let mut t = Rgb::ONE;
-        for _ in 0..MAX_LAYERS {
-            let Some(hit) = self.intersect(o, d, left * (1.0 - 1e-4)) else {
-                return t;
-            };
-            let pass = self.pass_through(&hit, d, Vec2::splat(0.05));
-            if pass.max_element() <= 0.0 {
-                return Rgb::ZERO;
-            }
+        let mut layers = 0;
+        self.for_each_hit(o, d, dist * (1.0 - 1e-4), &mut |hit| {
+            layers += 1;
+            let pass = self.pass_through(hit, d, Vec2::splat(0.05));
             t *= pass;
-            left -= hit.t;
-            o = offset_origin(hit.p, hit.ng, d);
-        }
-        Rgb::ZERO
+            pass.max_element() > 0.0 && layers < MAX_LAYERS
+        });
+        if layers >= MAX_LAYERS { Rgb::ZERO } else { t }
     }
 
     /// Radiance along a camera ray with direction differentials `ddx`, `ddy` (per pixel).

@@ -218,6 +218,13 @@ impl Scene {
         Some(self.hit_geometry(&h))
     }
 
+    /// Every surface along the ray before `t_max`, in no particular order, until `visit`
+    /// returns false.
+    pub fn for_each_hit(&self, o: Vec3, d: Vec3, t_max: f32, visit: &mut dyn FnMut(&Hit) -> bool) {
+        self.bvh
+            .for_each_hit(o, d, t_max, &mut |h| visit(&self.hit_geometry(h)));
+    }
+
     fn hit_geometry(&self, h: &TriHit) -> Hit {
         let mesh = &self.objects[h.object as usize].mesh;
         let tri = mesh.triangles[h.index as usize];

@@ -265,3 +265,73 @@ fn the_gaussian_filter_keeps_a_uniform_image_uniform() {
     let m = mean(&a);
     assert!((m.x - 1.0).abs() < 0.02, "{m}");
 }
+
+#[test]
+fn shadows_through_two_layers_of_open_cloth_are_the_product_of_their_gaps() {
+    // A point light above two open sheets (a quarter open each, seen straight on) above a
+    // white plane: the plane gets I/h² × ¼ × ¼ through the gaps.
+    let plain: Vec<Vec<bool>> = ["#.", ".#"]
+        .iter()
+        .map(|r| r.chars().map(|c| c == '#').collect())
+        .collect();
+    let weave = Weave::from_drawdown(&plain, Rgb8([20, 20, 20]), Rgb8([20, 20, 20]), 0.5, 0.5);
+    let cloth = std::sync::Arc::new(ClothMaterial::new(&weave, ClothParams::default()).unwrap());
+    // The camera looks up at the plane from below, through nothing.
+    let camera = Camera::look_at(Vec3::new(0.0, 0.0, -1.0), Vec3::ZERO, Vec3::Y, 0.5, 1.0);
+    let sheet = |z: f32| {
+        Mesh::plane(50.0, 50.0)
+            .validated()
+            .unwrap()
+            .transformed(glam::Affine3A::from_translation(Vec3::new(0.0, 0.0, z)))
+    };
+    // The plane faces down, to the camera; light reaches its back through the sheets.
+    let floor = Mesh::plane(100.0, 100.0)
+        .validated()
+        .unwrap()
+        .transformed(glam::Affine3A::from_rotation_x(std::f32::consts::PI));
+    let translucent = Material::Diffuse(Diffuse {
+        reflectance: Rgb::ZERO,
+        transmittance: Rgb::splat(1.0),
+    });
+    let scene = Scene::new(
+        camera,
+        vec![
+            Object {
+                mesh: floor,
+                material: 0,
+            },
+            Object {
+                mesh: sheet(0.5),
+                material: 1,
+            },
+            Object {
+                mesh: sheet(1.0),
+                material: 1,
+            },
+        ],
+        vec![
+            translucent,
+            Material::Cloth {
+                cloth,
+                mm_per_uv: Vec2::new(10_000.0, 10_000.0),
+            },
+        ],
+        vec![Light::Point {
+            position: Vec3::new(0.0, 0.0, 2.0),
+            intensity: Rgb::splat(4.0),
+        }],
+        Rgb::ZERO,
+    );
+    let film = scene.render(&Settings {
+        width: 4,
+        height: 4,
+        spp: 16,
+        max_depth: 2,
+        seed: 9,
+        filter: drawloom_render::Filter::Box,
+    });
+    // Transmitted radiance: (1/π) × E × ¼ × ¼, E = I / h².
+    let expected = 4.0 / 4.0 / std::f32::consts::PI / 16.0;
+    let m = mean(&film).x;
+    assert!((m - expected).abs() < 0.03 * expected, "{m} vs {expected}");
+}
