@@ -89,7 +89,7 @@ fn in_frame(p: usize, w: Vec3) -> Vec3 {
 
 impl<'a> Distant<'a> {
     /// `[g, E₁, E₅]` of a direction for both populations.
-    #[inline]
+    #[inline(always)]
     fn lookups(&self, w: Vec3) -> [[f32; 3]; 2] {
         let p = HemiPoint::of(w);
         [
@@ -99,7 +99,7 @@ impl<'a> Distant<'a> {
     }
 
     /// Specular albedo bound `E(w)` from the lookups of `w`.
-    #[inline]
+    #[inline(always)]
     fn spec_albedo(&self, t: &[[f32; 3]; 2]) -> Rgb {
         let mut e = Rgb::ZERO;
         for p in 0..2 {

@@ -41,7 +41,7 @@ fn k_value(k: f32, beta: f32, sigma: f32) -> f32 {
 }
 
 /// Schlick's Fresnel weight `(1 − c)⁵`.
-#[inline]
+#[inline(always)]
 pub fn schlick_weight(c: f32) -> f32 {
     let m = (1.0 - c).clamp(0.0, 1.0);
     let m2 = m * m;
@@ -49,7 +49,7 @@ pub fn schlick_weight(c: f32) -> f32 {
 }
 
 /// Schlick's Fresnel with base reflectance `f0` (per channel).
-#[inline]
+#[inline(always)]
 pub fn schlick(f0: Vec3, c: f32) -> Vec3 {
     let w = schlick_weight(c);
     f0 + (Vec3::ONE - f0) * w
@@ -316,7 +316,7 @@ impl Population {
     }
 
     /// `D(h)` from its table over `|h·axis|` (linear between 1025 samples).
-    #[inline]
+    #[inline(always)]
     pub fn d(&self, h: Vec3) -> f32 {
         if h.z <= 0.0 {
             return 0.0;
@@ -352,7 +352,7 @@ impl Population {
     }
 
     /// The scaled Ashikhmin lobe for a half vector, given `g` of both directions.
-    #[inline]
+    #[inline(always)]
     pub fn ashikhmin_with(&self, h: Vec3, g_o: f32, g_i: f32) -> f32 {
         self.ash_scale * self.d(h) * self.mean_cos / (4.0 * g_o * g_i)
     }
