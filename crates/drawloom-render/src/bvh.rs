@@ -284,8 +284,17 @@ fn build(
     // Binned SAH over the axis of largest centroid extent, then the others if that fails.
     let extent = cb.max - cb.min;
     let mut best = (f32::INFINITY, 0usize, 0usize); // cost, axis, split bin
+    // Large nodes try every axis; small ones only their widest, where the best split nearly
+    // always is (a third of the build time for a few per cent of traversal at most).
+    let widest = if extent.x >= extent.y && extent.x >= extent.z {
+        0
+    } else if extent.y >= extent.z {
+        1
+    } else {
+        2
+    };
     for axis in 0..3 {
-        if extent[axis] <= 0.0 {
+        if extent[axis] <= 0.0 || (n < 256 && axis != widest) {
             continue;
         }
         let mut bins = [(Aabb::EMPTY, 0usize); BINS];
