@@ -162,7 +162,7 @@ pub struct Weave {
 
 fn threads(
     count: usize,
-    rgb: impl Fn(usize) -> Rgb8,
+    colors: &[Rgb8],
     spacing: impl Fn(usize) -> Option<f64>,
     thickness: impl Fn(usize) -> Option<f64>,
     options_spacing: Option<f64>,
@@ -179,7 +179,7 @@ fn threads(
                 Some(r) => r.clamp(0.0, 1.0) * s,
                 None => thickness(i).filter(|&t| t > 0.0).unwrap_or(s).min(s),
             };
-            let rgb8 = rgb(i);
+            let rgb8 = colors[i];
             let thread = Thread {
                 rgb8,
                 color: srgb8_to_linear(rgb8),
@@ -244,18 +244,9 @@ impl Weave {
                     .for_each(|(r, t)| *r = !*r & t);
             }
         }
-        // Colour indices scaled once, not once per thread.
-        let table: Vec<Option<Rgb8>> = draft.colors.as_ref().map_or_else(Vec::new, |t| {
-            (1..=t.rows.len() as u32).map(|k| t.rgb8(k)).collect()
-        });
-        let rgb = |set: &drawloom_wif::ThreadSet, i: usize, fallback: Rgb8| {
-            set.color_index(i)
-                .and_then(|k| table.get((k as usize).checked_sub(1)?).copied().flatten())
-                .unwrap_or(fallback)
-        };
         let warp = threads(
             ends,
-            |i| rgb(&draft.warp, i, drawloom_wif::DEFAULT_WARP_COLOR),
+            &draft.warp_colors(),
             |i| draft.warp.spacing_mm(i),
             |i| draft.warp.thickness_mm(i),
             options.warp_spacing_mm,
@@ -264,7 +255,7 @@ impl Weave {
         );
         let weft = threads(
             picks,
-            |j| rgb(&draft.weft, j, drawloom_wif::DEFAULT_WEFT_COLOR),
+            &draft.weft_colors(),
             |j| draft.weft.spacing_mm(j),
             |j| draft.weft.thickness_mm(j),
             options.weft_spacing_mm,
@@ -304,7 +295,7 @@ impl Weave {
         let mk = |n, c| {
             threads(
                 n,
-                |_| c,
+                &vec![c; n],
                 |_| None,
                 |_| None,
                 Some(spacing_mm),

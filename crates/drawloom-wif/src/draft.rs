@@ -473,20 +473,27 @@ impl Draft {
         out.dedup();
     }
 
-    /// Colour of end `i` (0-based), 8-bit sRGB.
-    pub fn warp_rgb8(&self, i: usize) -> Rgb8 {
-        self.thread_rgb8(&self.warp, i, DEFAULT_WARP_COLOR)
+    /// The colour of every end, 8-bit sRGB (the default warp colour where the draft has none).
+    pub fn warp_colors(&self) -> Vec<Rgb8> {
+        self.thread_colors(&self.warp, DEFAULT_WARP_COLOR)
     }
 
-    /// Colour of pick `j` (0-based), 8-bit sRGB.
-    pub fn weft_rgb8(&self, j: usize) -> Rgb8 {
-        self.thread_rgb8(&self.weft, j, DEFAULT_WEFT_COLOR)
+    /// The colour of every pick, 8-bit sRGB (the default weft colour where the draft has none).
+    pub fn weft_colors(&self) -> Vec<Rgb8> {
+        self.thread_colors(&self.weft, DEFAULT_WEFT_COLOR)
     }
 
-    fn thread_rgb8(&self, set: &ThreadSet, i: usize, fallback: Rgb8) -> Rgb8 {
-        match (&self.colors, set.color_index(i)) {
-            (Some(table), Some(index)) => table.rgb8(index).unwrap_or(fallback),
-            _ => fallback,
-        }
+    /// Each thread's colour, with the table scaled once rather than once per thread.
+    fn thread_colors(&self, set: &ThreadSet, fallback: Rgb8) -> Vec<Rgb8> {
+        let scaled: Vec<Option<Rgb8>> = self.colors.as_ref().map_or_else(Vec::new, |t| {
+            (1..=t.rows.len() as u32).map(|k| t.rgb8(k)).collect()
+        });
+        (0..set.count)
+            .map(|i| {
+                set.color_index(i)
+                    .and_then(|k| scaled.get((k as usize).checked_sub(1)?).copied().flatten())
+                    .unwrap_or(fallback)
+            })
+            .collect()
     }
 }

@@ -88,8 +88,8 @@ pub fn json(read: &ReadDraft, weave: &Weave) -> Result<String> {
             weft: fb.weft,
         },
         drawdown: drawdown_rows(weave),
-        warp_colors: (0..d.ends()).map(|i| d.warp_rgb8(i).hex()).collect(),
-        weft_colors: (0..d.picks()).map(|j| d.weft_rgb8(j).hex()).collect(),
+        warp_colors: d.warp_colors().iter().map(|c| c.hex()).collect(),
+        weft_colors: d.weft_colors().iter().map(|c| c.hex()).collect(),
         warnings: read
             .warnings
             .iter()
@@ -148,12 +148,12 @@ pub fn text(read: &ReadDraft, weave: &Weave) -> String {
     let _ = writeln!(
         s,
         "warp:      {}",
-        color_counts((0..d.ends()).map(|i| d.warp_rgb8(i).hex()))
+        color_counts(d.warp_colors().iter().map(|c| c.hex()))
     );
     let _ = writeln!(
         s,
         "weft:      {}",
-        color_counts((0..d.picks()).map(|j| d.weft_rgb8(j).hex()))
+        color_counts(d.weft_colors().iter().map(|c| c.hex()))
     );
     let fmt_density = |x: Option<f64>| x.map_or("unknown".to_string(), |v| format!("{v:.1}/cm"));
     let _ = writeln!(
