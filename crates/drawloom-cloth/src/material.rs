@@ -294,8 +294,9 @@ fn mean_masks(p: &ClothParams, maps: &WeaveMaps) -> [[[f32; 2]; 2]; 2] {
                         ThreadKind::Warp => 0,
                         ThreadKind::Weft => 1,
                     };
-                    sum[k] += f64::from(shadow_mask(p, &q, &v));
-                    body[k] += f64::from(crate::closeup::body_mask(shadow_mask(p, &q, &v)));
+                    let mask = shadow_mask(p, &q, &v);
+                    sum[k] += f64::from(mask);
+                    body[k] += f64::from(crate::closeup::body_mask(mask));
                     count[k] += 1;
                 }
             }

@@ -333,16 +333,9 @@ impl Population {
         self.ash.at(w)[0].max(1e-4)
     }
 
-    /// `[g(w), E₁(w), E₅(w)]` in one lookup: what the distant model needs of a direction.
-    #[inline]
-    pub fn ash_lookup(&self, w: Vec3) -> [f32; 3] {
-        let mut v = self.ash.at(w);
-        v[0] = v[0].max(1e-4);
-        v
-    }
-
-    /// [`Population::ash_lookup`] at precomputed coordinates; `across_y` is true when the
-    /// population's axis is `x` (its azimuth sine is then `sin_y`).
+    /// `[g(w), E₁(w), E₅(w)]` in one lookup at precomputed coordinates: what the distant model
+    /// needs of a direction. `axis_x` is true when the population's axis is `x` (its azimuth
+    /// sine is then `sin_y`).
     #[inline(always)]
     pub fn ash_lookup_point(&self, p: &HemiPoint, axis_x: bool) -> [f32; 3] {
         let sp = if axis_x { p.sin_y } else { p.sin_x };
@@ -387,14 +380,7 @@ impl Population {
         self.d(h) / self.mean_cos * g / (4.0 * wi.z * wo.z)
     }
 
-    /// Directional albedo of the scaled Ashikhmin lobe for base reflectance `f0`.
-    #[inline]
-    pub fn ash_albedo(&self, w: Vec3, f0: Vec3) -> Vec3 {
-        let [_, e1, e5] = self.ash.at(w);
-        f0 * (e1 - e5) + Vec3::splat(e5)
-    }
-
-    /// Cosine-weighted mean of [`Population::ash_albedo`].
+    /// Cosine-weighted mean albedo of the scaled Ashikhmin lobe for base reflectance `f0`.
     #[inline]
     pub fn ash_mean_albedo(&self, f0: Vec3) -> Vec3 {
         f0 * (self.ash_mean.0 - self.ash_mean.1) + Vec3::splat(self.ash_mean.1)
