@@ -107,24 +107,6 @@ impl Texel {
     pub fn color(&self) -> [f32; 3] {
         [0, 1, 2].map(|k| self.warp_color[k] + self.weft_color[k])
     }
-
-    /// Mean colour of the warp seen in this texel (black when none is seen).
-    pub fn mean_warp_color(&self) -> [f32; 3] {
-        if self.warp > 0.0 {
-            self.warp_color.map(|c| c / self.warp)
-        } else {
-            [0.0; 3]
-        }
-    }
-
-    /// Mean colour of the weft seen in this texel (black when none is seen).
-    pub fn mean_weft_color(&self) -> [f32; 3] {
-        if self.weft > 0.0 {
-            self.weft_color.map(|c| c / self.weft)
-        } else {
-            [0.0; 3]
-        }
-    }
 }
 
 /// One level of the pyramid.
@@ -734,71 +716,30 @@ impl WeaveMaps {
                 0.0
             }
         };
-        // The float is found only where it is needed: for a thread seen on top.
-        let float = || {
-            let (back, len) = self.bits().float_at(side, i, j);
-            (back, len)
-        };
-        let visible = match region {
-            Region::Gap => None,
-            Region::TwoThreads | Region::WarpOnly if region == Region::WarpOnly || warp_top => {
-                let v = if warp_top {
-                    let (back, cells) = float();
-                    let start = self.rows.start[j] - self.span_back(&self.rows, j, back);
-                    let len = self.span(&self.rows, j, back, cells);
-                    Visible {
-                        kind: ThreadKind::Warp,
-                        index: i,
-                        color: warp_color,
-                        across: across(dx, hx),
-                        along: ((y - start) / len).clamp(0.0, 1.0),
-                        float_cells: cells as usize,
-                        dives_at_ends: (cells as usize) < self.picks,
-                    }
-                } else {
-                    // The end dips under this pick; it is seen beside it.
-                    let h = self.rows.start[j + 1] - self.rows.start[j];
-                    Visible {
-                        kind: ThreadKind::Warp,
-                        index: i,
-                        color: warp_color,
-                        across: across(dx, hx),
-                        along: ((y - self.rows.start[j]) / h).clamp(0.0, 1.0),
-                        float_cells: 0,
-                        dives_at_ends: true,
-                    }
-                };
-                Some(v)
+        let visible = (region != Region::Gap).then(|| {
+            let warp_seen =
+                region == Region::WarpOnly || (region == Region::TwoThreads && warp_top);
+            // The float is found only where it is needed: for a thread seen on top. A thread
+            // not on top dips under the crossing thread and is seen beside it.
+            let on_top = warp_seen == warp_top;
+            let float = on_top.then(|| self.bits().float_at(side, i, j));
+            let (kind, index, color, across, (along, float_cells, dives_at_ends)) = if warp_seen {
+                let place = self.along_float(&self.rows, j, y, float, self.picks);
+                (ThreadKind::Warp, i, warp_color, across(dx, hx), place)
+            } else {
+                let place = self.along_float(&self.cols, i, x, float, self.ends);
+                (ThreadKind::Weft, j, weft_color, across(dy, hy), place)
+            };
+            Visible {
+                kind,
+                index,
+                color,
+                across,
+                along,
+                float_cells,
+                dives_at_ends,
             }
-            _ => {
-                let v = if !warp_top {
-                    let (back, cells) = float();
-                    let start = self.cols.start[i] - self.span_back(&self.cols, i, back);
-                    let len = self.span(&self.cols, i, back, cells);
-                    Visible {
-                        kind: ThreadKind::Weft,
-                        index: j,
-                        color: weft_color,
-                        across: across(dy, hy),
-                        along: ((x - start) / len).clamp(0.0, 1.0),
-                        float_cells: cells as usize,
-                        dives_at_ends: (cells as usize) < self.ends,
-                    }
-                } else {
-                    let w = self.cols.start[i + 1] - self.cols.start[i];
-                    Visible {
-                        kind: ThreadKind::Weft,
-                        index: j,
-                        color: weft_color,
-                        across: across(dy, hy),
-                        along: ((x - self.cols.start[i]) / w).clamp(0.0, 1.0),
-                        float_cells: 0,
-                        dives_at_ends: true,
-                    }
-                };
-                Some(v)
-            }
-        };
+        });
         let beneath = match (region, warp_top) {
             (Region::TwoThreads, true) => Some(weft_color),
             (Region::TwoThreads, false) => Some(warp_color),
@@ -810,6 +751,33 @@ impl WeaveMaps {
             offset_mm: (dx, dy),
             visible,
             beneath,
+        }
+    }
+
+    /// Where a thread is along its length, at `pos` mm in slot `k` of the crossing threads
+    /// (`slots`, `repeat` of them): `(along, float_cells, dives_at_ends)`. `float` is the
+    /// thread's `(back, cells)` float when it is on top of this cell; `None` when it dips
+    /// under the crossing thread, where `along` runs across the slot alone.
+    #[inline]
+    fn along_float(
+        &self,
+        slots: &SlotIndex,
+        k: usize,
+        pos: f32,
+        float: Option<(u32, u32)>,
+        repeat: usize,
+    ) -> (f32, usize, bool) {
+        match float {
+            Some((back, cells)) => {
+                let start = slots.start[k] - self.span_back(slots, k, back);
+                let len = self.span(slots, k, back, cells);
+                let along = ((pos - start) / len).clamp(0.0, 1.0);
+                (along, cells as usize, (cells as usize) < repeat)
+            }
+            None => {
+                let width = slots.start[k + 1] - slots.start[k];
+                (((pos - slots.start[k]) / width).clamp(0.0, 1.0), 0, true)
+            }
         }
     }
 
