@@ -4,7 +4,7 @@
 //! measured in the same run, the time to merely split the same bytes into lines and find each
 //! line's `=` (the least any reader must do), so the figure can be compared across noisy runs.
 
-#[path = "../support/common.rs"]
+#[path = "../../../tests/support/common.rs"]
 mod common;
 
 use std::hint::black_box;

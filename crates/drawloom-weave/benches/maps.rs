@@ -5,7 +5,7 @@
 //! build, writing the same number of bytes (level 0, both sides) into a fresh buffer; for the
 //! lookups, one random read from a flat 1000 × 1000 array.
 
-#[path = "../support/common.rs"]
+#[path = "../../../tests/support/common.rs"]
 mod common;
 
 use std::hint::black_box;

@@ -2,7 +2,7 @@
 //! their slots, level 0 of the maps is the drawdown, in the threads' colours, on both sides;
 //! and every level keeps the mean.
 
-#[path = "../support/common.rs"]
+#[path = "../../../tests/support/common.rs"]
 mod common;
 
 use drawloom_weave::{Side, Weave, WeaveMaps, WeaveOptions};

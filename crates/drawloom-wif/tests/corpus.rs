@@ -2,39 +2,22 @@
 //! with a clear error; the deliberately broken `bad_wif/` fixtures fail, the rest load. None
 //! panics or takes more than a second. Skipped, with a message, where the corpus is absent.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::{Duration, Instant};
 
 use drawloom_wif::{Limits, read_file};
 
-fn corpus_dir() -> Option<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpus/wif");
-    dir.is_dir().then_some(dir)
-}
-
-fn wif_files(dir: &Path, out: &mut Vec<PathBuf>) {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return;
-    };
-    let mut entries: Vec<_> = entries.flatten().map(|e| e.path()).collect();
-    entries.sort();
-    for p in entries {
-        if p.is_dir() {
-            wif_files(&p, out);
-        } else if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("wif")) {
-            out.push(p);
-        }
-    }
-}
+#[path = "../../../tests/support/common.rs"]
+mod common;
 
 #[test]
 fn every_corpus_file_loads_or_fails_clearly() {
-    let Some(dir) = corpus_dir() else {
+    let dir = common::corpus_dir();
+    if !dir.is_dir() {
         eprintln!("skipped: ../shared/corpus/wif is not here");
         return;
-    };
-    let mut files = Vec::new();
-    wif_files(&dir, &mut files);
+    }
+    let files = common::wif_files(&dir);
     assert!(files.len() >= 200, "found only {} files", files.len());
     let (mut clean, mut warned, mut failed) = (0, 0, 0);
     let mut wrong = Vec::new();

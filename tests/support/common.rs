@@ -1,5 +1,5 @@
-//! Helpers shared by this crate's benchmarks and whole-program tests (included with
-//! `#[path]`, since each is its own binary).
+//! Helpers shared by the crates' benchmarks and whole-program tests that read the real-file
+//! corpus (included with `#[path]`, since each is its own binary; std only, so any crate can).
 
 #![allow(dead_code)]
 
