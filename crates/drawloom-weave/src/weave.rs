@@ -26,7 +26,7 @@
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 
-use drawloom_wif::{Draft, Rgb8};
+use drawloom_wif::{Draft, Rgb8, ThreadSet};
 
 use crate::color::srgb8_to_linear;
 
@@ -160,26 +160,27 @@ pub struct Weave {
     pub weft: Vec<Thread>,
 }
 
+/// One thread per colour in `colors`, laid side by side. A fixed `options_spacing` or
+/// thickness `ratio` overrides what `set` gives; `default_spacing` fills in where neither does.
 fn threads(
-    count: usize,
+    set: &ThreadSet,
     colors: &[Rgb8],
-    spacing: impl Fn(usize) -> Option<f64>,
-    thickness: impl Fn(usize) -> Option<f64>,
     options_spacing: Option<f64>,
     ratio: Option<f64>,
     default_spacing: f64,
 ) -> Vec<Thread> {
     let mut start = 0.0f64;
-    (0..count)
-        .map(|i| {
+    colors
+        .iter()
+        .enumerate()
+        .map(|(i, &rgb8)| {
             let s = options_spacing
-                .or_else(|| spacing(i).filter(|&s| s > 0.0))
+                .or_else(|| set.spacing_mm(i).filter(|&s| s > 0.0))
                 .unwrap_or(default_spacing);
             let t = match ratio {
                 Some(r) => r.clamp(0.0, 1.0) * s,
-                None => thickness(i).filter(|&t| t > 0.0).unwrap_or(s).min(s),
+                None => set.thickness_mm(i).filter(|&t| t > 0.0).unwrap_or(s).min(s),
             };
-            let rgb8 = colors[i];
             let thread = Thread {
                 rgb8,
                 color: srgb8_to_linear(rgb8),
@@ -245,19 +246,15 @@ impl Weave {
             }
         }
         let warp = threads(
-            ends,
+            &draft.warp,
             &draft.warp_colors(),
-            |i| draft.warp.spacing_mm(i),
-            |i| draft.warp.thickness_mm(i),
             options.warp_spacing_mm,
             options.warp_thickness_ratio,
             options.default_spacing_mm,
         );
         let weft = threads(
-            picks,
+            &draft.weft,
             &draft.weft_colors(),
-            |j| draft.weft.spacing_mm(j),
-            |j| draft.weft.thickness_mm(j),
             options.weft_spacing_mm,
             options.weft_thickness_ratio,
             options.default_spacing_mm,
@@ -294,10 +291,8 @@ impl Weave {
         }
         let mk = |n, c| {
             threads(
-                n,
+                &ThreadSet::default(),
                 &vec![c; n],
-                |_| None,
-                |_| None,
                 Some(spacing_mm),
                 Some(cover),
                 spacing_mm,
