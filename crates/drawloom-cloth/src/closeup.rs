@@ -68,6 +68,14 @@ pub(crate) enum Surface {
     Gap,
 }
 
+/// The part of an evaluation that depends on `wo` alone: `wo` in the thread's frame, the
+/// lobe's albedo seen from there, and the lobe weights of [`CloseUp::sample`].
+struct Outgoing {
+    lo: Vec3,
+    e_o: Rgb,
+    w: [f32; 3],
+}
+
 /// Everything the close-up model needs at one point, by value.
 #[derive(Clone, Debug)]
 pub struct CloseUp<'a> {
@@ -127,11 +135,57 @@ impl CloseUp<'_> {
         Vec3::new(frame[0].dot(w), frame[1].dot(w), frame[2].dot(w))
     }
 
+    /// What depends on `wo` alone, computed once for every `wi` asked about it.
+    #[inline]
+    fn outgoing(&self, wo: Vec3) -> Outgoing {
+        match &self.surface {
+            Surface::Thread {
+                frame,
+                f0,
+                body_r,
+                body_t,
+                ..
+            } => {
+                let lo = Self::to_frame(frame, wo);
+                let e_o = self.lobe_albedo(lo, *f0);
+                let w = [
+                    luminance(e_o) + 1e-3,
+                    luminance((Rgb::ONE - e_o) * *body_r) + 1e-3,
+                    luminance((Rgb::ONE - e_o) * *body_t) + 1e-3,
+                ];
+                Outgoing { lo, e_o, w }
+            }
+            Surface::Fibre { .. } => Outgoing {
+                lo: wo,
+                e_o: Rgb::ZERO,
+                w: [0.0, 1.0, 0.0],
+            },
+            Surface::Gap => Outgoing {
+                lo: wo,
+                e_o: Rgb::ZERO,
+                w: [0.0; 3],
+            },
+        }
+    }
+
     /// The value, without the cosine.
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {
         if wo.z <= 0.0 {
             return Rgb::ZERO;
         }
+        self.eval_from(&self.outgoing(wo), wo, wi)
+    }
+
+    /// `eval` and `pdf` together, sharing the work that depends on `wo`.
+    pub fn eval_pdf(&self, wo: Vec3, wi: Vec3) -> (Rgb, f32) {
+        if wo.z <= 0.0 {
+            return (Rgb::ZERO, 0.0);
+        }
+        let out = self.outgoing(wo);
+        (self.eval_from(&out, wo, wi), self.pdf_from(&out, wo, wi))
+    }
+
+    fn eval_from(&self, out: &Outgoing, wo: Vec3, wi: Vec3) -> Rgb {
         match &self.surface {
             Surface::Gap => Rgb::ZERO,
             Surface::Fibre { albedo } => {
@@ -148,8 +202,7 @@ impl CloseUp<'_> {
                 body_t,
                 mask,
             } => {
-                let lo = Self::to_frame(frame, wo);
-                let e_o = self.lobe_albedo(lo, *f0);
+                let (lo, e_o) = (out.lo, out.e_o);
                 if wi.z > 0.0 {
                     let li = Self::to_frame(frame, wi);
                     let mut spec = Rgb::ZERO;
@@ -178,35 +231,16 @@ impl CloseUp<'_> {
         }
     }
 
-    fn weights(&self, wo: Vec3) -> [f32; 3] {
-        match &self.surface {
-            Surface::Thread {
-                frame,
-                f0,
-                body_r,
-                body_t,
-                ..
-            } => {
-                let lo = Self::to_frame(frame, wo);
-                let e = self.lobe_albedo(lo, *f0);
-                let spec = luminance(e);
-                [
-                    spec + 1e-3,
-                    luminance((Rgb::ONE - e) * *body_r) + 1e-3,
-                    luminance((Rgb::ONE - e) * *body_t) + 1e-3,
-                ]
-            }
-            Surface::Fibre { .. } => [0.0, 1.0, 0.0],
-            Surface::Gap => [0.0, 0.0, 0.0],
-        }
-    }
-
     /// The density of [`CloseUp::sample`].
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
         if wo.z <= 0.0 {
             return 0.0;
         }
-        let w = self.weights(wo);
+        self.pdf_from(&self.outgoing(wo), wo, wi)
+    }
+
+    fn pdf_from(&self, out: &Outgoing, wo: Vec3, wi: Vec3) -> f32 {
+        let w = &out.w;
         let total: f32 = w.iter().sum();
         if total <= 0.0 {
             return 0.0;
@@ -214,7 +248,7 @@ impl CloseUp<'_> {
         let mut pdf = 0.0;
         if wi.z > 0.0 {
             if let Surface::Thread { frame, .. } = &self.surface {
-                let (lo, li) = (Self::to_frame(frame, wo), Self::to_frame(frame, wi));
+                let (lo, li) = (out.lo, Self::to_frame(frame, wi));
                 let h = (lo + li).normalize_or_zero();
                 let oh = lo.dot(h);
                 if oh > 0.0 && lo.z > 0.0 && li.z > 0.0 {
@@ -233,14 +267,14 @@ impl CloseUp<'_> {
         if wo.z <= 0.0 {
             return None;
         }
-        let w = self.weights(wo);
-        let (lobe, u_within) = pick(&w, u_lobe)?;
+        let out = self.outgoing(wo);
+        let (lobe, u_within) = pick(&out.w, u_lobe)?;
         let (wi, kind) = match lobe {
             0 => {
                 let Surface::Thread { frame, .. } = &self.surface else {
                     return None;
                 };
-                let lo = Self::to_frame(frame, wo);
+                let lo = out.lo;
                 if lo.z <= 0.0 {
                     return None;
                 }
@@ -261,10 +295,10 @@ impl CloseUp<'_> {
                 Lobe::DiffuseTransmission,
             ),
         };
-        let pdf = self.pdf(wo, wi);
+        let pdf = self.pdf_from(&out, wo, wi);
         (pdf > 0.0).then(|| BsdfSample {
             wi,
-            f: self.eval(wo, wi),
+            f: self.eval_from(&out, wo, wi),
             pdf,
             lobe: kind,
         })

@@ -129,6 +129,18 @@ impl<'a> Distant<'a> {
         self.eval_with(wo, wi, &to)
     }
 
+    /// `eval` and `pdf` together, sharing the lookups of `wo`.
+    pub fn eval_pdf(&self, wo: Vec3, wi: Vec3) -> (Rgb, f32) {
+        if wo.z <= 0.0 || self.threads <= 0.0 {
+            return (Rgb::ZERO, 0.0);
+        }
+        let to = self.lookups(wo);
+        (
+            self.eval_with(wo, wi, &to),
+            self.pdf_with(wo, wi, &self.weights(&to)),
+        )
+    }
+
     fn eval_with(&self, wo: Vec3, wi: Vec3, to: &[[f32; 3]; 2]) -> Rgb {
         let e_o = self.spec_albedo(to);
         if wi.z > 0.0 {

@@ -23,6 +23,8 @@
 //!   direction, the value (as `eval` would give), the solid-angle pdf and the lobe it came
 //!   from; `None` when the drawn direction carries nothing.
 //! - **`pdf(wo, wi)`** is the solid-angle density with which `sample` draws `wi`, exactly.
+//! - **`eval_pdf(wo, wi)`** is both at once, bit for bit, for callers that need both (light
+//!   samples weighed by MIS).
 //! - **`pass_through(wo)`** is the RGB weight of light that goes straight through the gaps
 //!   along `−wo`, unscattered: a delta transmission the renderer treats as partial
 //!   transparency (the ray goes on, weighted). It is not part of `eval`, `sample` or `pdf`.
@@ -161,6 +163,18 @@ impl Bsdf<'_> {
             Bsdf::Distant(b) => b.pdf(wo, wi),
             Bsdf::CloseUp(b) => b.pdf(wo, wi),
             Bsdf::Blend(b) => b.pdf(wo, wi),
+        }
+    }
+
+    /// `(eval(wo, wi), pdf(wo, wi))`, sharing the work that depends on `wo` alone: what a
+    /// light sample with MIS needs.
+    #[inline]
+    pub fn eval_pdf(&self, wo: Vec3, wi: Vec3) -> (Rgb, f32) {
+        match self {
+            Bsdf::Diffuse(b) => (b.eval(wo, wi), b.pdf(wo, wi)),
+            Bsdf::Distant(b) => b.eval_pdf(wo, wi),
+            Bsdf::CloseUp(b) => b.eval_pdf(wo, wi),
+            Bsdf::Blend(b) => b.eval_pdf(wo, wi),
         }
     }
 

@@ -64,6 +64,16 @@ impl Blend<'_> {
         (1.0 - self.w) * self.near.pdf(wo, wi) + self.w * self.far.pdf(wo, wi)
     }
 
+    /// `eval` and `pdf` together.
+    pub fn eval_pdf(&self, wo: Vec3, wi: Vec3) -> (Rgb, f32) {
+        let (fn_, pn) = self.near.eval_pdf(wo, wi);
+        let (ff, pf) = self.far.eval_pdf(wo, wi);
+        (
+            (1.0 - self.w) * fn_ + self.w * ff,
+            (1.0 - self.w) * pn + self.w * pf,
+        )
+    }
+
     /// Draw from one model or the other, in proportion to the blend.
     pub fn sample(&self, wo: Vec3, u_lobe: f32, u: [f32; 2]) -> Option<BsdfSample> {
         let s = if u_lobe < self.w {
@@ -72,12 +82,8 @@ impl Blend<'_> {
             self.near
                 .sample(wo, (u_lobe - self.w) / (1.0 - self.w), u)?
         };
-        let pdf = self.pdf(wo, s.wi);
-        (pdf > 0.0).then(|| BsdfSample {
-            f: self.eval(wo, s.wi),
-            pdf,
-            ..s
-        })
+        let (f, pdf) = self.eval_pdf(wo, s.wi);
+        (pdf > 0.0).then_some(BsdfSample { f, pdf, ..s })
     }
 
     /// Light straight through along `−wo`.
@@ -107,7 +113,14 @@ pub struct ClothMaterial {
     fibres: Option<FibreMask>,
     /// The fraction of each side they cover.
     fibre_cover: [f32; 2],
+    /// The twist angle's `cos ψ`, `± sin ψ` (the lean) and `tan ψ`, once, not at every hit.
+    twist_trig: [f32; 3],
+    /// `√3 σ(L)`, the close-up normal's largest bend, for floats of `L = 1..` cells.
+    beta_max: [f32; BETA_MAX_FLOATS],
 }
+
+/// Float lengths whose bend [`ClothMaterial`] tabulates; longer ones compute it.
+const BETA_MAX_FLOATS: usize = 32;
 
 /// Fibre density across a yarn (`u ∈ [−1, 1]`) at twist phase `phase` (turns): thickest on
 /// the axis, where the light's path through the yarn is longest, and ±25 % along the helix.
@@ -359,7 +372,13 @@ impl ClothMaterial {
         let masks = mean_masks(&params, &maps);
         let fibres = FibreMask::new(&params);
         let fibre_cover = fibres.as_ref().map_or([0.0; 2], FibreMask::coverage);
+        let psi = params.twist_angle_deg.to_radians();
+        let lean = if params.twist == Twist::Z { 1.0 } else { -1.0 };
+        let twist_trig = [psi.cos(), lean * psi.sin(), psi.tan()];
+        let beta_max = std::array::from_fn(|k| 3f32.sqrt() * params.sigma_for((k + 1) as f32));
         Ok(ClothMaterial {
+            twist_trig,
+            beta_max,
             masks,
             fibres,
             fibre_cover,
@@ -596,7 +615,11 @@ impl ClothMaterial {
         };
         let alpha = p.flatness * v.across.clamp(-1.0, 1.0).asin();
         let dip = v.float_cells == 0;
-        let beta_max = 3f32.sqrt() * p.sigma_for(v.float_cells.max(1) as f32);
+        let float_cells = v.float_cells.max(1);
+        let beta_max = match self.beta_max.get(float_cells - 1) {
+            Some(&b) => b,
+            None => 3f32.sqrt() * p.sigma_for(float_cells as f32),
+        };
         let beta = if dip {
             beta_max * (1.0 - 2.0 * v.along)
         } else if v.dives_at_ends {
@@ -610,9 +633,8 @@ impl ClothMaterial {
         .normalize();
         let a_t = (axis - axis.dot(n_t) * n_t).normalize();
         let right = a_t.cross(n_t);
-        let psi = p.twist_angle_deg.to_radians();
-        let lean = if p.twist == Twist::Z { 1.0 } else { -1.0 };
-        let fibre = (a_t * psi.cos() + right * (lean * psi.sin())).normalize();
+        let [cos_psi, lean_sin_psi, tan_psi] = self.twist_trig;
+        let fibre = (a_t * cos_psi + right * lean_sin_psi).normalize();
         let frame = [fibre, n_t.cross(fibre), n_t];
 
         let mask = shadow_mask(p, &q, &v);
@@ -620,7 +642,7 @@ impl ClothMaterial {
         // Eq. 6 at this point of the yarn, with the twist's helix phase.
         let cell = self.maps.cell_mm();
         let along_mm = v.along * v.float_cells.max(1) as f32 * cell;
-        let phase = along_mm * psi.tan() / (PI * self.mean_thickness_mm) + 0.5 * v.across;
+        let phase = along_mm * tan_psi / (PI * self.mean_thickness_mm) + 0.5 * v.across;
         let t = (-p.tau * fibre_density(p, v.across, phase)).exp();
         let (body_r, body_t) = match q.beneath {
             Some(below) => {

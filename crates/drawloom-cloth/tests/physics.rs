@@ -213,7 +213,7 @@ fn sampling_matches_pdf_chi_square() {
 }
 
 #[test]
-fn sample_values_agree_with_eval_and_pdf() {
+fn sample_values_agree_with_eval_and_pdf_and_eval_pdf() {
     for (name, m) in materials() {
         for (which, b) in bsdfs(&m) {
             let wo = dir(0.6, 1.1);
@@ -223,6 +223,15 @@ fn sample_values_agree_with_eval_and_pdf() {
                 if let Some(s) = b.sample(wo, a, [u0, u1]) {
                     let f = b.eval(wo, s.wi);
                     let p = b.pdf(wo, s.wi);
+                    // eval_pdf shares the work of wo and must give exactly the same numbers,
+                    // here and at an arbitrary second direction.
+                    assert_eq!(b.eval_pdf(wo, s.wi), (f, p), "{name} {which}");
+                    let other = dir(1.3 * u0, 6.2 * u1) * if a < 0.3 { -1.0 } else { 1.0 };
+                    assert_eq!(
+                        b.eval_pdf(wo, other),
+                        (b.eval(wo, other), b.pdf(wo, other)),
+                        "{name} {which}"
+                    );
                     assert!((s.f - f).abs().max_element() <= 1e-4 * (1.0 + f.max_element()));
                     assert!((s.pdf - p).abs() <= 1e-4 * (1.0 + p), "{name} {which}");
                     assert!(s.pdf > 0.0);

@@ -464,7 +464,12 @@ impl Scene {
             return Rgb::ZERO;
         }
         let wl = s.to_local(wi);
-        let f = s.bsdf.eval(wo, wl);
+        // Delta lights need no density; the others weigh it by MIS.
+        let (f, bsdf_pdf) = if delta {
+            (s.bsdf.eval(wo, wl), 0.0)
+        } else {
+            s.bsdf.eval_pdf(wo, wl)
+        };
         if f.max_element() <= 0.0 {
             return Rgb::ZERO;
         }
@@ -477,7 +482,7 @@ impl Scene {
         let w = if delta {
             1.0
         } else {
-            power_heuristic(light_pdf, s.bsdf.pdf(wo, wl))
+            power_heuristic(light_pdf, bsdf_pdf)
         };
         f * wl.z.abs() * li * vis * (w / light_pdf)
     }
