@@ -58,10 +58,7 @@ fn main() {
         .map(|_| [rng.unit(), rng.unit(), rng.unit()])
         .collect();
 
-    let diffuse = Bsdf::Diffuse(Diffuse {
-        reflectance: Rgb::splat(0.5),
-        transmittance: Rgb::ZERO,
-    });
+    let diffuse = Bsdf::Diffuse(Diffuse::opaque(Rgb::splat(0.5)));
     let base = per_call(n, |k| {
         let (wo, wi) = pairs[k & 1023];
         black_box(diffuse.eval(wo, wi));

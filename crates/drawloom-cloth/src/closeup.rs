@@ -33,6 +33,9 @@
 //!   `m(wo) m(wi)`, `m(w) = min(1, (n_t·w)/(n·w))`: symmetric (so reciprocal), and never more
 //!   than the tilted facet receives. The body is Lambertian in the cloth's plane, coupled to the
 //!   lobe by the lobe's albedo in the thread's frame, so each point conserves energy by itself.
+//! - **Slanted paths.** Of the light through the thread, a slanted path lets `s(θ) =
+//!   T̄^(1/|cos θ| − 1)` through and turns the rest back (eq. 6 along the path, with the yarn
+//!   layer's mean `T̄`, exactly as in the distant model; see `Slant`).
 //! - **Gaps** pass light straight through where the line of sight, slanted through the cloth's
 //!   thickness, stays in the gap: the point-wise version of the distant model's occlusion.
 
@@ -60,6 +63,8 @@ pub(crate) enum Surface {
         f0: Rgb,
         body_r: Rgb,
         body_t: Rgb,
+        /// Slanted paths through the yarn layer (eq. 6 along the path).
+        slant: crate::Slant,
         mask: f32,
     },
     /// A stray fibre lying on the thread.
@@ -96,7 +101,8 @@ pub(crate) struct GapProbe<'a> {
     pub x: f32,
     pub y: f32,
     pub depth_mm: f32,
-    pub cell: (usize, usize),
+    /// Sampling step along the line of sight, mm (at most half the thinnest thread).
+    pub step_mm: f32,
 }
 
 impl GapProbe<'_> {
@@ -111,10 +117,23 @@ impl GapProbe<'_> {
         } else {
             -1.0
         };
+        // Where the line of sight along −wo leaves the cloth's far side: it is open when it
+        // stays in the gap all the way. A gap is a hole between threads that may straddle
+        // cell boundaries, so the segment is walked, in steps no thread can hide between.
         let k = self.depth_mm / wo.z.max(1e-6);
-        let (fx, fy) = (self.x - k * wo.y * sx, self.y - k * wo.x);
-        let q = self.maps.query(self.side, fx, fy);
-        q.visible.is_none() && q.cell == self.cell
+        let (dx, dy) = (-k * wo.y * sx, -k * wo.x);
+        let length = (dx * dx + dy * dy).sqrt();
+        let steps = ((length / self.step_mm.max(1e-6)).ceil() as usize).clamp(1, 64);
+        if length > 64.0 * self.step_mm {
+            return false; // the slant crosses more than a few threads' worth: closed
+        }
+        (1..=steps).all(|i| {
+            let f = i as f32 / steps as f32;
+            self.maps
+                .query(self.side, self.x + f * dx, self.y + f * dy)
+                .visible
+                .is_none()
+        })
     }
 }
 
@@ -144,14 +163,16 @@ impl CloseUp<'_> {
                 f0,
                 body_r,
                 body_t,
+                slant,
                 ..
             } => {
                 let lo = Self::to_frame(frame, wo);
                 let e_o = self.lobe_albedo(lo, *f0);
+                let s_o = slant.through(wo.z);
                 let w = [
                     luminance(e_o) + 1e-3,
-                    luminance((Rgb::ONE - e_o) * *body_r) + 1e-3,
-                    luminance((Rgb::ONE - e_o) * *body_t) + 1e-3,
+                    luminance((Rgb::ONE - e_o) * (*body_r + *body_t * (1.0 - s_o))) + 1e-3,
+                    luminance((Rgb::ONE - e_o) * *body_t) * s_o + 1e-3,
                 ];
                 Outgoing { lo, e_o, w }
             }
@@ -200,6 +221,7 @@ impl CloseUp<'_> {
                 f0,
                 body_r,
                 body_t,
+                slant,
                 mask,
             } => {
                 let (lo, e_o) = (out.lo, out.e_o);
@@ -217,13 +239,15 @@ impl CloseUp<'_> {
                     let e_i = self.lobe_albedo(li, *f0);
                     let coupling = (Rgb::ONE - e_o) * (Rgb::ONE - e_i)
                         / (Rgb::ONE - self.fibre_pop.ct_mean_albedo(*f0)).max(Rgb::splat(1e-3));
-                    *mask * spec + body_mask(*mask) * *body_r / PI * coupling
+                    let back = slant.turned_back(slant.through(wo.z), slant.through(wi.z));
+                    *mask * spec + body_mask(*mask) * (*body_r + *body_t * back) / PI * coupling
                 } else if wi.z < 0.0 {
                     let c = (-wi).dot(wo);
                     body_mask(*mask) * *body_t / PI
                         * self.hg.eval(c)
                         * self.hg_norm
                         * (Rgb::ONE - e_o)
+                        * slant.transmitted(slant.through(wo.z), slant.through(wi.z))
                 } else {
                     Rgb::ZERO
                 }

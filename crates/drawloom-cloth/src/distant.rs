@@ -7,7 +7,7 @@
 //! ```text
 //! f_r = (1 − f_gap) [ Σ_p f̂_p s_p D_p(h) ⟨h·n⟩_p F_p(h·wi) / (4 g_p(wi) g_p(wo))          (eq. 1, 3)
 //!                     + ρ_body(wo, wi)/π · (1 − E(wo)) (1 − E(wi)) / (1 − Ē) ]
-//! f_t = (1 − f_gap) τ_body/π · N·HG(−wi·wo) · (1 − E(wo))                                   (eqs. 6, 7)
+//! f_t = (1 − f_gap) τ_body/π · N·HG(−wi·wo) · (1 − E(wo)) · s(θo) s(θi) / S̄               (eqs. 6, 7)
 //! pass_through = max(0, √f_gap − δ tan θ |cos φ|) · max(0, √f_gap − δ tan θ |sin φ|)
 //! ```
 //!
@@ -32,11 +32,23 @@
 //!   colour moves `Δ = κ t · 2 f̂_warp f̂_weft` of the warp's weight to the weft, and the warp
 //!   lobe's base reflectance moves the share `κ t · 2 f̂_weft` towards the weft's, with
 //!   `t = 1 − √(cos θi cos θo)` (symmetric, so reciprocal).
+//! - **Slanted paths.** `τ_body` is for light crossing the yarn layer straight; slanted, the
+//!   path through it is `1/cos θ` longer, so only `s(θ) = T̄^(1/|cos θ| − 1)` of it gets
+//!   through (eq. 6 along the path) and the rest is scattered back, a reciprocal term added
+//!   to the body's reflection (see `Slant`): light through the cloth fades to nothing at
+//!   grazing angles, as on real cloth, and none is lost.
 //! - **Gaps** (§4.3) are taken square (`√f_gap` of the cell each way) and closed, as seen at
 //!   `θ`, by the cloth's thickness `δ` in cells: opaque at grazing angles.
 //!
 //! - **Stray fibres.** The fraction `φ` of the cloth the close-up model's fibres cover takes
 //!   their albedo in place of the threads', in the body and the lobes alike.
+//! - **Calibration.** The lobes are scaled per side by `k`, found when the material is built,
+//!   so that this model's mean over the cloth and over a set of direction pairs is the
+//!   close-up model's (see `ClothMaterial::calibrate_lobes`); the coupling then uses `k E(w)`,
+//!   so the body takes what the scaled lobes leave. Without it the image jumps by 5–8 % where
+//!   the two models blend (the gallery's dolly). What a scalar cannot fix is the lobes' shape:
+//!   the hemispherical albedo of dark threads at grazing views still differs between the two
+//!   models by up to a third (`tests/physics.rs`).
 //! - **Shadowing.** The close-up model's shadow mask, averaged per population and side over
 //!   the repeat when the material is built, darkens each population's lobe and body, so that
 //!   the two models agree where they blend.
@@ -70,8 +82,13 @@ pub struct Distant<'a> {
     pub(crate) f0_bound: Rgb,
     /// `1 / (1 − Ē)` of the coupling.
     pub(crate) inv_mean_rest: Rgb,
+    /// The calibration of the lobes against the close-up model (in `shade` already); the
+    /// coupling gives the body what the scaled lobes leave.
+    pub(crate) lobe_k: f32,
     pub(crate) body_r: [Rgb; 2],
     pub(crate) body_t: Rgb,
+    /// Slanted paths through threads of mean transmittance `T̄`.
+    pub(crate) slant: crate::Slant,
     pub(crate) shot: f32,
     pub(crate) hg: TwoLobeHg,
     pub(crate) hg_norm: f32,
@@ -106,7 +123,7 @@ impl<'a> Distant<'a> {
             let [_, e1, e5] = t[p];
             e += self.frac[p] * (self.f0_bound * (e1 - e5) + Rgb::splat(e5));
         }
-        e.min(Rgb::splat(0.999))
+        (e * self.lobe_k).min(Rgb::splat(0.999))
     }
 
     /// How grazing the pair of directions is: 0 at the normal, 1 when either lies in the plane.
@@ -137,7 +154,7 @@ impl<'a> Distant<'a> {
         let to = self.lookups(wo);
         (
             self.eval_with(wo, wi, &to),
-            self.pdf_with(wo, wi, &self.weights(&to)),
+            self.pdf_with(wo, wi, &self.weights(&to, wo.z)),
         )
     }
 
@@ -160,29 +177,45 @@ impl<'a> Distant<'a> {
             }
             let e_i = self.spec_albedo(&ti);
             let coupling = (Rgb::ONE - e_o) * (Rgb::ONE - e_i) * self.inv_mean_rest;
-            let diffuse = self.body_color(wo, wi) / PI * coupling;
+            let back = self
+                .slant
+                .turned_back(self.slant.through(wo.z), self.slant.through(wi.z));
+            let diffuse = (self.body_color(wo, wi) + self.body_t * back) / PI * coupling;
             self.threads * (spec + diffuse)
         } else if wi.z < 0.0 {
             let c = (-wi).dot(wo);
-            self.threads * self.body_t / PI * self.hg.eval(c) * self.hg_norm * (Rgb::ONE - e_o)
+            let slant = self
+                .slant
+                .transmitted(self.slant.through(wo.z), self.slant.through(wi.z));
+            self.threads * self.body_t / PI
+                * self.hg.eval(c)
+                * self.hg_norm
+                * (Rgb::ONE - e_o)
+                * slant
         } else {
             Rgb::ZERO
         }
     }
 
     /// Lobe weights for `wo`: specular per population, diffuse, transmission.
-    fn weights(&self, to: &[[f32; 3]; 2]) -> [f32; 4] {
+    fn weights(&self, to: &[[f32; 3]; 2], cos_o: f32) -> [f32; 4] {
         let e = self.spec_albedo(to);
         let rest = Rgb::ONE - e;
         let mut w = [0.0; 4];
         for p in 0..2 {
             if self.frac[p] > 0.0 {
                 let [_, e1, e5] = to[p];
-                w[p] = self.frac[p] * luminance(self.f0[p] * (e1 - e5) + Rgb::splat(e5));
+                w[p] =
+                    self.frac[p] * self.lobe_k * luminance(self.f0[p] * (e1 - e5) + Rgb::splat(e5));
             }
         }
-        w[2] = luminance(rest * (self.frac[0] * self.body_r[0] + self.frac[1] * self.body_r[1]));
-        w[3] = luminance(rest * self.body_t);
+        let s_o = self.slant.through(cos_o);
+        w[2] = luminance(
+            rest * (self.frac[0] * self.body_r[0]
+                + self.frac[1] * self.body_r[1]
+                + self.body_t * (1.0 - s_o)),
+        );
+        w[3] = luminance(rest * self.body_t) * s_o;
         // Keep every lobe reachable: a lobe with value must have some probability.
         for x in &mut w {
             *x = x.max(0.0) + 1e-3;
@@ -201,7 +234,7 @@ impl<'a> Distant<'a> {
         if wo.z <= 0.0 || self.threads <= 0.0 {
             return 0.0;
         }
-        self.pdf_with(wo, wi, &self.weights(&self.lookups(wo)))
+        self.pdf_with(wo, wi, &self.weights(&self.lookups(wo), wo.z))
     }
 
     fn pdf_with(&self, wo: Vec3, wi: Vec3, w: &[f32; 4]) -> f32 {
@@ -230,7 +263,7 @@ impl<'a> Distant<'a> {
             return None;
         }
         let to = self.lookups(wo);
-        let w = self.weights(&to);
+        let w = self.weights(&to, wo.z);
         let (lobe, u_within) = pick(&w, u_lobe)?;
         let (wi, kind) = match lobe {
             0 | 1 => {

@@ -80,22 +80,40 @@ pub struct BsdfSample {
 }
 
 /// A Lambertian reflector (with an optional Lambertian transmitter), for everything that is
-/// not cloth.
+/// not cloth; with an opacity below 1 it is also a uniformly transparent surface (alpha, as
+/// the paper's figure 4b renders cloth for comparison): that share of the light passes
+/// straight through everywhere, and the rest scatters.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Diffuse {
     /// Reflectance.
     pub reflectance: Rgb,
     /// Diffuse transmittance (0 for an opaque surface).
     pub transmittance: Rgb,
+    /// The share of light that does not pass straight through, in `[0, 1]` (1: opaque).
+    pub opacity: f32,
 }
 
 impl Diffuse {
-    fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {
-        if wo.z * wi.z > 0.0 {
-            self.reflectance / std::f32::consts::PI
-        } else {
-            self.transmittance / std::f32::consts::PI
+    /// An opaque Lambertian reflector.
+    pub fn opaque(reflectance: Rgb) -> Diffuse {
+        Diffuse {
+            reflectance,
+            transmittance: Rgb::ZERO,
+            opacity: 1.0,
         }
+    }
+
+    fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {
+        let scattered = self.opacity.clamp(0.0, 1.0) / std::f32::consts::PI;
+        if wo.z * wi.z > 0.0 {
+            self.reflectance * scattered
+        } else {
+            self.transmittance * scattered
+        }
+    }
+
+    fn pass_through(&self) -> Rgb {
+        Rgb::splat(1.0 - self.opacity.clamp(0.0, 1.0))
     }
 
     fn split(&self) -> f32 {
@@ -130,6 +148,91 @@ impl Diffuse {
             lobe,
         })
     }
+}
+
+/// Light through a thread layer on a slanted path (eq. 6 along the path). The path through
+/// the yarn grows as `1/cos θ`, so of what crosses it straight (`t`) a slant lets through
+/// `s(θ) = t^(1/|cos θ| − 1)` more: 1 at the normal, 0 at grazing. Light is not lost by it: what
+/// a slant stops is scattered back to the near side instead. So, with `S̄ = 2∫ s(μ) μ dμ` the
+/// cosine-weighted mean of `s`, a body that transmits `τ` (straight through) becomes
+///
+/// ```text
+/// transmission  τ/π · s(θo) s(θi) / S̄
+/// reflection    τ/π · (1 − s(θo)) (1 − s(θi)) / (1 − S̄)      (added to the body's)
+/// ```
+///
+/// Both are symmetric in the two directions, and for each direction they carry `τ s(θo)` and
+/// `τ (1 − s(θo))`: the same energy as before, split by the slant. Light through the threads
+/// then fades as the view slants through the cloth, as it does on real cloth.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Slant {
+    /// `ln t`.
+    ln_t: f32,
+    /// `1 / S̄`.
+    inv_mean: f32,
+    /// `1 / (1 − S̄)` (0 when nothing is stopped, `t` = 1).
+    inv_rest: f32,
+}
+
+impl Slant {
+    pub(crate) fn new(t: f32) -> Slant {
+        let t = t.clamp(0.0, 1.0);
+        let mean = slant_mean(t);
+        Slant {
+            ln_t: t.max(1e-12).ln(),
+            inv_mean: 1.0 / mean.max(1e-6),
+            inv_rest: if mean < 1.0 - 1e-5 {
+                1.0 / (1.0 - mean)
+            } else {
+                0.0
+            },
+        }
+    }
+
+    /// `s(θ)` for a direction of cosine `cos`.
+    #[inline]
+    pub(crate) fn through(&self, cos: f32) -> f32 {
+        (self.ln_t * (1.0 / cos.abs().max(1e-3) - 1.0)).exp()
+    }
+
+    /// The transmission factor `s(θo) s(θi) / S̄`.
+    #[inline]
+    pub(crate) fn transmitted(&self, s_o: f32, s_i: f32) -> f32 {
+        s_o * s_i * self.inv_mean
+    }
+
+    /// The reflection factor `(1 − s(θo)) (1 − s(θi)) / (1 − S̄)`.
+    #[inline]
+    pub(crate) fn turned_back(&self, s_o: f32, s_i: f32) -> f32 {
+        (1.0 - s_o) * (1.0 - s_i) * self.inv_rest
+    }
+}
+
+/// `S̄(t) = 2∫₀¹ t^(1/μ − 1) μ dμ`, tabulated once over `t` and interpolated.
+fn slant_mean(t: f32) -> f32 {
+    const N: usize = 65;
+    static TABLE: std::sync::OnceLock<[f32; N]> = std::sync::OnceLock::new();
+    let table = TABLE.get_or_init(|| {
+        std::array::from_fn(|k| {
+            let t = k as f64 / (N - 1) as f64;
+            let steps = 512;
+            let mut sum = 0.0;
+            for i in 0..steps {
+                let mu = (i as f64 + 0.5) / steps as f64;
+                let s = if t <= 0.0 {
+                    0.0
+                } else {
+                    t.powf(1.0 / mu - 1.0)
+                };
+                sum += 2.0 * s * mu / steps as f64;
+            }
+            sum as f32
+        })
+    });
+    let x = t.clamp(0.0, 1.0) * (N - 1) as f32;
+    let i = (x as usize).min(N - 2);
+    let f = x - i as f32;
+    table[i] * (1.0 - f) + table[i + 1] * f
 }
 
 /// Every model, as one closed set.
@@ -191,7 +294,7 @@ impl Bsdf<'_> {
     /// The weight of light passing straight through along `−wo`.
     pub fn pass_through(&self, wo: Vec3) -> Rgb {
         match self {
-            Bsdf::Diffuse(_) => Rgb::ZERO,
+            Bsdf::Diffuse(b) => b.pass_through(),
             Bsdf::Distant(b) => b.pass_through(wo),
             Bsdf::CloseUp(b) => b.pass_through(wo),
             Bsdf::Blend(b) => b.pass_through(wo),

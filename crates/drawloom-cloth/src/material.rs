@@ -96,6 +96,8 @@ impl Blend<'_> {
 #[derive(Clone, Debug)]
 pub struct ClothMaterial {
     params: ClothParams,
+    /// The weave the maps were made from (for callers that check a render against it).
+    weave: Weave,
     maps: WeaveMaps,
     /// `[side][population]`: indices into `populations`.
     distant_pop: [[usize; 2]; 2],
@@ -105,8 +107,14 @@ pub struct ClothMaterial {
     hg_norm: f32,
     /// Thread transmittance averaged over the cross-section and the twist.
     t_mean: f32,
+    /// Slanted paths through the yarn layer, for both models: the layer's mean transmittance
+    /// decides how much a slant stops (the same in both, so they agree where they blend).
+    slant: crate::Slant,
     depth_mm: f32,
     mean_thickness_mm: f32,
+    /// The step at which a line of sight through a gap is checked: half the thinnest
+    /// thread, so no thread can lie between two steps unseen.
+    probe_step_mm: f32,
     /// `[lobe, body][side][population]`: the close-up model's mean shadow mask.
     masks: [[[f32; 2]; 2]; 2],
     /// The stray fibres, when there are any.
@@ -117,6 +125,9 @@ pub struct ClothMaterial {
     twist_trig: [f32; 3],
     /// `√3 σ(L)`, the close-up normal's largest bend, for floats of `L = 1..` cells.
     beta_max: [f32; BETA_MAX_FLOATS],
+    /// Per side, the scale of the distant model's lobes that makes their mean over the cloth
+    /// the close-up model's mean (see [`ClothMaterial::calibrate_lobes`]).
+    lobe_scale: [f32; 2],
 }
 
 /// Float lengths whose bend [`ClothMaterial`] tabulates; longer ones compute it.
@@ -376,7 +387,9 @@ impl ClothMaterial {
         let lean = if params.twist == Twist::Z { 1.0 } else { -1.0 };
         let twist_trig = [psi.cos(), lean * psi.sin(), psi.tan()];
         let beta_max = std::array::from_fn(|k| 3f32.sqrt() * params.sigma_for((k + 1) as f32));
-        Ok(ClothMaterial {
+        let mut material = ClothMaterial {
+            slant: crate::Slant::new(t_mean),
+            lobe_scale: [1.0; 2],
             twist_trig,
             beta_max,
             masks,
@@ -384,7 +397,16 @@ impl ClothMaterial {
             fibre_cover,
             depth_mm: params.thickness_scale * thickness,
             mean_thickness_mm: thickness.max(1e-3),
+            probe_step_mm: 0.5
+                * weave
+                    .warp
+                    .iter()
+                    .chain(&weave.weft)
+                    .map(|t| t.thickness_mm)
+                    .fold(f32::INFINITY, f32::min)
+                    .clamp(1e-3, 1e3),
             params,
+            weave: weave.clone(),
             maps,
             distant_pop,
             populations,
@@ -392,12 +414,112 @@ impl ClothMaterial {
             hg,
             hg_norm,
             t_mean,
-        })
+        };
+        material.lobe_scale = material.calibrate_lobes();
+        Ok(material)
+    }
+
+    /// The distant model is the close-up one seen from afar, so where one blends into the
+    /// other the image must not jump. Their diffuse parts agree by construction (the same
+    /// colours, transmittance and mean shadow masks), but their lobes are different shapes:
+    /// cylindrical Gaussians over whole floats against a twisted fibre lobe on a curved yarn,
+    /// whose means over the cloth differ by up to a factor of two in some directions. So each
+    /// side's distant lobes are scaled (never above their own energy bound) to make the
+    /// distant model's mean over the cloth and over a fixed set of direction pairs that of the
+    /// close-up model, as a mip level is the mean of the level below it. The body takes what
+    /// the scaled lobes leave, so the two are solved together, by a few fixed-point steps.
+    fn calibrate_lobes(&self) -> [f32; 2] {
+        let dir = |cos_t: f32, phi: f32| {
+            let s = (1.0 - cos_t * cos_t).max(0.0).sqrt();
+            Vec3::new(s * phi.cos(), s * phi.sin(), cos_t)
+        };
+        // Direction pairs from 10° to 75° off the normal, low-discrepancy in both, each with
+        // its mirror image in the diagonal (x and y exchanged), so that the back of a weave
+        // and the front of its transpose are calibrated alike.
+        let swap = |w: Vec3| Vec3::new(w.y, w.x, w.z);
+        let pairs: Vec<(Vec3, Vec3)> = (0..24)
+            .flat_map(|k| {
+                let f = |a: f32| (k as f32 * a + 0.5).fract();
+                let c = |u: f32| 0.985 - u * (0.985 - 0.26);
+                let (wo, wi) = (
+                    dir(c(f(0.618_034)), 2.0 * PI * f(0.754_878)),
+                    dir(c(f(0.569_840)), 2.0 * PI * f(0.841_271)),
+                );
+                [(wo, wi), (swap(wo), swap(wi))]
+            })
+            .collect();
+        // A regular grid of midpoints over the repeat (the same set for a transposed weave).
+        let n = 24;
+        let points: Vec<(f32, f32)> = (0..n * n)
+            .map(|k| {
+                let (a, b) = (k % n, k / n);
+                (
+                    (a as f32 + 0.5) / n as f32 * self.maps.width_mm(),
+                    (b as f32 + 0.5) / n as f32 * self.maps.height_mm(),
+                )
+            })
+            .collect();
+        let mut scale = [1.0f32; 2];
+        for (s, side) in [Side::Front, Side::Back].into_iter().enumerate() {
+            let mut near = 0f64;
+            let mut texels = Vec::with_capacity(points.len());
+            for &(x, y) in &points {
+                let close = self.close_up(side, x, y);
+                for &(wo, wi) in &pairs {
+                    near += f64::from(crate::luminance(close.eval(wo, wi)));
+                }
+                texels.push(self.maps.texel_at(side, 0, x, y));
+            }
+            // The distant total with lobes scaled by k: its body, and its lobes at k = 1.
+            let parts = |k: f32| {
+                let (mut body, mut lobes) = (0f64, 0f64);
+                for texel in &texels {
+                    let mut far = self.distant_with_lobes(side, texel, k);
+                    let mut total = 0f64;
+                    for &(wo, wi) in &pairs {
+                        total += f64::from(crate::luminance(far.eval(wo, wi)));
+                    }
+                    far.shade = [0.0; 2];
+                    let mut b = 0f64;
+                    for &(wo, wi) in &pairs {
+                        b += f64::from(crate::luminance(far.eval(wo, wi)));
+                    }
+                    body += b;
+                    lobes += total - b;
+                }
+                (body, lobes / f64::from(k.max(1e-6)))
+            };
+            // The lobes take what the close-up model reflects beyond the distant body; the
+            // body itself takes what the scaled lobes leave, so solve for both together.
+            let top = self.masks[0][s]
+                .iter()
+                .fold(0f32, |m, &v| m.max(v * (1.0 - self.fibre_cover[s])));
+            let mut k = 1.0f32;
+            for _ in 0..4 {
+                let (body, unit_lobes) = parts(k);
+                if unit_lobes <= 1e-9 {
+                    break;
+                }
+                k = (((near - body) / unit_lobes) as f32).clamp(0.25, 1.0 / top.max(1e-3));
+            }
+            scale[s] = k;
+        }
+        scale
+    }
+
+    /// The scale [`ClothMaterial::calibrate_lobes`] found for the distant lobes, per side.
+    pub fn lobe_scale(&self) -> [f32; 2] {
+        self.lobe_scale
     }
 
     /// The parameters.
     pub fn params(&self) -> &ClothParams {
         &self.params
+    }
+
+    /// The weave: the drawdown and the threads.
+    pub fn weave(&self) -> &Weave {
+        &self.weave
     }
 
     /// The weave maps.
@@ -466,7 +588,7 @@ impl ClothMaterial {
                     x,
                     y,
                     depth_mm: self.depth_mm,
-                    cell: q.cell,
+                    step_mm: self.probe_step_mm,
                 }
                 .open(wo);
             if open { 1.0 } else { 0.0 }
@@ -484,6 +606,15 @@ impl ClothMaterial {
 
     /// The distant model for a texel of the maps.
     pub fn distant_from_texel(&self, side: Side, t: &drawloom_weave::Texel) -> Distant<'_> {
+        let k = self.lobe_scale[match side {
+            Side::Front => 0,
+            Side::Back => 1,
+        }];
+        self.distant_with_lobes(side, t, k)
+    }
+
+    /// The distant model with its lobes scaled by `k` (the calibration).
+    fn distant_with_lobes(&self, side: Side, t: &drawloom_weave::Texel, k: f32) -> Distant<'_> {
         let s = match side {
             Side::Front => 0,
             Side::Back => 1,
@@ -532,7 +663,7 @@ impl ClothMaterial {
         // k_r (1 + c)/2 over each thread: the distant model mixes them in, so the two agree.
         let phi = self.fibre_cover[s];
         let open = 1.0 - phi;
-        let shade = self.masks[0][s].map(|m| m * open);
+        let shade = self.masks[0][s].map(|m| (m * open * k).min(1.0));
         let body_shade = self.masks[1][s];
         let fibre = |c: Rgb| p.fibre_kr * (Rgb::ONE + c) * 0.5;
         let body_r = [0, 1].map(|k| {
@@ -546,12 +677,15 @@ impl ClothMaterial {
             &self.populations[self.distant_pop[s][1]],
         ];
         let f0_bound = f0[0].max(f0[1]);
-        let mean_e = (frac[0] * pops[0].ash_mean_albedo(f0_bound)
-            + frac[1] * pops[1].ash_mean_albedo(f0_bound))
+        let lobe_k = k;
+        let mean_e = (lobe_k
+            * (frac[0] * pops[0].ash_mean_albedo(f0_bound)
+                + frac[1] * pops[1].ash_mean_albedo(f0_bound)))
         .min(Rgb::splat(0.999));
         Distant {
             pops,
             inv_mean_rest: Rgb::ONE / (Rgb::ONE - mean_e),
+            lobe_k,
             frac,
             shade,
             threads: (1.0 - t.gap).clamp(0.0, 1.0),
@@ -559,6 +693,7 @@ impl ClothMaterial {
             f0,
             body_r,
             body_t,
+            slant: self.slant,
             shot: p.grazing_weft,
             hg: self.hg,
             hg_norm: self.hg_norm,
@@ -592,7 +727,7 @@ impl ClothMaterial {
                     x,
                     y,
                     depth_mm: self.depth_mm,
-                    cell: q.cell,
+                    step_mm: self.probe_step_mm,
                 }),
                 ..base
             };
@@ -658,6 +793,7 @@ impl ClothMaterial {
                 f0: p.specular * Rgb::ONE.lerp(color, p.specular_tint),
                 body_r,
                 body_t,
+                slant: self.slant,
                 mask,
             },
             ..base

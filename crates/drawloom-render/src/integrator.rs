@@ -43,6 +43,10 @@ pub struct Settings {
     pub seed: u64,
     /// The pixel filter.
     pub filter: Filter,
+    /// Level of detail from the ray footprints (on by default). Off, every hit is shaded as
+    /// a point of one thread (the close-up model): point sampling, which aliases from afar;
+    /// what the level of detail is measured against.
+    pub lod: bool,
 }
 
 /// The pixel filter. Samples are drawn where the filter weighs (filter importance sampling),
@@ -87,6 +91,7 @@ impl Default for Settings {
             max_depth: 3,
             seed: 0,
             filter: Filter::Box,
+            lod: true,
         }
     }
 }
@@ -151,7 +156,64 @@ pub struct Aovs {
     pub level: Vec<f32>,
 }
 
+/// The point of cloth a pixel's centre sees first: the material, the side facing the camera,
+/// the fabric coordinates in mm, and the cosine between the view and the geometric normal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FabricPoint {
+    /// Index into [`Scene::materials`].
+    pub material: usize,
+    /// The side seen.
+    pub side: drawloom_cloth::Side,
+    /// Fabric coordinates, mm (`x` across the ends, `y` along the warp).
+    pub xy_mm: Vec2,
+    /// `|cos|` of the angle between the view ray and the surface normal.
+    pub cos_view: f32,
+}
+
 impl Scene {
+    /// The ray through the centre of pixel `(x, y)` of a `width × height` image, and its
+    /// differentials to the next pixel right and down.
+    fn centre_ray(&self, width: usize, height: usize, x: usize, y: usize) -> (Vec3, Vec3, Vec3) {
+        let cam = self.camera;
+        let film = |px: f32, py: f32| {
+            cam.direction(
+                2.0 * px / width as f32 - 1.0,
+                1.0 - 2.0 * py / height as f32,
+            )
+        };
+        let (fx, fy) = (x as f32 + 0.5, y as f32 + 0.5);
+        let d = film(fx, fy);
+        (d, film(fx + 1.0, fy) - d, film(fx, fy + 1.0) - d)
+    }
+
+    /// For each pixel of a `width × height` image (row by row from the top), the cloth its
+    /// centre sees first, if it sees cloth: what image measurements compare a render with.
+    pub fn fabric_points(&self, width: usize, height: usize) -> Vec<Option<FabricPoint>> {
+        (0..width * height)
+            .into_par_iter()
+            .map(|k| {
+                let (d, _, _) = self.centre_ray(width, height, k % width, k / width);
+                let hit = self.intersect(self.camera.position, d, f32::INFINITY)?;
+                let material = self.objects[hit.object].material;
+                let crate::scene::Material::Cloth { mm_per_uv, .. } = &self.materials[material]
+                else {
+                    return None;
+                };
+                let front = hit.ng.dot(d) < 0.0;
+                Some(FabricPoint {
+                    material,
+                    side: if front {
+                        drawloom_cloth::Side::Front
+                    } else {
+                        drawloom_cloth::Side::Back
+                    },
+                    xy_mm: hit.uv * *mm_per_uv,
+                    cos_view: hit.ng.dot(d).abs(),
+                })
+            })
+            .collect()
+    }
+
     /// The AOVs of a `width × height` image, one ray through each pixel's centre.
     pub fn aovs(&self, width: usize, height: usize) -> Aovs {
         let cam = self.camera;
@@ -160,24 +222,11 @@ impl Scene {
             .map(|y| {
                 (0..width)
                     .map(|x| {
-                        let film = |px: f32, py: f32| {
-                            cam.direction(
-                                2.0 * px / width as f32 - 1.0,
-                                1.0 - 2.0 * py / height as f32,
-                            )
-                        };
-                        let (fx, fy) = (x as f32 + 0.5, y as f32 + 0.5);
-                        let d = film(fx, fy);
+                        let (d, ddx, ddy) = self.centre_ray(width, height, x, y);
                         let Some(hit) = self.intersect(cam.position, d, f32::INFINITY) else {
                             return (Rgb::ZERO, Vec3::ZERO, 0.0);
                         };
-                        let fp = self.footprint_uv(
-                            cam.position,
-                            d,
-                            film(fx + 1.0, fy) - d,
-                            film(fx, fy + 1.0) - d,
-                            &hit,
-                        );
+                        let fp = self.footprint_uv(cam.position, d, ddx, ddy, &hit);
                         let (albedo, level) = self.weave_colour(&hit, d, fp);
                         let n = if hit.ng.dot(d) < 0.0 { hit.ns } else { -hit.ns };
                         (albedo, n, level)
@@ -220,8 +269,9 @@ impl Scene {
         ddx: Vec3,
         ddy: Vec3,
         rng: &mut Pcg,
-        max_depth: usize,
+        settings: &Settings,
     ) -> Rgb {
+        let (max_depth, lod) = (settings.max_depth, settings.lod);
         let mut radiance = Rgb::ZERO;
         let mut throughput = Rgb::ONE;
         let (mut o, mut d) = (o, d);
@@ -246,7 +296,9 @@ impl Scene {
                 radiance += throughput * self.environment_radiance(d) * w;
                 break;
             };
-            let footprint = if primary {
+            let footprint = if !lod {
+                Vec2::ZERO
+            } else if primary {
                 self.footprint_uv(o, d, ddx, ddy, &hit)
             } else {
                 Vec2::splat(0.05)
@@ -518,14 +570,7 @@ impl Scene {
                             let d = film(fx, fy);
                             let ddx = film(fx + 1.0, fy) - d;
                             let ddy = film(fx, fy + 1.0) - d;
-                            sum += self.radiance(
-                                cam.position,
-                                d,
-                                ddx,
-                                ddy,
-                                &mut rng,
-                                settings.max_depth,
-                            );
+                            sum += self.radiance(cam.position, d, ddx, ddy, &mut rng, settings);
                         }
                         sum / spp as f32
                     })

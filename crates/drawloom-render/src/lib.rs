@@ -16,7 +16,7 @@ pub mod scene;
 pub mod scene_file;
 
 pub use envmap::EnvMap;
-pub use integrator::{Aovs, Film, Filter, Settings};
+pub use integrator::{Aovs, FabricPoint, Film, Filter, Settings};
 pub use mesh::{Mesh, MeshError};
 pub use scene::{Camera, Light, Material, Object, Scene};
 pub use scene_file::{LoadedScene, SceneError, load_scene, parse_scene};

@@ -38,6 +38,36 @@ impl Camera {
         }
     }
 
+    /// The same lens at `position`, looking at `target`.
+    pub fn moved(&self, position: Vec3, target: Vec3, up: Vec3) -> Camera {
+        let fov_deg = 2.0 * self.tan_half.atan().to_degrees();
+        Camera::look_at(position, target, up, fov_deg, self.aspect)
+    }
+
+    /// The camera mirrored through the plane through the origin with normal `n`: what sees
+    /// the other side of a surface in that plane, with the image kept unmirrored.
+    pub fn mirrored(&self, n: Vec3) -> Camera {
+        let n = n.normalize_or(Vec3::Z);
+        let reflect = |v: Vec3| v - 2.0 * n.dot(v) * n;
+        let forward = reflect(self.forward);
+        let up = reflect(self.up);
+        Camera {
+            position: reflect(self.position),
+            forward,
+            right: forward.cross(up).normalize_or(Vec3::X),
+            up,
+            ..*self
+        }
+    }
+
+    /// The same camera with vertical field of view `fov_deg`.
+    pub fn with_fov(self, fov_deg: f32) -> Camera {
+        Camera {
+            tan_half: (0.5 * fov_deg.to_radians()).tan(),
+            ..self
+        }
+    }
+
     /// The same camera for an image of aspect `width / height`.
     pub fn with_aspect(self, aspect: f32) -> Camera {
         Camera { aspect, ..self }

@@ -71,6 +71,8 @@ struct RenderDef {
     filter: Option<FilterDef>,
     /// The Gaussian's standard deviation in pixels (default 0.5).
     filter_sigma: Option<f32>,
+    /// Level of detail from ray footprints (default true).
+    lod: Option<bool>,
 }
 
 #[derive(Deserialize, Debug, Clone, Copy)]
@@ -170,6 +172,8 @@ enum MaterialDef {
         reflectance: Color,
         #[serde(default)]
         transmittance: Option<Color>,
+        /// The share of light that does not pass straight through (default 1, opaque).
+        opacity: Option<f32>,
     },
     Cloth {
         name: String,
@@ -339,6 +343,7 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<LoadedScene, SceneError> {
         spp: r.spp.unwrap_or(defaults.spp),
         max_depth: r.max_depth.unwrap_or(defaults.max_depth),
         seed: r.seed.unwrap_or(defaults.seed),
+        lod: r.lod.unwrap_or(defaults.lod),
         filter: match r.filter {
             Some(FilterDef::Gaussian) => {
                 let sigma = r.filter_sigma.unwrap_or(0.5);
@@ -481,6 +486,7 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<LoadedScene, SceneError> {
                 name,
                 reflectance,
                 transmittance,
+                opacity,
             } => {
                 let t = transmittance.map_or(Rgb::ZERO, Color::rgb);
                 let r = reflectance.rgb();
@@ -491,11 +497,19 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<LoadedScene, SceneError> {
                 {
                     return Err(ctx.err(span, format!("material `{name}`: reflectance and transmittance must be non-negative and sum to at most 1")));
                 }
+                let opacity = opacity.unwrap_or(1.0);
+                if !(0.0..=1.0).contains(&opacity) {
+                    return Err(ctx.err(
+                        span,
+                        format!("material `{name}`: opacity = {opacity}: must be in [0, 1]"),
+                    ));
+                }
                 (
                     name,
                     Material::Diffuse(Diffuse {
                         reflectance: r,
                         transmittance: t,
+                        opacity,
                     }),
                 )
             }

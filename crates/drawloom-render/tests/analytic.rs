@@ -7,10 +7,7 @@ use drawloom_wif::Rgb8;
 use glam::{Vec2, Vec3};
 
 fn diffuse(r: f32) -> Material {
-    Material::Diffuse(Diffuse {
-        reflectance: Rgb::splat(r),
-        transmittance: Rgb::ZERO,
-    })
+    Material::Diffuse(Diffuse::opaque(Rgb::splat(r)))
 }
 
 /// A camera 1 m above a 100 m plane, looking straight down, 0.5° field of view.
@@ -45,6 +42,7 @@ fn diffuse_plane_under_a_uniform_sky_reflects_albedo_times_sky() {
             max_depth: 2,
             seed: 1,
             filter: drawloom_render::Filter::Box,
+            lod: true,
         });
         let m = mean(&film);
         assert!((m.x - 2.0 * rho).abs() < 0.02 * 2.0 * rho, "ρ={rho}: {m}");
@@ -68,6 +66,7 @@ fn diffuse_plane_under_a_point_light_has_the_known_irradiance() {
         max_depth: 2,
         seed: 2,
         filter: drawloom_render::Filter::Box,
+        lod: true,
     });
     let expected = rho * i / (h * h) / std::f32::consts::PI;
     let m = mean(&film);
@@ -107,6 +106,7 @@ fn an_area_light_seen_through_mis_matches_its_radiance_integral() {
         max_depth: 2,
         seed: 3,
         filter: drawloom_render::Filter::Box,
+        lod: true,
     });
     // E = 4 L [ x/√(1+x²) atan(y/√(1+x²)) + y/√(1+y²) atan(x/√(1+y²)) ] / 2 with x = a/c, y = b/c,
     // for the four quadrants of a rectangle centred above the point.
@@ -166,6 +166,7 @@ fn the_same_seed_gives_the_same_image_bit_for_bit_and_no_pixel_is_nan() {
         max_depth: 3,
         seed: 7,
         filter: drawloom_render::Filter::Box,
+        lod: true,
     };
     let a = scene.render(&s);
     let b = scene.render(&s);
@@ -178,6 +179,7 @@ fn the_same_seed_gives_the_same_image_bit_for_bit_and_no_pixel_is_nan() {
     let c = scene.render(&Settings {
         seed: 8,
         filter: drawloom_render::Filter::Box,
+        lod: true,
         ..s
     });
     assert_ne!(a, c);
@@ -216,6 +218,7 @@ fn light_passes_through_the_gaps_of_an_open_cloth() {
         max_depth: 3,
         seed: 4,
         filter: drawloom_render::Filter::Box,
+        lod: true,
     });
     // Gaps are a quarter of the cloth (cover 0.5 each way), seen straight on; dark threads
     // add a little. The sky behind shows through at about that fraction.
@@ -244,6 +247,7 @@ fn a_uniform_environment_map_lights_like_a_constant_sky() {
         max_depth: 2,
         seed: 5,
         filter: drawloom_render::Filter::Box,
+        lod: true,
     });
     let m = mean(&film);
     assert!((m.x - 1.0).abs() < 0.03, "{m}");
@@ -259,6 +263,7 @@ fn the_gaussian_filter_keeps_a_uniform_image_uniform() {
         max_depth: 2,
         seed: 6,
         filter: drawloom_render::Filter::Gaussian { sigma: 0.6 },
+        lod: true,
     };
     let a = scene.render(&s);
     assert_eq!(a, scene.render(&s));
@@ -292,6 +297,7 @@ fn shadows_through_two_layers_of_open_cloth_are_the_product_of_their_gaps() {
     let translucent = Material::Diffuse(Diffuse {
         reflectance: Rgb::ZERO,
         transmittance: Rgb::splat(1.0),
+        opacity: 1.0,
     });
     let scene = Scene::new(
         camera,
@@ -329,9 +335,40 @@ fn shadows_through_two_layers_of_open_cloth_are_the_product_of_their_gaps() {
         max_depth: 2,
         seed: 9,
         filter: drawloom_render::Filter::Box,
+        lod: true,
     });
     // Transmitted radiance: (1/π) × E × ¼ × ¼, E = I / h².
     let expected = 4.0 / 4.0 / std::f32::consts::PI / 16.0;
     let m = mean(&film).x;
     assert!((m - expected).abs() < 0.03 * expected, "{m} vs {expected}");
+}
+
+#[test]
+fn a_uniformly_transparent_plane_lets_the_sky_through_at_one_minus_its_opacity() {
+    // A black surface of opacity α before a uniform sky of radiance L: (1 − α) L comes
+    // straight through; the rest scatters (and reflects nothing, being black).
+    for opacity in [0.0f32, 0.3, 0.8] {
+        let m = Material::Diffuse(Diffuse {
+            reflectance: Rgb::ZERO,
+            transmittance: Rgb::ZERO,
+            opacity,
+        });
+        let scene = plane_scene(m, vec![], Rgb::splat(2.0));
+        let film = scene.render(&Settings {
+            width: 16,
+            height: 16,
+            spp: 64,
+            max_depth: 3,
+            seed: 4,
+            filter: drawloom_render::Filter::Box,
+            lod: true,
+        });
+        // Stochastic pass-through: 16384 Bernoulli trials, so a few per cent at most.
+        let expected = (1.0 - opacity) * 2.0;
+        let m = mean(&film).x;
+        assert!(
+            (m - expected).abs() < 0.03 * 2.0,
+            "α={opacity}: {m} vs {expected}"
+        );
+    }
 }

@@ -38,10 +38,7 @@ pub fn scene(draft: &Draft, params: ClothParams, aspect: f32) -> Result<Scene> {
             cloth: Arc::new(cloth),
             mm_per_uv: Vec2::splat(mm_per_uv),
         },
-        Material::Diffuse(Diffuse {
-            reflectance: Rgb::new(0.35, 0.33, 0.3),
-            transmittance: Rgb::ZERO,
-        }),
+        Material::Diffuse(Diffuse::opaque(Rgb::new(0.35, 0.33, 0.3))),
     ];
     let lights = vec![
         // A key light raking across the folds, and a window behind the cloth to light it
