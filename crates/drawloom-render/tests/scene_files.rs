@@ -120,6 +120,12 @@ fn each_mistake_names_its_key_and_line() {
     // An unknown shape.
     let t = base.replace("shape = \"drape\"", "shape = \"teapot\"");
     assert!(error(&t).message.contains("teapot"), "{}", error(&t));
+    // An opacity outside [0, 1], and a level of detail that is not a boolean.
+    let t = base.replace("reflectance = 0.4", "reflectance = 0.4\nopacity = 1.5");
+    assert!(error(&t).message.contains("opacity"), "{}", error(&t));
+    let t = base.replace("spp = 2", "spp = 2\nlod = \"maybe\"");
+    let e = error(&t);
+    assert!(e.line == line_of(&t, "lod"), "{e}");
 }
 
 #[test]
@@ -133,7 +139,8 @@ fn the_scenes_shipped_in_scenes_load() {
             n += 1;
         }
     }
-    assert!(n >= 1);
+    // The drape and the seven gallery scenes.
+    assert!(n >= 8, "{n} scenes");
 }
 
 #[test]

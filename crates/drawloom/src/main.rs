@@ -12,6 +12,7 @@
 mod bsdf_tool;
 mod demo;
 mod draft_image;
+mod gallery;
 mod info;
 mod maps_image;
 mod output;
@@ -102,6 +103,10 @@ enum Command {
         /// Pixel filter (the scene's, else box); `gaussian` has a standard deviation of 0.5 px.
         #[arg(long, value_enum)]
         filter: Option<FilterArg>,
+        /// Level of detail from ray footprints (the scene's, else on); `off` shades every hit
+        /// as one point of one thread, which aliases from afar.
+        #[arg(long, value_enum)]
+        lod: Option<OnOff>,
         /// Extra images beside the output: any of `albedo`, `normal`, `level`, comma-separated.
         #[arg(long, value_delimiter = ',')]
         aov: Vec<AovArg>,
@@ -113,6 +118,32 @@ enum Command {
     Bsdf {
         #[command(subcommand)]
         action: BsdfAction,
+    },
+    /// Render and measure the paper's capabilities from the scenes in `scenes/`, and write
+    /// the gallery page and its images.
+    Gallery {
+        /// Only these capabilities (repeatable): lod, front-back, colours, self-design, shot,
+        /// gaps, garment.
+        #[arg(long)]
+        only: Vec<String>,
+        /// Small images and few samples: what the tests run.
+        #[arg(long)]
+        quick: bool,
+        /// The folder of scenes.
+        #[arg(long, default_value = "scenes")]
+        scenes: PathBuf,
+        /// Where the images go.
+        #[arg(short, long, default_value = "docs/gallery")]
+        output: PathBuf,
+        /// The page to write (none with `--quick` unless given).
+        #[arg(long)]
+        doc: Option<PathBuf>,
+        /// Print each capability's report as one line of JSON.
+        #[arg(long)]
+        json: bool,
+        /// Worker threads (all cores when left out).
+        #[arg(long)]
+        threads: Option<usize>,
     },
     /// Write the weave maps (front and back colour, grammar, gaps) for every mip level, and a
     /// contact sheet of them all.
@@ -133,6 +164,12 @@ struct MaterialArgs {
     /// A cloth parameter, `NAME=VALUE` (repeatable); see `drawloom-cloth`'s parameter table.
     #[arg(long = "param", value_name = "NAME=VALUE")]
     params: Vec<String>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum OnOff {
+    On,
+    Off,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -255,6 +292,7 @@ fn run(cli: Cli) -> Result<()> {
             stats,
             mode,
             filter,
+            lod,
             aov,
             params,
         } => {
@@ -289,6 +327,9 @@ fn run(cli: Cli) -> Result<()> {
                 settings.max_depth = 2;
             }
             settings.seed = seed.unwrap_or(settings.seed);
+            if let Some(lod) = lod {
+                settings.lod = lod == OnOff::On;
+            }
             match filter {
                 Some(FilterArg::Box) => settings.filter = drawloom_render::Filter::Box,
                 Some(FilterArg::Gaussian) => {
@@ -453,6 +494,66 @@ fn run(cli: Cli) -> Result<()> {
                 eprintln!("wrote {} plots to {}", written.len(), output.display());
             }
         },
+        Command::Gallery {
+            only,
+            quick,
+            scenes,
+            output,
+            doc,
+            json,
+            threads,
+        } => {
+            let names: Vec<String> = if only.is_empty() {
+                gallery::NAMES.iter().map(|s| s.to_string()).collect()
+            } else {
+                only
+            };
+            std::fs::create_dir_all(&output)
+                .with_context(|| format!("{}: cannot create", output.display()))?;
+            let opts = gallery::Options {
+                scenes,
+                images: output.clone(),
+                quick,
+            };
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads.unwrap_or(0))
+                .build()
+                .context("starting the worker threads")?;
+            let mut reports = Vec::new();
+            for name in &names {
+                let report = pool.install(|| gallery::run(name, &opts))?;
+                if json {
+                    println!("{}", serde_json::to_string(&report)?);
+                } else {
+                    println!("{} ({:.1} s)", report.title, report.seconds);
+                    for c in &report.checks {
+                        println!("  {} {}", if c.pass { "pass" } else { "FAIL" }, c.what);
+                    }
+                }
+                reports.push(report);
+            }
+            let doc = doc.or_else(|| (!quick).then(|| PathBuf::from("docs/gallery.md")));
+            if let Some(doc) = doc {
+                let command = if names.len() == gallery::NAMES.len() {
+                    "cargo run --release -- gallery".to_string()
+                } else {
+                    format!(
+                        "cargo run --release -- gallery --only {}",
+                        names.join(" --only ")
+                    )
+                };
+                gallery::write_doc(&doc, &output, &reports, &command)?;
+                eprintln!("wrote {}", doc.display());
+            }
+            let failed: Vec<&str> = reports
+                .iter()
+                .filter(|r| !r.passed())
+                .map(|r| r.name.as_str())
+                .collect();
+            if !failed.is_empty() {
+                anyhow::bail!("checks failed: {}", failed.join(", "));
+            }
+        }
         Command::Maps { file, output } => {
             let read = load_warning(file.as_deref())?;
             let weave = Weave::from_draft(&read.draft, &WeaveOptions::default());
