@@ -1,6 +1,12 @@
 //! A bounding volume hierarchy over triangles, built with the surface area heuristic over 12
 //! bins per axis, and ray–triangle intersection.
 //!
+//! The binary tree the build makes is collapsed into a 4-wide one for traversal: each node
+//! holds its four children's boxes side by side (structure of arrays), so that one slab test
+//! of four boxes compiles to a few vector instructions and a ray visits half as many nodes.
+//! The collapse opens, at each node, the child with the largest surface area until there are
+//! four.
+//!
 //! Intersection is Möller–Trumbore in `f32`, with the hit point recomputed from the
 //! barycentrics and the next ray started from it offset along the geometric normal by an
 //! amount that scales with the point's magnitude, so a surface never hits itself ("acne").
@@ -38,16 +44,6 @@ impl Aabb {
     fn area(&self) -> f32 {
         let d = (self.max - self.min).max(Vec3A::ZERO);
         2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
-    }
-
-    /// Slab test: the entry distance if the ray meets the box before `t_max`.
-    #[inline]
-    fn hit(&self, o: Vec3A, inv_d: Vec3A, t_max: f32) -> Option<f32> {
-        let t0 = (self.min - o) * inv_d;
-        let t1 = (self.max - o) * inv_d;
-        let tmin = t0.min(t1).max_element().max(0.0);
-        let tmax = t0.max(t1).min_element().min(t_max);
-        (tmin <= tmax).then_some(tmin)
     }
 }
 
@@ -90,10 +86,71 @@ pub struct TriHit {
     pub b2: f32,
 }
 
+/// A node of the 4-wide tree: its children's boxes, lane by lane (empty lanes hold an empty
+/// box, which no ray meets).
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+struct Node4 {
+    /// `[axis][lane]` lower corners.
+    min: [[f32; 4]; 3],
+    /// `[axis][lane]` upper corners.
+    max: [[f32; 4]; 3],
+    /// Per lane: the child node (inner) or the first triangle (leaf).
+    child: [u32; 4],
+    /// Per lane: triangles in a leaf, 0 for an inner child or an empty lane.
+    count: [u32; 4],
+}
+
+impl Node4 {
+    const EMPTY: Node4 = Node4 {
+        min: [[f32::INFINITY; 4]; 3],
+        max: [[f32::NEG_INFINITY; 4]; 3],
+        child: [u32::MAX; 4],
+        count: [0; 4],
+    };
+
+    /// The entry distance of the ray into each lane's box, `INFINITY` where it misses or
+    /// enters beyond `t_max` (so callers test for a finite distance: `t_max` may be infinite
+    /// too). Written lane by lane, for the compiler to vectorise.
+    #[inline(always)]
+    fn hit(&self, o: [f32; 3], inv_d: [f32; 3], t_max: f32) -> [f32; 4] {
+        let mut out = [f32::INFINITY; 4];
+        for (lane, slot) in out.iter_mut().enumerate() {
+            let mut near = 0.0f32;
+            let mut far = t_max;
+            for axis in 0..3 {
+                let t0 = (self.min[axis][lane] - o[axis]) * inv_d[axis];
+                let t1 = (self.max[axis][lane] - o[axis]) * inv_d[axis];
+                let (lo, hi) = if t0 < t1 { (t0, t1) } else { (t1, t0) };
+                near = if lo > near { lo } else { near };
+                far = if hi < far { hi } else { far };
+            }
+            if near <= far {
+                *slot = near;
+            }
+        }
+        out
+    }
+}
+
+/// `1/d`, kept finite: a zero component becomes a huge one of the same sign, so the slab
+/// test never meets `0 · ∞`.
+#[inline]
+fn safe_inverse(d: Vec3A) -> [f32; 3] {
+    let f = |c: f32| {
+        if c.abs() < 1e-30 {
+            1e30f32.copysign(c)
+        } else {
+            1.0 / c
+        }
+    };
+    [f(d.x), f(d.y), f(d.z)]
+}
+
 /// The hierarchy.
 #[derive(Clone, Debug)]
 pub struct Bvh {
-    nodes: Vec<Node>,
+    nodes: Vec<Node4>,
     tris: Vec<Tri>,
 }
 
@@ -105,12 +162,10 @@ impl Bvh {
     pub fn new(mut tris: Vec<Tri>) -> Bvh {
         let mut nodes = Vec::with_capacity(2 * tris.len().max(1));
         if tris.is_empty() {
-            nodes.push(Node {
-                bounds: Aabb::EMPTY,
-                offset: 0,
-                count: 0,
-            });
-            return Bvh { nodes, tris };
+            return Bvh {
+                nodes: vec![Node4::EMPTY],
+                tris,
+            };
         }
         let bounds: Vec<Aabb> = tris.iter().map(tri_bounds).collect();
         let centroids: Vec<Vec3A> = bounds.iter().map(|b| 0.5 * (b.min + b.max)).collect();
@@ -118,7 +173,9 @@ impl Bvh {
         build(&mut nodes, &mut order, &bounds, &centroids, 0, tris.len());
         let sorted: Vec<Tri> = order.iter().map(|&k| tris[k as usize]).collect();
         tris = sorted;
-        Bvh { nodes, tris }
+        let mut wide = Vec::with_capacity(nodes.len() / 2 + 1);
+        collapse(&nodes, 0, &mut wide);
+        Bvh { nodes: wide, tris }
     }
 
     /// Number of triangles.
@@ -134,13 +191,12 @@ impl Bvh {
     /// The closest hit along `o + t d`, `t ∈ (0, t_max)`.
     pub fn intersect(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<TriHit> {
         let (o, d) = (Vec3A::from(o), Vec3A::from(d));
-        let inv_d = d.recip();
+        let (oa, inv_d) = (o.to_array(), safe_inverse(d));
         let mut best: Option<TriHit> = None;
         let mut t_best = t_max;
         // Each entry: a node and the distance at which the ray enters its box, so a node
         // whose box starts beyond the best hit so far is skipped without another test.
-        let mut stack = [(0u32, 0.0f32); 64];
-        stack[0] = (0, self.nodes[0].bounds.hit(o, inv_d, t_best)?);
+        let mut stack = [(0u32, 0.0f32); 96];
         let mut sp = 1usize;
         while sp > 0 {
             sp -= 1;
@@ -149,53 +205,48 @@ impl Bvh {
                 continue;
             }
             let node = &self.nodes[here as usize];
-            if node.count > 0 {
-                let first = node.offset as usize;
-                for tri in &self.tris[first..first + node.count as usize] {
-                    if let Some((t, b1, b2)) = intersect_tri(tri, o, d, t_best) {
-                        t_best = t;
-                        best = Some(TriHit {
-                            t,
-                            object: tri.object,
-                            index: tri.index,
-                            b1,
-                            b2,
-                        });
-                    }
+            let t = node.hit(oa, inv_d, t_best);
+            // Leaves first (they may shorten the ray), then the inner children, pushed
+            // farthest first so that the nearest is visited next.
+            let mut inner: [(f32, u32); 4] = [(f32::INFINITY, 0); 4];
+            let mut n_inner = 0;
+            for (lane, &t_lane) in t.iter().enumerate() {
+                // A miss is infinite, which `t_best` may be too.
+                if !(t_lane < f32::INFINITY && t_lane <= t_best) {
+                    continue;
                 }
-            } else if sp + 2 <= stack.len() {
-                let (left, right) = (here + 1, node.offset);
-                let tl = self.nodes[left as usize].bounds.hit(o, inv_d, t_best);
-                let tr = self.nodes[right as usize].bounds.hit(o, inv_d, t_best);
-                // Push the farther first, so the nearer is visited next.
-                match (tl, tr) {
-                    (Some(a), Some(b)) => {
-                        let (near, far) = if a <= b {
-                            ((left, a), (right, b))
-                        } else {
-                            ((right, b), (left, a))
-                        };
-                        stack[sp] = far;
-                        stack[sp + 1] = near;
-                        sp += 2;
+                let count = node.count[lane];
+                if count > 0 {
+                    let first = node.child[lane] as usize;
+                    for tri in &self.tris[first..first + count as usize] {
+                        if let Some((dist, b1, b2)) = intersect_tri(tri, o, d, t_best) {
+                            t_best = dist;
+                            best = Some(TriHit {
+                                t: dist,
+                                object: tri.object,
+                                index: tri.index,
+                                b1,
+                                b2,
+                            });
+                        }
                     }
-                    (Some(a), None) => {
-                        stack[sp] = (left, a);
-                        sp += 1;
-                    }
-                    (None, Some(b)) => {
-                        stack[sp] = (right, b);
-                        sp += 1;
-                    }
-                    (None, None) => {}
+                } else if node.child[lane] != u32::MAX {
+                    inner[n_inner] = (t_lane, node.child[lane]);
+                    n_inner += 1;
+                }
+            }
+            let inner = &mut inner[..n_inner];
+            inner.sort_unstable_by(|a, b| b.0.total_cmp(&a.0));
+            for &(t_in, child) in inner.iter() {
+                if t_in <= t_best && sp < stack.len() {
+                    stack[sp] = (child, t_in);
+                    sp += 1;
                 }
             }
         }
         best
     }
-}
 
-impl Bvh {
     /// Every hit along `o + t d`, `t ∈ (0, t_max)`, in no particular order, until `visit`
     /// returns false. Returns whether it was stopped.
     pub fn for_each_hit(
@@ -206,47 +257,87 @@ impl Bvh {
         visit: &mut dyn FnMut(&TriHit) -> bool,
     ) -> bool {
         let (o, d) = (Vec3A::from(o), Vec3A::from(d));
-        let inv_d = d.recip();
-        let mut stack = [0u32; 64];
-        let mut sp = 0usize;
-        if self.nodes[0].bounds.hit(o, inv_d, t_max).is_some() {
-            sp = 1;
-        }
+        let (oa, inv_d) = (o.to_array(), safe_inverse(d));
+        let mut stack = [0u32; 96];
+        let mut sp = 1usize;
         while sp > 0 {
             sp -= 1;
-            let here = stack[sp];
-            let node = &self.nodes[here as usize];
-            if node.count > 0 {
-                let first = node.offset as usize;
-                for tri in &self.tris[first..first + node.count as usize] {
-                    if let Some((t, b1, b2)) = intersect_tri(tri, o, d, t_max) {
-                        let hit = TriHit {
-                            t,
-                            object: tri.object,
-                            index: tri.index,
-                            b1,
-                            b2,
-                        };
-                        if !visit(&hit) {
-                            return true;
+            let node = &self.nodes[stack[sp] as usize];
+            let t = node.hit(oa, inv_d, t_max);
+            for (lane, &t_lane) in t.iter().enumerate() {
+                if !(t_lane < f32::INFINITY && t_lane <= t_max) {
+                    continue;
+                }
+                let count = node.count[lane];
+                if count > 0 {
+                    let first = node.child[lane] as usize;
+                    for tri in &self.tris[first..first + count as usize] {
+                        if let Some((dist, b1, b2)) = intersect_tri(tri, o, d, t_max) {
+                            let hit = TriHit {
+                                t: dist,
+                                object: tri.object,
+                                index: tri.index,
+                                b1,
+                                b2,
+                            };
+                            if !visit(&hit) {
+                                return true;
+                            }
                         }
                     }
-                }
-            } else if sp + 2 <= stack.len() {
-                for child in [here + 1, node.offset] {
-                    if self.nodes[child as usize]
-                        .bounds
-                        .hit(o, inv_d, t_max)
-                        .is_some()
-                    {
-                        stack[sp] = child;
-                        sp += 1;
-                    }
+                } else if node.child[lane] != u32::MAX && sp < stack.len() {
+                    stack[sp] = node.child[lane];
+                    sp += 1;
                 }
             }
         }
         false
     }
+}
+
+/// Collapse the binary subtree at `root` into 4-wide nodes appended to `out`; returns the
+/// index of its node.
+fn collapse(bin: &[Node], root: usize, out: &mut Vec<Node4>) -> u32 {
+    let children = |k: usize| [k + 1, bin[k].offset as usize];
+    let mut kids: Vec<usize> = if bin[root].count > 0 {
+        vec![root] // a tree of one leaf
+    } else {
+        children(root).to_vec()
+    };
+    while kids.len() < 4 {
+        // Open the inner child with the largest box: it is the likeliest to be entered.
+        let Some(pos) = (0..kids.len())
+            .filter(|&i| bin[kids[i]].count == 0)
+            .max_by(|&a, &b| {
+                bin[kids[a]]
+                    .bounds
+                    .area()
+                    .total_cmp(&bin[kids[b]].bounds.area())
+            })
+        else {
+            break;
+        };
+        let k = kids.swap_remove(pos);
+        kids.extend(children(k));
+    }
+    let here = out.len();
+    out.push(Node4::EMPTY);
+    for (lane, &k) in kids.iter().enumerate() {
+        let b = bin[k].bounds;
+        let (child, count) = if bin[k].count > 0 {
+            (bin[k].offset, bin[k].count)
+        } else {
+            (collapse(bin, k, out), 0)
+        };
+        let node = &mut out[here];
+        for axis in 0..3 {
+            node.min[axis][lane] = b.min[axis];
+            node.max[axis][lane] = b.max[axis];
+        }
+        node.child[lane] = child;
+        node.count[lane] = count;
+    }
+    here as u32
 }
 
 fn tri_bounds(t: &Tri) -> Aabb {
@@ -457,6 +548,74 @@ mod tests {
                 .min_by(|a, b| a.0.total_cmp(&b.0));
             assert_eq!(fast.map(|h| h.index), slow.map(|h| h.1));
         }
+    }
+
+    #[test]
+    fn every_hit_and_axis_parallel_rays_agree_with_brute_force() {
+        let mut state = 7u32;
+        let mut r = || {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (state >> 8) as f32 / (1u32 << 24) as f32
+        };
+        let tris: Vec<Tri> = (0..2000)
+            .map(|k| {
+                let c = [r() * 8.0, r() * 8.0, r() * 8.0];
+                let j = |c: f32, r: f32| c + (r - 0.5) * 1.2;
+                tri(
+                    [j(c[0], r()), j(c[1], r()), j(c[2], r())],
+                    [j(c[0], r()), j(c[1], r()), j(c[2], r())],
+                    [j(c[0], r()), j(c[1], r()), j(c[2], r())],
+                    k,
+                )
+            })
+            .collect();
+        let bvh = Bvh::new(tris.clone());
+        for k in 0..600 {
+            let o = Vec3::new(r() * 8.0, r() * 8.0, r() * 8.0);
+            // A third of the rays along an axis, where 1/d is infinite.
+            let d = match k % 3 {
+                0 => [Vec3::X, Vec3::NEG_Y, Vec3::Z][k / 3 % 3],
+                _ => Vec3::new(r() - 0.5, r() - 0.5, r() - 0.5).normalize(),
+            };
+            let t_max = 1.0 + r() * 6.0;
+            let mut slow: Vec<u32> = tris
+                .iter()
+                .filter(|t| intersect_tri(t, o.into(), d.into(), t_max).is_some())
+                .map(|t| t.index)
+                .collect();
+            let mut fast = Vec::new();
+            bvh.for_each_hit(o, d, t_max, &mut |h| {
+                fast.push(h.index);
+                true
+            });
+            slow.sort_unstable();
+            fast.sort_unstable();
+            assert_eq!(fast, slow, "ray {k}");
+            let nearest = tris
+                .iter()
+                .filter_map(|t| intersect_tri(t, o.into(), d.into(), t_max).map(|h| (h.0, t.index)))
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            assert_eq!(
+                bvh.intersect(o, d, t_max).map(|h| h.index),
+                nearest.map(|h| h.1),
+                "ray {k}"
+            );
+        }
+        // Stopping early stops.
+        let o = Vec3::new(-1.0, 4.0, 4.0);
+        let mut seen = 0;
+        let stopped = bvh.for_each_hit(o, Vec3::X, f32::INFINITY, &mut |_| {
+            seen += 1;
+            false
+        });
+        assert!(!stopped || seen == 1);
+    }
+
+    #[test]
+    fn an_empty_tree_is_never_hit() {
+        let bvh = Bvh::new(Vec::new());
+        assert!(bvh.intersect(Vec3::ZERO, Vec3::Z, f32::INFINITY).is_none());
+        assert!(!bvh.for_each_hit(Vec3::ZERO, Vec3::Z, f32::INFINITY, &mut |_| false));
     }
 
     #[test]
