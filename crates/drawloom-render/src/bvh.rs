@@ -515,26 +515,35 @@ mod tests {
         }
     }
 
-    #[test]
-    fn finds_the_closest_of_many_against_brute_force() {
-        // A deterministic cloud of small triangles.
-        let mut state = 1u32;
-        let mut r = || {
+    /// A deterministic stream of numbers in `[0, 1)`.
+    fn stream(seed: u32) -> impl FnMut() -> f32 {
+        let mut state = seed;
+        move || {
             state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
             (state >> 8) as f32 / (1u32 << 24) as f32
-        };
-        let tris: Vec<Tri> = (0..3000)
+        }
+    }
+
+    /// `n` triangles of about `size` scattered over a cube of side `extent`.
+    fn cloud(r: &mut impl FnMut() -> f32, n: u32, extent: f32, size: f32) -> Vec<Tri> {
+        (0..n)
             .map(|k| {
-                let c = [r() * 10.0, r() * 10.0, r() * 10.0];
-                let j = |c: f32, r: f32| c + (r - 0.5) * 0.6;
+                let c = [r() * extent, r() * extent, r() * extent];
+                let mut j = |c: f32| c + (r() - 0.5) * size;
                 tri(
-                    [j(c[0], r()), j(c[1], r()), j(c[2], r())],
-                    [j(c[0], r()), j(c[1], r()), j(c[2], r())],
-                    [j(c[0], r()), j(c[1], r()), j(c[2], r())],
+                    [j(c[0]), j(c[1]), j(c[2])],
+                    [j(c[0]), j(c[1]), j(c[2])],
+                    [j(c[0]), j(c[1]), j(c[2])],
                     k,
                 )
             })
-            .collect();
+            .collect()
+    }
+
+    #[test]
+    fn finds_the_closest_of_many_against_brute_force() {
+        let mut r = stream(1);
+        let tris = cloud(&mut r, 3000, 10.0, 0.6);
         let bvh = Bvh::new(tris.clone());
         for _ in 0..500 {
             let o = Vec3::new(r() * 12.0 - 1.0, r() * 12.0 - 1.0, -2.0);
@@ -552,23 +561,8 @@ mod tests {
 
     #[test]
     fn every_hit_and_axis_parallel_rays_agree_with_brute_force() {
-        let mut state = 7u32;
-        let mut r = || {
-            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
-            (state >> 8) as f32 / (1u32 << 24) as f32
-        };
-        let tris: Vec<Tri> = (0..2000)
-            .map(|k| {
-                let c = [r() * 8.0, r() * 8.0, r() * 8.0];
-                let j = |c: f32, r: f32| c + (r - 0.5) * 1.2;
-                tri(
-                    [j(c[0], r()), j(c[1], r()), j(c[2], r())],
-                    [j(c[0], r()), j(c[1], r()), j(c[2], r())],
-                    [j(c[0], r()), j(c[1], r()), j(c[2], r())],
-                    k,
-                )
-            })
-            .collect();
+        let mut r = stream(7);
+        let tris = cloud(&mut r, 2000, 8.0, 1.2);
         let bvh = Bvh::new(tris.clone());
         for k in 0..600 {
             let o = Vec3::new(r() * 8.0, r() * 8.0, r() * 8.0);
