@@ -360,8 +360,7 @@ fn a_uniformly_transparent_plane_lets_the_sky_through_at_one_minus_its_opacity()
             spp: 64,
             max_depth: 3,
             seed: 4,
-            filter: drawloom_render::Filter::Box,
-            lod: true,
+            ..Settings::default()
         });
         // Stochastic pass-through: 16384 Bernoulli trials, so a few per cent at most.
         let expected = (1.0 - opacity) * 2.0;
