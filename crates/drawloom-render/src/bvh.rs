@@ -1,6 +1,7 @@
 //! A bounding volume hierarchy over triangles, built with the surface area heuristic over 12
 //! bins per axis, and ray–triangle intersection.
 //!
+//! Subtrees of 4096 triangles or more build their two halves on two threads (rayon).
 //! The binary tree the build makes is collapsed into a 4-wide one for traversal: each node
 //! holds its four children's boxes side by side (structure of arrays), so that one slab test
 //! of four boxes compiles to a few vector instructions and a ray visits half as many nodes.
@@ -109,27 +110,27 @@ impl Node4 {
         count: [0; 4],
     };
 
-    /// The entry distance of the ray into each lane's box, `INFINITY` where it misses or
-    /// enters beyond `t_max` (so callers test for a finite distance: `t_max` may be infinite
-    /// too). Written lane by lane, for the compiler to vectorise.
+    /// The entry distance of the ray into each lane's box, and a bit mask of the lanes it
+    /// enters before `t_max`. Written lane by lane without branches, for the compiler to
+    /// vectorise.
     #[inline(always)]
-    fn hit(&self, o: [f32; 3], inv_d: [f32; 3], t_max: f32) -> [f32; 4] {
-        let mut out = [f32::INFINITY; 4];
-        for (lane, slot) in out.iter_mut().enumerate() {
-            let mut near = 0.0f32;
-            let mut far = t_max;
-            for axis in 0..3 {
+    fn hit(&self, o: [f32; 3], inv_d: [f32; 3], t_max: f32) -> ([f32; 4], u32) {
+        let mut near = [0.0f32; 4];
+        let mut far = [t_max; 4];
+        for axis in 0..3 {
+            for lane in 0..4 {
                 let t0 = (self.min[axis][lane] - o[axis]) * inv_d[axis];
                 let t1 = (self.max[axis][lane] - o[axis]) * inv_d[axis];
                 let (lo, hi) = if t0 < t1 { (t0, t1) } else { (t1, t0) };
-                near = if lo > near { lo } else { near };
-                far = if hi < far { hi } else { far };
-            }
-            if near <= far {
-                *slot = near;
+                near[lane] = if lo > near[lane] { lo } else { near[lane] };
+                far[lane] = if hi < far[lane] { hi } else { far[lane] };
             }
         }
-        out
+        let mut mask = 0;
+        for lane in 0..4 {
+            mask |= u32::from(near[lane] <= far[lane]) << lane;
+        }
+        (near, mask)
     }
 }
 
@@ -170,7 +171,7 @@ impl Bvh {
         let bounds: Vec<Aabb> = tris.iter().map(tri_bounds).collect();
         let centroids: Vec<Vec3A> = bounds.iter().map(|b| 0.5 * (b.min + b.max)).collect();
         let mut order: Vec<u32> = (0..tris.len() as u32).collect();
-        build(&mut nodes, &mut order, &bounds, &centroids, 0, tris.len());
+        build(&mut nodes, &mut order, 0, &bounds, &centroids);
         let sorted: Vec<Tri> = order.iter().map(|&k| tris[k as usize]).collect();
         tris = sorted;
         let mut wide = Vec::with_capacity(nodes.len() / 2 + 1);
@@ -205,16 +206,15 @@ impl Bvh {
                 continue;
             }
             let node = &self.nodes[here as usize];
-            let t = node.hit(oa, inv_d, t_best);
+            let (t, mut mask) = node.hit(oa, inv_d, t_best);
             // Leaves first (they may shorten the ray), then the inner children, pushed
             // farthest first so that the nearest is visited next.
             let mut inner: [(f32, u32); 4] = [(f32::INFINITY, 0); 4];
             let mut n_inner = 0;
-            for (lane, &t_lane) in t.iter().enumerate() {
-                // A miss is infinite, which `t_best` may be too.
-                if !(t_lane < f32::INFINITY && t_lane <= t_best) {
-                    continue;
-                }
+            while mask != 0 {
+                let lane = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                let t_lane = t[lane];
                 let count = node.count[lane];
                 if count > 0 {
                     let first = node.child[lane] as usize;
@@ -235,9 +235,15 @@ impl Bvh {
                     n_inner += 1;
                 }
             }
-            let inner = &mut inner[..n_inner];
-            inner.sort_unstable_by(|a, b| b.0.total_cmp(&a.0));
-            for &(t_in, child) in inner.iter() {
+            // Farthest first: an insertion sort of at most four.
+            for i in 1..n_inner {
+                let mut j = i;
+                while j > 0 && inner[j - 1].0 < inner[j].0 {
+                    inner.swap(j - 1, j);
+                    j -= 1;
+                }
+            }
+            for &(t_in, child) in &inner[..n_inner] {
                 if t_in <= t_best && sp < stack.len() {
                     stack[sp] = (child, t_in);
                     sp += 1;
@@ -263,11 +269,10 @@ impl Bvh {
         while sp > 0 {
             sp -= 1;
             let node = &self.nodes[stack[sp] as usize];
-            let t = node.hit(oa, inv_d, t_max);
-            for (lane, &t_lane) in t.iter().enumerate() {
-                if !(t_lane < f32::INFINITY && t_lane <= t_max) {
-                    continue;
-                }
+            let (_, mut mask) = node.hit(oa, inv_d, t_max);
+            while mask != 0 {
+                let lane = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
                 let count = node.count[lane];
                 if count > 0 {
                     let first = node.child[lane] as usize;
@@ -348,27 +353,29 @@ fn tri_bounds(t: &Tri) -> Aabb {
     b
 }
 
+/// Build the subtree over `order` (the triangles from `base` on), appending its nodes;
+/// returns the index of its root. Inner nodes point at their right child by index in
+/// `nodes`; leaves at their first triangle.
 fn build(
     nodes: &mut Vec<Node>,
     order: &mut [u32],
+    base: usize,
     bounds: &[Aabb],
     centroids: &[Vec3A],
-    start: usize,
-    end: usize,
 ) -> usize {
     let here = nodes.len();
     let mut bb = Aabb::EMPTY;
     let mut cb = Aabb::EMPTY;
-    for &k in &order[start..end] {
+    for &k in order.iter() {
         bb = Aabb::union(bb, bounds[k as usize]);
         cb.grow(centroids[k as usize]);
     }
     nodes.push(Node {
         bounds: bb,
-        offset: start as u32,
-        count: (end - start) as u32,
+        offset: base as u32,
+        count: order.len() as u32,
     });
-    let n = end - start;
+    let n = order.len();
     if n <= LEAF {
         return here;
     }
@@ -390,7 +397,7 @@ fn build(
         }
         let mut bins = [(Aabb::EMPTY, 0usize); BINS];
         let scale = BINS as f32 / extent[axis];
-        for &k in &order[start..end] {
+        for &k in order.iter() {
             let c = centroids[k as usize][axis];
             let b = (((c - cb.min[axis]) * scale) as usize).min(BINS - 1);
             bins[b].0 = Aabb::union(bins[b].0, bounds[k as usize]);
@@ -424,7 +431,7 @@ fn build(
         if n <= 16 {
             return here;
         }
-        let right = finish(nodes, order, bounds, centroids, start, start + n / 2, end);
+        let right = finish(nodes, order, n / 2, base, bounds, centroids);
         nodes[here].offset = right;
         nodes[here].count = 0;
         return here;
@@ -434,35 +441,58 @@ fn build(
     }
     let (axis, split) = (best.1, best.2);
     let scale = BINS as f32 / extent[axis];
-    let slice = &mut order[start..end];
     let mut i = 0;
-    for j in 0..slice.len() {
-        let c = centroids[slice[j] as usize][axis];
+    for j in 0..n {
+        let c = centroids[order[j] as usize][axis];
         let b = (((c - cb.min[axis]) * scale) as usize).min(BINS - 1);
         if b < split {
-            slice.swap(i, j);
+            order.swap(i, j);
             i += 1;
         }
     }
-    let mid = start + i.clamp(1, n - 1);
-    let right = finish(nodes, order, bounds, centroids, start, mid, end);
+    let right = finish(nodes, order, i.clamp(1, n - 1), base, bounds, centroids);
     nodes[here].offset = right;
     nodes[here].count = 0;
     here
 }
 
-/// Build both children of a split; returns the right child's index.
+/// Subtrees with at least this many triangles build their two halves on two threads.
+const PARALLEL_BUILD: usize = 4096;
+
+/// Build both children of a split of `order` at `mid`; returns the right child's index.
 fn finish(
     nodes: &mut Vec<Node>,
     order: &mut [u32],
+    mid: usize,
+    base: usize,
     bounds: &[Aabb],
     centroids: &[Vec3A],
-    start: usize,
-    mid: usize,
-    end: usize,
 ) -> u32 {
-    build(nodes, order, bounds, centroids, start, mid);
-    build(nodes, order, bounds, centroids, mid, end) as u32
+    let n = order.len();
+    let (left, right) = order.split_at_mut(mid);
+    if n < PARALLEL_BUILD {
+        build(nodes, left, base, bounds, centroids);
+        return build(nodes, right, base + mid, bounds, centroids) as u32;
+    }
+    // Each half into its own list, then moved behind this node with its links shifted.
+    let half = |order: &mut [u32], base: usize| {
+        let mut own = Vec::with_capacity(2 * order.len() / LEAF);
+        build(&mut own, order, base, bounds, centroids);
+        own
+    };
+    let (l, r) = rayon::join(|| half(left, base), || half(right, base + mid));
+    let mut append = |list: Vec<Node>| {
+        let at = nodes.len();
+        nodes.extend(list.into_iter().map(|mut node| {
+            if node.count == 0 {
+                node.offset += at as u32;
+            }
+            node
+        }));
+        at
+    };
+    append(l);
+    append(r) as u32
 }
 
 /// Möller–Trumbore; `(t, b1, b2)` for a hit in `(ε, t_max)`.

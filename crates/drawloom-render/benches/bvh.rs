@@ -1,0 +1,98 @@
+//! The BVH: build time for the benchmark drape (49,928 triangles, as `../shared/bench`'s
+//! `make_scenes.py` makes it), and closest-hit and every-hit queries per second.
+//!
+//! `cargo bench -p drawloom-render --bench bvh`. Baseline in the same run: one pass over the
+//! triangles computing their boxes (what any build must at least do).
+
+#[path = "../../../tests/support/common.rs"]
+mod common;
+
+use std::hint::black_box;
+
+use drawloom_render::Mesh;
+use drawloom_render::bvh::{Bvh, Tri};
+use glam::{Vec3, Vec3A};
+
+fn main() {
+    let mesh = Mesh::drape_curled(2.0, 2.0, 5.5, 0.25, 0.0, 158);
+    let tris: Vec<Tri> = mesh
+        .triangles
+        .iter()
+        .enumerate()
+        .map(|(i, t)| {
+            let [a, b, c] = t.map(|v| Vec3A::from(mesh.positions[v as usize]));
+            Tri {
+                a,
+                e1: b - a,
+                e2: c - a,
+                object: 0,
+                index: i as u32,
+            }
+        })
+        .collect();
+    println!("{} triangles", tris.len());
+    let rounds = 21;
+    let mut times: Vec<f64> = (0..rounds)
+        .map(|_| {
+            let t = std::time::Instant::now();
+            black_box(Bvh::new(black_box(tris.clone())));
+            t.elapsed().as_secs_f64()
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    let baseline = common::best_of(rounds, || {
+        let mut lo = Vec3A::splat(f32::INFINITY);
+        for t in black_box(&tris) {
+            lo = lo.min(t.a).min(t.a + t.e1).min(t.a + t.e2);
+        }
+        black_box(lo);
+    });
+    println!(
+        "build: best {:.1} ms, median {:.1} ms ({:.0}× one pass over the triangles, {:.3} ms)",
+        times[0] * 1e3,
+        times[rounds / 2] * 1e3,
+        times[rounds / 2] / baseline,
+        baseline * 1e3
+    );
+
+    let bvh = Bvh::new(tris.clone());
+    let mut state = 9u64;
+    let mut r = move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 40) as f32 / (1u64 << 24) as f32
+    };
+    // Rays from a camera in front, towards random points of the cloth's extent.
+    let rays: Vec<(Vec3, Vec3)> = (0..200_000)
+        .map(|_| {
+            let o = Vec3::new(0.0, -1.0, 3.0);
+            let target = Vec3::new(r() * 2.0 - 1.0, r() * 2.0 - 2.0, r() * 0.5 - 0.25);
+            (o, (target - o).normalize())
+        })
+        .collect();
+    let closest = common::best_of(5, || {
+        let mut hits = 0usize;
+        for &(o, d) in &rays {
+            hits += usize::from(bvh.intersect(o, d, f32::INFINITY).is_some());
+        }
+        black_box(hits);
+    });
+    let every = common::best_of(5, || {
+        let mut hits = 0usize;
+        for &(o, d) in &rays {
+            bvh.for_each_hit(o, d, f32::INFINITY, &mut |_| {
+                hits += 1;
+                true
+            });
+        }
+        black_box(hits);
+    });
+    println!(
+        "closest hit: {:.2} M rays/s ({:.0} ns a ray); every hit: {:.2} M rays/s ({:.0} ns)",
+        rays.len() as f64 / closest / 1e6,
+        closest / rays.len() as f64 * 1e9,
+        rays.len() as f64 / every / 1e6,
+        every / rays.len() as f64 * 1e9
+    );
+}
