@@ -1284,9 +1284,9 @@ fn still_wrong(name: &str) -> &'static str {
         }
         "colours" => {
             "Each colour is paler than its thread, under the white sheen of stray fibres and \
-             highlights. By plain xy distance the red reads nearer the orange and the green \
-             nearer the teal (the figures give both measures); by hue about the white point \
-             every colour is its own."
+             highlights. By plain xy distance a pale colour can fall nearer a neighbour (the \
+             blue nearer the violet at full size; the figures give both measures); by hue \
+             about the white point every colour is its own."
         }
         "self-design" => {
             "Clear close up, where the blocks' floats catch the raking light. From afar it is \
