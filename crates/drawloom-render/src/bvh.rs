@@ -151,6 +151,9 @@ fn safe_inverse(d: Vec3A) -> [f32; 3] {
 /// The hierarchy.
 #[derive(Clone, Debug)]
 pub struct Bvh {
+    /// Traversal stack entries a ray can need: `3 × depth + 1` (each node visited takes one
+    /// entry and gives back at most four).
+    stack_need: usize,
     nodes: Vec<Node4>,
     tris: Vec<Tri>,
 }
@@ -164,6 +167,7 @@ impl Bvh {
         let mut nodes = Vec::with_capacity(2 * tris.len().max(1));
         if tris.is_empty() {
             return Bvh {
+                stack_need: 1,
                 nodes: vec![Node4::EMPTY],
                 tris,
             };
@@ -175,8 +179,12 @@ impl Bvh {
         let sorted: Vec<Tri> = order.iter().map(|&k| tris[k as usize]).collect();
         tris = sorted;
         let mut wide = Vec::with_capacity(nodes.len() / 2 + 1);
-        collapse(&nodes, 0, &mut wide);
-        Bvh { nodes: wide, tris }
+        let (_, depth) = collapse(&nodes, 0, &mut wide);
+        Bvh {
+            stack_need: 3 * depth + 1,
+            nodes: wide,
+            tris,
+        }
     }
 
     /// Number of triangles.
@@ -191,13 +199,35 @@ impl Bvh {
 
     /// The closest hit along `o + t d`, `t ∈ (0, t_max)`.
     pub fn intersect(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<TriHit> {
+        // The stack on the machine stack, sized to the tree (clearing a big one costs a
+        // small scene more than its traversal); on the heap only for a very deep tree.
+        let need = self.stack_need;
+        if need <= 16 {
+            self.intersect_in(&mut [(0, 0.0); 16], o, d, t_max)
+        } else if need <= 64 {
+            self.intersect_in(&mut [(0, 0.0); 64], o, d, t_max)
+        } else if need <= 160 {
+            self.intersect_in(&mut [(0, 0.0); 160], o, d, t_max)
+        } else {
+            self.intersect_in(&mut vec![(0, 0.0); need], o, d, t_max)
+        }
+    }
+
+    /// [`Bvh::intersect`] with `stack` (at least `stack_need` entries) to work in.
+    fn intersect_in(
+        &self,
+        stack: &mut [(u32, f32)],
+        o: Vec3,
+        d: Vec3,
+        t_max: f32,
+    ) -> Option<TriHit> {
         let (o, d) = (Vec3A::from(o), Vec3A::from(d));
         let (oa, inv_d) = (o.to_array(), safe_inverse(d));
         let mut best: Option<TriHit> = None;
         let mut t_best = t_max;
         // Each entry: a node and the distance at which the ray enters its box, so a node
         // whose box starts beyond the best hit so far is skipped without another test.
-        let mut stack = [(0u32, 0.0f32); 96];
+        stack[0] = (0, 0.0);
         let mut sp = 1usize;
         while sp > 0 {
             sp -= 1;
@@ -262,9 +292,30 @@ impl Bvh {
         t_max: f32,
         visit: &mut dyn FnMut(&TriHit) -> bool,
     ) -> bool {
+        let need = self.stack_need;
+        if need <= 16 {
+            self.for_each_hit_in(&mut [0; 16], o, d, t_max, visit)
+        } else if need <= 64 {
+            self.for_each_hit_in(&mut [0; 64], o, d, t_max, visit)
+        } else if need <= 160 {
+            self.for_each_hit_in(&mut [0; 160], o, d, t_max, visit)
+        } else {
+            self.for_each_hit_in(&mut vec![0; need], o, d, t_max, visit)
+        }
+    }
+
+    /// [`Bvh::for_each_hit`] with `stack` (at least `stack_need` entries) to work in.
+    fn for_each_hit_in(
+        &self,
+        stack: &mut [u32],
+        o: Vec3,
+        d: Vec3,
+        t_max: f32,
+        visit: &mut dyn FnMut(&TriHit) -> bool,
+    ) -> bool {
         let (o, d) = (Vec3A::from(o), Vec3A::from(d));
         let (oa, inv_d) = (o.to_array(), safe_inverse(d));
-        let mut stack = [0u32; 96];
+        stack[0] = 0;
         let mut sp = 1usize;
         while sp > 0 {
             sp -= 1;
@@ -301,8 +352,8 @@ impl Bvh {
 }
 
 /// Collapse the binary subtree at `root` into 4-wide nodes appended to `out`; returns the
-/// index of its node.
-fn collapse(bin: &[Node], root: usize, out: &mut Vec<Node4>) -> u32 {
+/// index of its node and the depth of the 4-wide subtree (1 for a node of leaves).
+fn collapse(bin: &[Node], root: usize, out: &mut Vec<Node4>) -> (u32, usize) {
     let children = |k: usize| [k + 1, bin[k].offset as usize];
     let mut kids: Vec<usize> = if bin[root].count > 0 {
         vec![root] // a tree of one leaf
@@ -327,12 +378,15 @@ fn collapse(bin: &[Node], root: usize, out: &mut Vec<Node4>) -> u32 {
     }
     let here = out.len();
     out.push(Node4::EMPTY);
+    let mut depth = 1;
     for (lane, &k) in kids.iter().enumerate() {
         let b = bin[k].bounds;
         let (child, count) = if bin[k].count > 0 {
             (bin[k].offset, bin[k].count)
         } else {
-            (collapse(bin, k, out), 0)
+            let (child, below) = collapse(bin, k, out);
+            depth = depth.max(below + 1);
+            (child, 0)
         };
         let node = &mut out[here];
         for axis in 0..3 {
@@ -342,7 +396,7 @@ fn collapse(bin: &[Node], root: usize, out: &mut Vec<Node4>) -> u32 {
         node.child[lane] = child;
         node.count[lane] = count;
     }
-    here as u32
+    (here as u32, depth)
 }
 
 fn tri_bounds(t: &Tri) -> Aabb {
@@ -633,6 +687,50 @@ mod tests {
             false
         });
         assert!(!stopped || seen == 1);
+    }
+
+    #[test]
+    fn a_deep_tree_keeps_every_hit_with_either_stack() {
+        // Triangles at geometrically growing distances make a lopsided, deep tree.
+        let tris: Vec<Tri> = (0..400)
+            .map(|k| {
+                let x = 1.07f32.powi(k);
+                tri([x, -1.0, -1.0], [x, 1.0, -1.0], [x, 0.0, 1.0], k as u32)
+            })
+            .collect();
+        let bvh = Bvh::new(tris);
+        assert!(bvh.stack_need > 16, "{}", bvh.stack_need);
+        let mut n = 0;
+        bvh.for_each_hit(Vec3::ZERO, Vec3::X, f32::INFINITY, &mut |_| {
+            n += 1;
+            true
+        });
+        assert_eq!(n, 400);
+        // The heap stack, which only a tree deeper than this uses, gives the same answers.
+        let mut m = 0;
+        bvh.for_each_hit_in(
+            &mut vec![0; bvh.stack_need],
+            Vec3::ZERO,
+            Vec3::X,
+            f32::INFINITY,
+            &mut |_| {
+                m += 1;
+                true
+            },
+        );
+        assert_eq!(m, 400);
+        let far = Vec3::new(1.07f32.powi(399) * 2.0, 0.0, 0.0);
+        for hit in [
+            bvh.intersect(far, Vec3::NEG_X, f32::INFINITY),
+            bvh.intersect_in(
+                &mut vec![(0, 0.0); bvh.stack_need],
+                far,
+                Vec3::NEG_X,
+                f32::INFINITY,
+            ),
+        ] {
+            assert_eq!(hit.map(|h| h.index), Some(399));
+        }
     }
 
     #[test]
