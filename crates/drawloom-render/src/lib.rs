@@ -1,10 +1,13 @@
 //! # drawloom-render
 //!
-//! A path tracer for woven cloth (work in progress): triangle meshes with UVs and the built-in
-//! shapes, a binned-SAH bounding volume hierarchy, a pinhole camera with ray differentials,
-//! point, spot, directional and rectangular area lights with a constant or an EXR environment, and a
-//! path tracer with next-event estimation and multiple importance sampling that treats cloth
-//! as two-sided, lets light through its gaps and from behind through its threads.
+//! A path tracer for woven cloth: triangle meshes with UVs (OBJ, glTF) and the built-in
+//! shapes, a binned-SAH bounding volume hierarchy traversed four boxes at a time, a pinhole
+//! camera with ray differentials, point, spot, directional and rectangular area lights with a
+//! constant or an EXR environment, and a path tracer with next-event estimation and multiple
+//! importance sampling that treats cloth as two-sided, lets light through its gaps and from
+//! behind through its threads. Scenes come from TOML files (`docs/scene-format.md`); level of
+//! detail can be turned off for comparison, and [`Scene::fabric_points`] tells what cloth each
+//! pixel sees, for measuring images against the draft.
 
 #![warn(missing_docs)]
 
