@@ -164,7 +164,14 @@ impl Gallery<'_> {
         Ok(Shot { scene, settings })
     }
 
-    fn save(&self, report: &mut Report, film: &Film, file: &str, caption: &str, stops: f32) {
+    fn save(
+        &self,
+        report: &mut Report,
+        film: &Film,
+        file: &str,
+        caption: &str,
+        stops: f32,
+    ) -> Result<()> {
         let scale = 2f32.powf(stops);
         let img = output::Image {
             width: film.width,
@@ -176,10 +183,10 @@ impl Gallery<'_> {
                 .collect(),
         };
         let path = self.opts.images.join(file);
-        match img.save_png(&path) {
-            Ok(()) => report.images.push((file.into(), caption.into())),
-            Err(e) => eprintln!("warning: {}: {e:#}", path.display()),
-        }
+        img.save_png(&path)
+            .with_context(|| format!("writing {}", path.display()))?;
+        report.images.push((file.into(), caption.into()));
+        Ok(())
     }
 
     /// Capability 1: level of detail without aliasing.
@@ -221,21 +228,21 @@ impl Gallery<'_> {
             format!("RMSE with LOD ≤ ¼ of point sampling (ratio {ratio:.3})"),
             ratio <= 0.25,
         );
-        self.save(&mut r, &on, "lod-on.png", "1 spp, level of detail on", 0.0);
+        self.save(&mut r, &on, "lod-on.png", "1 spp, level of detail on", 0.0)?;
         self.save(
             &mut r,
             &off,
             "lod-off.png",
             "1 spp, point-sampled threads",
             0.0,
-        );
+        )?;
         self.save(
             &mut r,
             &reference,
             "lod-reference.png",
             "1024 spp, point-sampled threads (the reference)",
             0.0,
-        );
+        )?;
 
         // The dolly: the camera moves along its axis so that a pixel spans from 0.15 to 16
         // cells; the mean brightness must not jump where the models blend.
@@ -281,7 +288,7 @@ impl Gallery<'_> {
             "lod-dolly.png",
             "the dolly, 0.15 to 16 cells per pixel (left to right, top to bottom)",
             0.0,
-        );
+        )?;
         Ok(r)
     }
 
@@ -319,14 +326,14 @@ impl Gallery<'_> {
             format!("back correlates ≥ 0.9 with the back pattern ({back_corr:.3})"),
             back_corr >= 0.9,
         );
-        self.save(&mut r, &front, "front-back-front.png", "the front", 0.0);
+        self.save(&mut r, &front, "front-back-front.png", "the front", 0.0)?;
         self.save(
             &mut r,
             &back,
             "front-back-back.png",
             "the back (camera and light mirrored through the cloth)",
             0.0,
-        );
+        )?;
         Ok(r)
     }
 
@@ -441,7 +448,7 @@ impl Gallery<'_> {
             ),
             all && palette.len() == 8,
         );
-        self.save(&mut r, &film, "colours.png", "eight colours", 0.0);
+        self.save(&mut r, &film, "colours.png", "eight colours", 0.0)?;
         Ok(r)
     }
 
@@ -501,21 +508,21 @@ impl Gallery<'_> {
             "self-design-along.png",
             "light along the warp",
             1.0,
-        );
+        )?;
         self.save(
             &mut r,
             &across,
             "self-design-across.png",
             "light turned 90° about the normal",
             1.0,
-        );
+        )?;
         self.save(
             &mut r,
             &textured,
             "self-design-texture.png",
             "a plain texture of the same draft: white",
             1.0,
-        );
+        )?;
         Ok(r)
     }
 
@@ -562,7 +569,7 @@ impl Gallery<'_> {
             "shot.png",
             "the view from 0° to 82° from the normal (left to right, top to bottom)",
             0.0,
-        );
+        )?;
         Ok(r)
     }
 
@@ -718,22 +725,22 @@ impl Gallery<'_> {
             "gaps-backlit.png",
             "lit from behind",
             -1.0,
-        );
+        )?;
         self.save(
             &mut r,
             &through_uniform,
             "gaps-uniform.png",
             "the same cloth as a uniformly transparent surface (the paper's figure 4b)",
             -1.0,
-        );
-        self.save(&mut r, &lit, "gaps-front.png", "lit from the front", 0.0);
+        )?;
+        self.save(&mut r, &lit, "gaps-front.png", "lit from the front", 0.0)?;
         self.save(
             &mut r,
             &side_by_side(&strip, 3),
             "gaps-angles.png",
             "lit from behind, the view from 0° to 85° (left to right, top to bottom)",
             -1.0,
-        );
+        )?;
         Ok(r)
     }
 
@@ -785,14 +792,14 @@ impl Gallery<'_> {
             ),
             finite,
         );
-        self.save(&mut r, &one, "garment-1spp.png", "1 spp", 0.0);
+        self.save(&mut r, &one, "garment-1spp.png", "1 spp", 0.0)?;
         self.save(
             &mut r,
             &clean,
             "garment.png",
             &format!("{} spp", s.spp),
             0.0,
-        );
+        )?;
         Ok(r)
     }
 }
