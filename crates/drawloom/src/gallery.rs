@@ -246,8 +246,13 @@ impl Gallery<'_> {
 
         // The dolly: the camera moves along its axis so that a pixel spans from 0.15 to 16
         // cells; the mean brightness must not jump where the models blend.
+        // Along the line from the camera to where its central ray meets the cloth.
         let cam = shot.scene.camera;
-        let target = Vec3::ZERO;
+        let target = shot
+            .scene
+            .intersect(cam.position, cam.direction(0.0, 0.0), f32::INFINITY)
+            .map(|h| h.p)
+            .context("the lod scene's central ray meets no cloth")?;
         let axis = cam.position - target;
         let frames = 8;
         let mut means = Vec::new();
