@@ -63,8 +63,6 @@ pub(crate) enum Surface {
         f0: Rgb,
         body_r: Rgb,
         body_t: Rgb,
-        /// Slanted paths through the yarn layer (eq. 6 along the path).
-        slant: crate::Slant,
         mask: f32,
     },
     /// A stray fibre lying on the thread.
@@ -74,10 +72,12 @@ pub(crate) enum Surface {
 }
 
 /// The part of an evaluation that depends on `wo` alone: `wo` in the thread's frame, the
-/// lobe's albedo seen from there, and the lobe weights of [`CloseUp::sample`].
+/// lobe's albedo seen from there, what a slanted path lets through that way, and the lobe
+/// weights of [`CloseUp::sample`].
 struct Outgoing {
     lo: Vec3,
     e_o: Rgb,
+    s_o: f32,
     w: [f32; 3],
 }
 
@@ -88,6 +88,8 @@ pub struct CloseUp<'a> {
     pub(crate) fibre_pop: &'a Population,
     pub(crate) hg: TwoLobeHg,
     pub(crate) hg_norm: f32,
+    /// Slanted paths through the yarn layer (eq. 6 along the path), the material's.
+    pub(crate) slant: crate::Slant,
     /// In a gap: whether the line of sight along `−wo` stays open, given in fabric terms by the
     /// material (see [`crate::ClothMaterial`]); `None` elsewhere.
     pub(crate) gap: Option<GapProbe<'a>>,
@@ -163,27 +165,28 @@ impl CloseUp<'_> {
                 f0,
                 body_r,
                 body_t,
-                slant,
                 ..
             } => {
                 let lo = Self::to_frame(frame, wo);
                 let e_o = self.lobe_albedo(lo, *f0);
-                let s_o = slant.through(wo.z);
+                let s_o = self.slant.through(wo.z);
                 let w = [
                     luminance(e_o) + 1e-3,
                     luminance((Rgb::ONE - e_o) * (*body_r + *body_t * (1.0 - s_o))) + 1e-3,
                     luminance((Rgb::ONE - e_o) * *body_t) * s_o + 1e-3,
                 ];
-                Outgoing { lo, e_o, w }
+                Outgoing { lo, e_o, s_o, w }
             }
             Surface::Fibre { .. } => Outgoing {
                 lo: wo,
                 e_o: Rgb::ZERO,
+                s_o: 1.0,
                 w: [0.0, 1.0, 0.0],
             },
             Surface::Gap => Outgoing {
                 lo: wo,
                 e_o: Rgb::ZERO,
+                s_o: 1.0,
                 w: [0.0; 3],
             },
         }
@@ -221,10 +224,10 @@ impl CloseUp<'_> {
                 f0,
                 body_r,
                 body_t,
-                slant,
                 mask,
             } => {
-                let (lo, e_o) = (out.lo, out.e_o);
+                let (lo, e_o, s_o) = (out.lo, out.e_o, out.s_o);
+                let slant = &self.slant;
                 if wi.z > 0.0 {
                     let li = Self::to_frame(frame, wi);
                     let mut spec = Rgb::ZERO;
@@ -239,7 +242,7 @@ impl CloseUp<'_> {
                     let e_i = self.lobe_albedo(li, *f0);
                     let coupling = (Rgb::ONE - e_o) * (Rgb::ONE - e_i)
                         / (Rgb::ONE - self.fibre_pop.ct_mean_albedo(*f0)).max(Rgb::splat(1e-3));
-                    let back = slant.turned_back(slant.through(wo.z), slant.through(wi.z));
+                    let back = slant.turned_back(s_o, slant.through(wi.z));
                     *mask * spec + body_mask(*mask) * (*body_r + *body_t * back) / PI * coupling
                 } else if wi.z < 0.0 {
                     let c = (-wi).dot(wo);
@@ -247,7 +250,7 @@ impl CloseUp<'_> {
                         * self.hg.eval(c)
                         * self.hg_norm
                         * (Rgb::ONE - e_o)
-                        * slant.transmitted(slant.through(wo.z), slant.through(wi.z))
+                        * slant.transmitted(s_o, slant.through(wi.z))
                 } else {
                     Rgb::ZERO
                 }

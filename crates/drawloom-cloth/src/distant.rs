@@ -143,7 +143,7 @@ impl<'a> Distant<'a> {
             return Rgb::ZERO;
         }
         let to = self.lookups(wo);
-        self.eval_with(wo, wi, &to)
+        self.eval_with(wo, wi, &to, self.slant.through(wo.z))
     }
 
     /// `eval` and `pdf` together, sharing the lookups of `wo`.
@@ -151,14 +151,15 @@ impl<'a> Distant<'a> {
         if wo.z <= 0.0 || self.threads <= 0.0 {
             return (Rgb::ZERO, 0.0);
         }
-        let to = self.lookups(wo);
+        let (to, s_o) = (self.lookups(wo), self.slant.through(wo.z));
         (
-            self.eval_with(wo, wi, &to),
-            self.pdf_with(wo, wi, &self.weights(&to, wo.z)),
+            self.eval_with(wo, wi, &to, s_o),
+            self.pdf_with(wo, wi, &self.weights(&to, s_o)),
         )
     }
 
-    fn eval_with(&self, wo: Vec3, wi: Vec3, to: &[[f32; 3]; 2]) -> Rgb {
+    /// The value, from the lookups `to` and the slant `s_o` of `wo`.
+    fn eval_with(&self, wo: Vec3, wi: Vec3, to: &[[f32; 3]; 2], s_o: f32) -> Rgb {
         let e_o = self.spec_albedo(to);
         if wi.z > 0.0 {
             let ti = self.lookups(wi);
@@ -177,16 +178,12 @@ impl<'a> Distant<'a> {
             }
             let e_i = self.spec_albedo(&ti);
             let coupling = (Rgb::ONE - e_o) * (Rgb::ONE - e_i) * self.inv_mean_rest;
-            let back = self
-                .slant
-                .turned_back(self.slant.through(wo.z), self.slant.through(wi.z));
+            let back = self.slant.turned_back(s_o, self.slant.through(wi.z));
             let diffuse = (self.body_color(wo, wi) + self.body_t * back) / PI * coupling;
             self.threads * (spec + diffuse)
         } else if wi.z < 0.0 {
             let c = (-wi).dot(wo);
-            let slant = self
-                .slant
-                .transmitted(self.slant.through(wo.z), self.slant.through(wi.z));
+            let slant = self.slant.transmitted(s_o, self.slant.through(wi.z));
             self.threads * self.body_t / PI
                 * self.hg.eval(c)
                 * self.hg_norm
@@ -198,7 +195,7 @@ impl<'a> Distant<'a> {
     }
 
     /// Lobe weights for `wo`: specular per population, diffuse, transmission.
-    fn weights(&self, to: &[[f32; 3]; 2], cos_o: f32) -> [f32; 4] {
+    fn weights(&self, to: &[[f32; 3]; 2], s_o: f32) -> [f32; 4] {
         let e = self.spec_albedo(to);
         let rest = Rgb::ONE - e;
         let mut w = [0.0; 4];
@@ -209,7 +206,6 @@ impl<'a> Distant<'a> {
                     self.frac[p] * self.lobe_k * luminance(self.f0[p] * (e1 - e5) + Rgb::splat(e5));
             }
         }
-        let s_o = self.slant.through(cos_o);
         w[2] = luminance(
             rest * (self.frac[0] * self.body_r[0]
                 + self.frac[1] * self.body_r[1]
@@ -234,7 +230,11 @@ impl<'a> Distant<'a> {
         if wo.z <= 0.0 || self.threads <= 0.0 {
             return 0.0;
         }
-        self.pdf_with(wo, wi, &self.weights(&self.lookups(wo), wo.z))
+        self.pdf_with(
+            wo,
+            wi,
+            &self.weights(&self.lookups(wo), self.slant.through(wo.z)),
+        )
     }
 
     fn pdf_with(&self, wo: Vec3, wi: Vec3, w: &[f32; 4]) -> f32 {
@@ -263,7 +263,8 @@ impl<'a> Distant<'a> {
             return None;
         }
         let to = self.lookups(wo);
-        let w = self.weights(&to, wo.z);
+        let s_o = self.slant.through(wo.z);
+        let w = self.weights(&to, s_o);
         let (lobe, u_within) = pick(&w, u_lobe)?;
         let (wi, kind) = match lobe {
             0 | 1 => {
@@ -283,7 +284,7 @@ impl<'a> Distant<'a> {
         let pdf = self.pdf_with(wo, wi, &w);
         (pdf > 0.0).then(|| BsdfSample {
             wi,
-            f: self.eval_with(wo, wi, &to),
+            f: self.eval_with(wo, wi, &to, s_o),
             pdf,
             lobe: kind,
         })

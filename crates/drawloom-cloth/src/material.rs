@@ -507,11 +507,6 @@ impl ClothMaterial {
         scale
     }
 
-    /// The scale [`ClothMaterial::calibrate_lobes`] found for the distant lobes, per side.
-    pub fn lobe_scale(&self) -> [f32; 2] {
-        self.lobe_scale
-    }
-
     /// The parameters.
     pub fn params(&self) -> &ClothParams {
         &self.params
@@ -717,6 +712,7 @@ impl ClothMaterial {
             fibre_pop: &self.fibre_pop,
             hg: self.hg,
             hg_norm: self.hg_norm,
+            slant: self.slant,
             gap: None,
         };
         let Some(v) = q.visible else {
@@ -793,7 +789,6 @@ impl ClothMaterial {
                 f0: p.specular * Rgb::ONE.lerp(color, p.specular_tint),
                 body_r,
                 body_t,
-                slant: self.slant,
                 mask,
             },
             ..base
