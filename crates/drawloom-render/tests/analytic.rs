@@ -26,6 +26,16 @@ fn plane_scene(material: Material, lights: Vec<Light>, env: Rgb) -> Scene {
     )
 }
 
+/// A dark plain weave whose threads cover half their slots each way: a quarter of it open.
+fn open_plain_cloth() -> ClothMaterial {
+    let plain: Vec<Vec<bool>> = ["#.", ".#"]
+        .iter()
+        .map(|r| r.chars().map(|c| c == '#').collect())
+        .collect();
+    let weave = Weave::from_drawdown(&plain, Rgb8([20, 20, 20]), Rgb8([20, 20, 20]), 0.5, 0.5);
+    ClothMaterial::new(&weave, ClothParams::default()).unwrap()
+}
+
 fn mean(film: &drawloom_render::Film) -> Rgb {
     film.pixels.iter().copied().sum::<Rgb>() / film.pixels.len() as f32
 }
@@ -190,12 +200,7 @@ fn the_same_seed_gives_the_same_image_bit_for_bit_and_no_pixel_is_nan() {
 #[test]
 fn light_passes_through_the_gaps_of_an_open_cloth() {
     // A sheet of open cloth between the camera and a bright sky: the sky shows through.
-    let plain: Vec<Vec<bool>> = ["#.", ".#"]
-        .iter()
-        .map(|r| r.chars().map(|c| c == '#').collect())
-        .collect();
-    let weave = Weave::from_drawdown(&plain, Rgb8([20, 20, 20]), Rgb8([20, 20, 20]), 0.5, 0.5);
-    let cloth = ClothMaterial::new(&weave, ClothParams::default()).unwrap();
+    let cloth = open_plain_cloth();
     let camera = Camera::look_at(Vec3::new(0.0, 0.0, 1.0), Vec3::ZERO, Vec3::Y, 20.0, 1.0);
     let sheet = Mesh::plane(10.0, 10.0).validated().unwrap();
     let scene = Scene::new(
@@ -275,12 +280,7 @@ fn the_gaussian_filter_keeps_a_uniform_image_uniform() {
 fn shadows_through_two_layers_of_open_cloth_are_the_product_of_their_gaps() {
     // A point light above two open sheets (a quarter open each, seen straight on) above a
     // white plane: the plane gets I/h² × ¼ × ¼ through the gaps.
-    let plain: Vec<Vec<bool>> = ["#.", ".#"]
-        .iter()
-        .map(|r| r.chars().map(|c| c == '#').collect())
-        .collect();
-    let weave = Weave::from_drawdown(&plain, Rgb8([20, 20, 20]), Rgb8([20, 20, 20]), 0.5, 0.5);
-    let cloth = std::sync::Arc::new(ClothMaterial::new(&weave, ClothParams::default()).unwrap());
+    let cloth = std::sync::Arc::new(open_plain_cloth());
     // The camera looks up at the plane from below, through nothing.
     let camera = Camera::look_at(Vec3::new(0.0, 0.0, -1.0), Vec3::ZERO, Vec3::Y, 0.5, 1.0);
     let sheet = |z: f32| {
