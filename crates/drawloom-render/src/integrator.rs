@@ -156,8 +156,8 @@ pub struct Aovs {
     pub level: Vec<f32>,
 }
 
-/// The point of cloth a pixel's centre sees first: the material, the side facing the camera,
-/// the fabric coordinates in mm, and the cosine between the view and the geometric normal.
+/// The point of cloth a pixel's centre sees first: the material, the side facing the camera
+/// and the fabric coordinates in mm.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FabricPoint {
     /// Index into [`Scene::materials`].
@@ -166,8 +166,6 @@ pub struct FabricPoint {
     pub side: drawloom_cloth::Side,
     /// Fabric coordinates, mm (`x` across the ends, `y` along the warp).
     pub xy_mm: Vec2,
-    /// `|cos|` of the angle between the view ray and the surface normal.
-    pub cos_view: f32,
 }
 
 impl Scene {
@@ -199,16 +197,10 @@ impl Scene {
                 else {
                     return None;
                 };
-                let front = hit.ng.dot(d) < 0.0;
                 Some(FabricPoint {
                     material,
-                    side: if front {
-                        drawloom_cloth::Side::Front
-                    } else {
-                        drawloom_cloth::Side::Back
-                    },
+                    side: hit.side_facing(d),
                     xy_mm: hit.uv * *mm_per_uv,
-                    cos_view: hit.ng.dot(d).abs(),
                 })
             })
             .collect()
@@ -228,7 +220,11 @@ impl Scene {
                         };
                         let fp = self.footprint_uv(cam.position, d, ddx, ddy, &hit);
                         let (albedo, level) = self.weave_colour(&hit, d, fp);
-                        let n = if hit.ng.dot(d) < 0.0 { hit.ns } else { -hit.ns };
+                        let n = if hit.side_facing(d) == drawloom_cloth::Side::Front {
+                            hit.ns
+                        } else {
+                            -hit.ns
+                        };
                         (albedo, n, level)
                     })
                     .collect()

@@ -142,6 +142,56 @@ pub enum Light {
     },
 }
 
+impl Light {
+    /// The light mirrored through the plane through the origin with normal `n` (as
+    /// [`Camera::mirrored`] mirrors a camera); a rectangle keeps facing what it faced.
+    pub fn mirrored(self, n: Vec3) -> Light {
+        let n = n.normalize_or(Vec3::Z);
+        let reflect = |v: Vec3| v - 2.0 * n.dot(v) * n;
+        match self {
+            Light::Point {
+                position,
+                intensity,
+            } => Light::Point {
+                position: reflect(position),
+                intensity,
+            },
+            Light::Spot {
+                position,
+                direction,
+                intensity,
+                cos_inner,
+                cos_outer,
+            } => Light::Spot {
+                position: reflect(position),
+                direction: reflect(direction),
+                intensity,
+                cos_inner,
+                cos_outer,
+            },
+            Light::Directional {
+                direction,
+                irradiance,
+            } => Light::Directional {
+                direction: reflect(direction),
+                irradiance,
+            },
+            // A mirror turns the winding; swapping the edges turns it back.
+            Light::Rect {
+                corner,
+                edge_u,
+                edge_v,
+                radiance,
+            } => Light::Rect {
+                corner: reflect(corner),
+                edge_u: reflect(edge_v),
+                edge_v: reflect(edge_u),
+                radiance,
+            },
+        }
+    }
+}
+
 /// An object: a mesh and the index of its material.
 #[derive(Clone, Debug)]
 pub struct Object {
@@ -190,6 +240,19 @@ pub struct Hit {
     pub dpdv: Vec3,
     /// The object.
     pub object: usize,
+}
+
+impl Hit {
+    /// The side a viewer looking along `d` sees: the front where the geometric normal faces
+    /// the viewer (cloth is two-sided).
+    #[inline]
+    pub fn side_facing(&self, d: Vec3) -> Side {
+        if self.ng.dot(d) < 0.0 {
+            Side::Front
+        } else {
+            Side::Back
+        }
+    }
 }
 
 impl Scene {
@@ -362,8 +425,8 @@ impl Scene {
 
     /// The side facing a viewer along `d`, and its frame (`t_warp`, `t_weft`, `n`).
     fn frame(&self, hit: &Hit, d: Vec3) -> (Side, [Vec3; 3]) {
-        let front = hit.ng.dot(d) < 0.0;
-        let ng = if front { hit.ng } else { -hit.ng };
+        let side = hit.side_facing(d);
+        let ng = if side == Side::Front { hit.ng } else { -hit.ng };
         let mut n = if hit.ns.dot(ng) < 0.0 {
             -hit.ns
         } else {
@@ -374,7 +437,6 @@ impl Scene {
             n = ng;
         }
         let t_warp = (hit.dpdv - n * n.dot(hit.dpdv)).normalize_or(n.any_orthonormal_vector());
-        let side = if front { Side::Front } else { Side::Back };
         (side, [t_warp, t_warp.cross(n), n])
     }
 
@@ -395,5 +457,40 @@ impl Scene {
             }
         };
         Shading { bsdf, frame, ng }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_mirrored_rectangle_light_faces_the_mirrored_way() {
+        let rect = Light::Rect {
+            corner: Vec3::new(-1.0, -1.0, -0.5),
+            edge_u: Vec3::X * 2.0,
+            edge_v: Vec3::Y * 2.0,
+            radiance: Rgb::ONE,
+        };
+        let Light::Rect {
+            corner,
+            edge_u,
+            edge_v,
+            ..
+        } = rect.mirrored(Vec3::Z)
+        else {
+            unreachable!()
+        };
+        assert_eq!(corner, Vec3::new(-1.0, -1.0, 0.5));
+        // It faced +z from below; mirrored above, it faces −z.
+        assert!(edge_u.cross(edge_v).z < 0.0);
+        let Light::Directional { direction, .. } = (Light::Directional {
+            direction: Vec3::new(0.3, 0.4, 0.8),
+            irradiance: Rgb::ONE,
+        })
+        .mirrored(Vec3::Z) else {
+            unreachable!()
+        };
+        assert_eq!(direction, Vec3::new(0.3, 0.4, -0.8));
     }
 }

@@ -349,10 +349,11 @@ impl Gallery<'_> {
         let film = shot.scene.render(&shot.settings);
         let fp = fabric(&shot.scene, &shot.settings);
         let weave = cloth(&shot.scene, &fp)?.weave();
-        let mut palette: Vec<[f32; 3]> = Vec::new();
+        // One thread of each colour, warp and weft alike.
+        let mut palette: Vec<&drawloom_weave::Thread> = Vec::new();
         for t in weave.warp.iter().chain(&weave.weft) {
-            if !palette.contains(&t.color) {
-                palette.push(t.color);
+            if !palette.iter().any(|q| q.color == t.color) {
+                palette.push(t);
             }
         }
         let mut sums = vec![(Rgb::ZERO, 0usize); palette.len()];
@@ -365,7 +366,7 @@ impl Gallery<'_> {
                 continue;
             }
             let c = seen.color(weave);
-            if let Some(i) = palette.iter().position(|q| *q == c) {
+            if let Some(i) = palette.iter().position(|q| q.color == c) {
                 sums[i].0 += film.pixels[k];
                 sums[i].1 += 1;
             }
@@ -388,7 +389,7 @@ impl Gallery<'_> {
             let seen = chroma(*sum / *n as f32);
             let dist: Vec<f32> = palette
                 .iter()
-                .map(|q| (chroma(Rgb::from(*q)) - seen).length())
+                .map(|q| (chroma(Rgb::from(q.color)) - seen).length())
                 .collect();
             // Sheen (highlights, stray fibres) pales every colour towards the white point;
             // a paler red is still red. So "nearest" is judged by the direction of the
@@ -398,8 +399,8 @@ impl Gallery<'_> {
                 let d = c - white;
                 d.y.atan2(d.x)
             };
-            let turn = |q: &[f32; 3]| {
-                let a = (angle(chroma(Rgb::from(*q))) - angle(seen)).abs();
+            let turn = |q: &&drawloom_weave::Thread| {
+                let a = (angle(chroma(Rgb::from(q.color))) - angle(seen)).abs();
                 a.min(2.0 * PI - a).to_degrees()
             };
             let hue_off: Vec<f32> = palette.iter().map(turn).collect();
@@ -436,7 +437,7 @@ impl Gallery<'_> {
                 format!(
                     "colour {} ({}): xy chromaticity distance to its own colour",
                     i + 1,
-                    hex(palette[i])
+                    palette[i].rgb8.hex()
                 ),
             );
             r.figure(
@@ -472,12 +473,8 @@ impl Gallery<'_> {
             }
         }
         let across = turned.render(&shot.settings);
-        let mut plain = shot.scene.clone();
         let white = Rgb::from(c.maps().lookup(Side::Front, 0.0, 0.0, 1e9).color());
-        plain.materials = vec![Material::Diffuse(Diffuse::opaque(white))];
-        for o in &mut plain.objects {
-            o.material = 0;
-        }
+        let plain = everything_in(&shot.scene, Diffuse::opaque(white));
         let textured = plain.render(&shot.settings);
         let c_along = r.figure(
             "contrast_light_along_warp",
@@ -602,17 +599,16 @@ impl Gallery<'_> {
                 _ => None,
             })
             .context("the gaps scene needs its backlight (a rect light)")?;
-        let mut uniform = backlit.clone();
         let opacity = 1.0 - top.gap;
         let colour = Rgb::from(top.color()) / opacity.max(1e-3);
-        uniform.materials = vec![Material::Diffuse(Diffuse {
-            reflectance: colour.min(Rgb::ONE),
-            transmittance: Rgb::ZERO,
-            opacity,
-        })];
-        for o in &mut uniform.objects {
-            o.material = 0;
-        }
+        let uniform = everything_in(
+            &backlit,
+            Diffuse {
+                reflectance: colour.min(Rgb::ONE),
+                transmittance: Rgb::ZERO,
+                opacity,
+            },
+        );
         r.figure("gap_fraction", f64::from(top.gap), "open area of the cloth");
 
         let through = backlit.render(&s);
@@ -858,35 +854,20 @@ fn orbit(scene: &Scene, theta_deg: f32, reach: f32) -> drawloom_render::Camera {
 
 /// The same scene seen from the other side: camera and lights mirrored through `z = 0`.
 fn mirrored(scene: &Scene) -> Scene {
-    let flip = |v: Vec3| Vec3::new(v.x, v.y, -v.z);
     let mut out = scene.clone();
     out.camera = scene.camera.mirrored(Vec3::Z);
     for light in &mut out.lights {
-        use drawloom_render::Light;
-        match light {
-            Light::Point { position, .. } => *position = flip(*position),
-            Light::Spot {
-                position,
-                direction,
-                ..
-            } => {
-                *position = flip(*position);
-                *direction = flip(*direction);
-            }
-            Light::Directional { direction, .. } => *direction = flip(*direction),
-            Light::Rect {
-                corner,
-                edge_u,
-                edge_v,
-                ..
-            } => {
-                *corner = flip(*corner);
-                // Mirroring turns the winding; swap the edges so it faces the cloth again.
-                let (u, v) = (flip(*edge_u), flip(*edge_v));
-                *edge_u = v;
-                *edge_v = u;
-            }
-        }
+        *light = light.mirrored(Vec3::Z);
+    }
+    out
+}
+
+/// The scene with every object made of `material`.
+fn everything_in(scene: &Scene, material: Diffuse) -> Scene {
+    let mut out = scene.clone();
+    out.materials = vec![Material::Diffuse(material)];
+    for o in &mut out.objects {
+        o.material = 0;
     }
     out
 }
@@ -1119,11 +1100,6 @@ fn hue(c: Rgb) -> f64 {
 fn hue_distance(a: f64, b: f64) -> f64 {
     let d = (a - b).rem_euclid(360.0);
     d.min(360.0 - d)
-}
-
-fn hex(c: [f32; 3]) -> String {
-    let s = drawloom_weave::color::linear_to_srgb8(c);
-    format!("#{:02x}{:02x}{:02x}", s[0], s[1], s[2])
 }
 
 /// Films tiled `columns` across, each the size of the first, at half size (2 × 2 pixels
