@@ -119,7 +119,7 @@ impl Report {
 /// Run one capability by name.
 pub fn run(name: &str, opts: &Options) -> Result<Report> {
     let start = std::time::Instant::now();
-    let mut g = Gallery { opts };
+    let g = Gallery { opts };
     let mut report = match name {
         "lod" => g.lod(),
         "front-back" => g.front_back(),
@@ -172,16 +172,8 @@ impl Gallery<'_> {
         caption: &str,
         stops: f32,
     ) -> Result<()> {
-        let scale = 2f32.powf(stops);
-        let img = output::Image {
-            width: film.width,
-            height: film.height,
-            pixels: film
-                .pixels
-                .iter()
-                .map(|p| drawloom_weave::color::linear_to_srgb8((*p * scale).to_array()))
-                .collect(),
-        };
+        let linear: Vec<[f32; 3]> = film.pixels.iter().map(|p| p.to_array()).collect();
+        let img = output::Image::from_linear(film.width, film.height, &linear, 2f32.powf(stops));
         let path = self.opts.images.join(file);
         img.save_png(&path)
             .with_context(|| format!("writing {}", path.display()))?;
@@ -190,7 +182,7 @@ impl Gallery<'_> {
     }
 
     /// Capability 1: level of detail without aliasing.
-    fn lod(&mut self) -> Result<Report> {
+    fn lod(&self) -> Result<Report> {
         let mut r = Report::new("lod", "Level of detail without aliasing");
         let shot = self.load("lod", (128, 96, 1))?;
         let s = shot.settings;
@@ -298,7 +290,7 @@ impl Gallery<'_> {
     }
 
     /// Capability 2: front and back.
-    fn front_back(&mut self) -> Result<Report> {
+    fn front_back(&self) -> Result<Report> {
         let mut r = Report::new("front-back", "Front and back");
         let shot = self.load("front-back", (160, 120, 8))?;
         let front = shot.scene.render(&shot.settings);
@@ -343,7 +335,7 @@ impl Gallery<'_> {
     }
 
     /// Capability 3: many colours.
-    fn colours(&mut self) -> Result<Report> {
+    fn colours(&self) -> Result<Report> {
         let mut r = Report::new("colours", "Many colours");
         let shot = self.load("colours", (200, 150, 8))?;
         let film = shot.scene.render(&shot.settings);
@@ -459,7 +451,7 @@ impl Gallery<'_> {
     }
 
     /// Capability 4: self-design.
-    fn self_design(&mut self) -> Result<Report> {
+    fn self_design(&self) -> Result<Report> {
         let mut r = Report::new("self-design", "Self-design");
         let shot = self.load("self-design", (160, 120, 8))?;
         let fp = fabric(&shot.scene, &shot.settings);
@@ -529,7 +521,7 @@ impl Gallery<'_> {
     }
 
     /// Capability 5: shot cloth.
-    fn shot(&mut self) -> Result<Report> {
+    fn shot(&self) -> Result<Report> {
         let mut r = Report::new("shot", "Shot cloth");
         let shot = self.load("shot", (96, 72, 8))?;
         let fp = fabric(&shot.scene, &shot.settings);
@@ -576,7 +568,7 @@ impl Gallery<'_> {
     }
 
     /// Capability 6: gaps and transmission.
-    fn gaps(&mut self) -> Result<Report> {
+    fn gaps(&self) -> Result<Report> {
         let mut r = Report::new("gaps", "Gaps and transmission");
         let shot = self.load("gaps", (128, 96, 8))?;
         let s = shot.settings;
@@ -746,7 +738,7 @@ impl Gallery<'_> {
     }
 
     /// Capability 7: a garment at scale.
-    fn garment(&mut self) -> Result<Report> {
+    fn garment(&self) -> Result<Report> {
         let mut r = Report::new("garment", "A garment at scale");
         let shot = self.load("garment", (180, 144, 4))?;
         let s = shot.settings;

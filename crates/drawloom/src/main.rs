@@ -368,17 +368,7 @@ fn run(cli: Cli) -> Result<()> {
                     if exr {
                         output::save_exr(path, w, h, &px)
                     } else {
-                        let img = output::Image {
-                            width: w,
-                            height: h,
-                            pixels: px
-                                .iter()
-                                .map(|p| {
-                                    drawloom_weave::color::linear_to_srgb8(p.map(|c| c * scale))
-                                })
-                                .collect(),
-                        };
-                        img.save_png(path)
+                        output::Image::from_linear(w, h, &px, scale).save_png(path)
                     }
                     .with_context(|| format!("writing {}", path.display()))
                 };

@@ -40,6 +40,18 @@ impl Image {
         }
     }
 
+    /// Linear RGB pixels, scaled by `scale` (the exposure), encoded as 8-bit sRGB.
+    pub fn from_linear(width: usize, height: usize, pixels: &[[f32; 3]], scale: f32) -> Image {
+        Image {
+            width,
+            height,
+            pixels: pixels
+                .iter()
+                .map(|p| drawloom_weave::color::linear_to_srgb8(p.map(|c| c * scale)))
+                .collect(),
+        }
+    }
+
     pub fn fill_rect(&mut self, x: usize, y: usize, w: usize, h: usize, c: [u8; 3]) {
         for yy in y..(y + h).min(self.height) {
             let row = &mut self.pixels[yy * self.width..(yy + 1) * self.width];
