@@ -558,13 +558,8 @@ mod tests {
         };
         let n = 200_000;
         let mut bins = [0f64; 20];
-        let mut state = 12345u32;
-        let mut rnd = || {
-            state ^= state << 13;
-            state ^= state >> 17;
-            state ^= state << 5;
-            (state >> 8) as f32 / (1u32 << 24) as f32
-        };
+        let mut rng = crate::testing::Pcg::new(12345);
+        let mut rnd = || rng.unit();
         for _ in 0..n {
             let d = hg.sample(Vec3::Z, rnd(), [rnd(), rnd()]);
             bins[(((d.z + 1.0) * 10.0) as usize).min(19)] += 1.0;

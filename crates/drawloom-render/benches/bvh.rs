@@ -56,13 +56,8 @@ fn main() {
     );
 
     let bvh = Bvh::new(tris.clone());
-    let mut state = 9u64;
-    let mut r = move || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (state >> 40) as f32 / (1u64 << 24) as f32
-    };
+    let mut rng = drawloom_cloth::testing::Pcg::new(9);
+    let mut r = move || rng.unit();
     // Rays from a camera in front, towards random points of the cloth's extent.
     let rays: Vec<(Vec3, Vec3)> = (0..200_000)
         .map(|_| {

@@ -600,12 +600,9 @@ mod tests {
     }
 
     /// A deterministic stream of numbers in `[0, 1)`.
-    fn stream(seed: u32) -> impl FnMut() -> f32 {
-        let mut state = seed;
-        move || {
-            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
-            (state >> 8) as f32 / (1u32 << 24) as f32
-        }
+    fn stream(seed: u64) -> impl FnMut() -> f32 {
+        let mut rng = drawloom_cloth::testing::Pcg::new(seed);
+        move || rng.unit()
     }
 
     /// `n` triangles of about `size` scattered over a cube of side `extent`.
