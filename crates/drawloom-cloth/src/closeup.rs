@@ -3,36 +3,31 @@
 //! thread.
 //!
 //! At the point, the weave maps' point query gives the region (two threads, one thread, gap),
-//! the thread seen, its offset `u ∈ [−1, 1]` across itself and its position `t ∈ [0, 1]` along
-//! its float, and the float's length `L` in cells. Then:
+//! the thread seen, its offset `u ∈ [−1, 1]` across itself, its segment (rise, flat, dive,
+//! dip) and its place along the cell; the yarn's shape there (tilted normal, fibre direction,
+//! shadow mask, transmittance) is `yarn::YarnShape::point`, the same function the distant
+//! model's class tables integrate. Then:
 //!
-//! - **Yarn shape.** The normal turns about the yarn axis across the yarn,
-//!   `α = flatness · asin(u)`, and about the across direction along the float, rising from under
-//!   the last crossing thread and diving under the next: `β = √3 σ(L) (2t − 1)`, where `σ(L)` is
-//!   the distant model's width for floats of that length, so that the spread of normals over a
-//!   float is the distant model's `σ` (a uniform slope has RMS `β_max/√3`). A thread seen in its
-//!   dip between two crossings bends the other way.
-//! - **Shadow mask** (after eq. 5): the lobe darkens towards the ends of a float, over the half
-//!   cell where it dives (depth `shadow`), more in a dip and beside gaps, and a little towards
-//!   the yarn's edges; the body darkens half as much (light scattered inside the yarn comes out
-//!   around the shadowed facets too).
 //! - **Twist** (eq. 5). The Cook–Torrance lobe's facets are those of fibres lying at the twist
-//!   angle `ψ` to the yarn axis, leaning right (Z) or left (S) seen with the axis pointing up: a
-//!   cylindrical Gaussian of width `fibre_sigma` about the fibre direction in the tilted frame,
-//!   with eq. 5's `min(1, 2(n·h)(n·wo)/(wo·h), 2(n·h)(n·wi)/(wi·h))` masking. The highlight then
-//!   slants across the float as it does on real yarn.
-//! - **Body and transmission** (eqs. 6–7): `T = exp(−τ ρ(u, φ))` with the fibre density `ρ`
-//!   thickest on the yarn's axis and modulated by the twist's helix phase `φ`. What passes a
-//!   thread lying over another meets it: reflection gains `T²(1 − T) c_top² c_below`, and the
-//!   light through both threads is tinted by both.
+//!   angle to the yarn axis: a cylindrical Gaussian of width `fibre_sigma` about the fibre
+//!   direction in the tilted frame, with eq. 5's `min(1, 2(n·h)(n·wo)/(wo·h), 2(n·h)(n·wi)/(wi·h))`
+//!   masking. The highlight then slants across the float as it does on real yarn.
+//! - **Tilted frame.** The lobe is evaluated in the thread's tilted frame and weighted by
+//!   `m(wo) m(wi)`, `m(w) = min(1, (n_t·w)/(n·w))`: symmetric (so reciprocal), and never more
+//!   than the tilted facet receives.
+//! - **Body and transmission** (eqs. 6–7): the yarn reflects `c X₀ + x X₂` and lets through
+//!   `c X₁ + x X₃` (see `yarn::body_factors`; `x = c ⊙ c_below` over a crossing). The body is
+//!   Lambertian in the cloth's plane and takes what the lobe leaves: `(1 − Ê(wo))(1 − Ê(wi)) /
+//!   (1 − Ē)`, with `Ê(w) = m(w) E_ct(n_t, w)` the bound on the lobe's albedo for a white
+//!   thread and `Ē` at most the point's mean of it (the class's smallest), so each point
+//!   conserves energy by itself and the coupling is the same for every colour.
+//! - **Shot colour.** The warp lies below the weft: seen at a slant along the warp, the raised
+//!   picks hide `1 − ν(w)` of a warp point (see `distant::warp_seen`); that share is seen as
+//!   the flat weft of the cell's pick, as in the distant model.
 //! - **Stray fibres** (eq. 4): a hashed, deterministic layer of short curved fibres (a few per
 //!   mm², in 1 mm tiles). Where one covers the point it replaces the thread: diffuse, with
 //!   albedo `k_r (1 + c_thread)/2` — eq. 4's `k_r (I_L + I_thread)`, halved so that `k_r` is the
 //!   albedo over a white thread and nothing reflects more than it receives.
-//! - **Tilted frame.** The lobe is evaluated in the thread's tilted frame and weighted by
-//!   `m(wo) m(wi)`, `m(w) = min(1, (n_t·w)/(n·w))`: symmetric (so reciprocal), and never more
-//!   than the tilted facet receives. The body is Lambertian in the cloth's plane, coupled to the
-//!   lobe by the lobe's albedo in the thread's frame, so each point conserves energy by itself.
 //! - **Slanted paths.** Of the light through the thread, a slanted path lets `s(θ) =
 //!   T̄^(1/|cos θ| − 1)` through and turns the rest back (eq. 6 along the path, with the yarn
 //!   layer's mean `T̄`, exactly as in the distant model; see `Slant`).
@@ -43,14 +38,18 @@ use std::f32::consts::PI;
 
 use glam::Vec3;
 
+use crate::distant::{ClassMix, warp_seen};
 use crate::microfacet::{Population, TwoLobeHg, schlick};
+use crate::yarn::{lobe_bound, to_frame};
 use crate::{BsdfSample, Lobe, Rgb, luminance, pick, reflect, sample_cosine};
 
-/// The shadow mask as it darkens the yarn's body: half as deep as it darkens the lobe, since
-/// light scattered inside the yarn comes out around the shadowed facets too.
-#[inline]
-pub(crate) fn body_mask(mask: f32) -> f32 {
-    1.0 - 0.5 * (1.0 - mask)
+/// How the raised picks hide a warp point seen at a slant, and the flat weft seen instead.
+#[derive(Clone, Debug)]
+pub(crate) struct Hiding<'a> {
+    /// `δ` of [`warp_seen`].
+    pub depth: f32,
+    /// The cell's pick as a flat weft.
+    pub weft: ClassMix<'a>,
 }
 
 /// What a close-up point is.
@@ -61,9 +60,14 @@ pub(crate) enum Surface {
         /// Rows: fibre direction, across, thread normal (macro local frame).
         frame: [Vec3; 3],
         f0: Rgb,
+        /// The white base reflectance the coupling bounds the lobe with.
+        f0_bound: f32,
+        /// What the yarn reflects and lets through, its shadow mask included.
         body_r: Rgb,
         body_t: Rgb,
         mask: f32,
+        /// `1 / (1 − Ē)` of the coupling.
+        inv_rest: f32,
     },
     /// A stray fibre lying on the thread.
     Fibre { albedo: Rgb },
@@ -76,7 +80,7 @@ pub(crate) enum Surface {
 /// weights of [`CloseUp::sample`].
 struct Outgoing {
     lo: Vec3,
-    e_o: Rgb,
+    e_o: f32,
     s_o: f32,
     w: [f32; 3],
 }
@@ -93,6 +97,8 @@ pub struct CloseUp<'a> {
     /// In a gap: whether the line of sight along `−wo` stays open, given in fabric terms by the
     /// material (see [`crate::ClothMaterial`]); `None` elsewhere.
     pub(crate) gap: Option<GapProbe<'a>>,
+    /// On a warp point: the picks that hide it at a slant.
+    pub(crate) hiding: Option<Hiding<'a>>,
 }
 
 /// How to test, for a view direction, whether a gap point is seen through.
@@ -140,52 +146,36 @@ impl GapProbe<'_> {
 }
 
 impl CloseUp<'_> {
-    /// The lobe's albedo for a direction in the thread's frame (none from behind it): an upper
-    /// bound of what the tilted lobe reflects, as seen in the cloth's plane.
-    #[inline]
-    fn lobe_albedo(&self, l: Vec3, f0: Rgb) -> Rgb {
-        if l.z > 0.0 {
-            self.fibre_pop.ct_albedo(l, f0)
-        } else {
-            Rgb::ZERO
-        }
-    }
-
-    #[inline]
-    fn to_frame(frame: &[Vec3; 3], w: Vec3) -> Vec3 {
-        Vec3::new(frame[0].dot(w), frame[1].dot(w), frame[2].dot(w))
-    }
-
     /// What depends on `wo` alone, computed once for every `wi` asked about it.
     #[inline]
     fn outgoing(&self, wo: Vec3) -> Outgoing {
         match &self.surface {
             Surface::Thread {
                 frame,
-                f0,
+                f0_bound,
                 body_r,
                 body_t,
                 ..
             } => {
-                let lo = Self::to_frame(frame, wo);
-                let e_o = self.lobe_albedo(lo, *f0);
+                let lo = to_frame(frame, wo);
+                let e_o = lobe_bound(self.fibre_pop, frame, wo, *f0_bound);
                 let s_o = self.slant.through(wo.z);
                 let w = [
-                    luminance(e_o) + 1e-3,
-                    luminance((Rgb::ONE - e_o) * (*body_r + *body_t * (1.0 - s_o))) + 1e-3,
-                    luminance((Rgb::ONE - e_o) * *body_t) * s_o + 1e-3,
+                    e_o + 1e-3,
+                    (1.0 - e_o) * luminance(*body_r + *body_t * (1.0 - s_o)) + 1e-3,
+                    (1.0 - e_o) * luminance(*body_t) * s_o + 1e-3,
                 ];
                 Outgoing { lo, e_o, s_o, w }
             }
             Surface::Fibre { .. } => Outgoing {
                 lo: wo,
-                e_o: Rgb::ZERO,
+                e_o: 0.0,
                 s_o: 1.0,
                 w: [0.0, 1.0, 0.0],
             },
             Surface::Gap => Outgoing {
                 lo: wo,
-                e_o: Rgb::ZERO,
+                e_o: 0.0,
                 s_o: 1.0,
                 w: [0.0; 3],
             },
@@ -222,14 +212,16 @@ impl CloseUp<'_> {
             Surface::Thread {
                 frame,
                 f0,
+                f0_bound,
                 body_r,
                 body_t,
                 mask,
+                inv_rest,
             } => {
                 let (lo, e_o, s_o) = (out.lo, out.e_o, out.s_o);
                 let slant = &self.slant;
                 if wi.z > 0.0 {
-                    let li = Self::to_frame(frame, wi);
+                    let li = to_frame(frame, wi);
                     let mut spec = Rgb::ZERO;
                     if lo.z > 0.0 && li.z > 0.0 {
                         let h = (lo + li).normalize_or_zero();
@@ -239,17 +231,28 @@ impl CloseUp<'_> {
                         spec =
                             m * self.fibre_pop.cook_torrance(lo, li, h) * schlick(*f0, li.dot(h));
                     }
-                    let e_i = self.lobe_albedo(li, *f0);
-                    let coupling = (Rgb::ONE - e_o) * (Rgb::ONE - e_i)
-                        / (Rgb::ONE - self.fibre_pop.ct_mean_albedo(*f0)).max(Rgb::splat(1e-3));
+                    let e_i = lobe_bound(self.fibre_pop, frame, wi, *f0_bound);
+                    let coupling = (1.0 - e_o) * (1.0 - e_i) * inv_rest;
                     let back = slant.turned_back(s_o, slant.through(wi.z));
-                    *mask * spec + body_mask(*mask) * (*body_r + *body_t * back) / PI * coupling
+                    let own = *mask * spec + (*body_r + *body_t * back) * (coupling / PI);
+                    match &self.hiding {
+                        Some(hide) => {
+                            let (so, si) = (warp_seen(hide.depth, wo), warp_seen(hide.depth, wi));
+                            if so * si < 1.0 {
+                                so * si * own
+                                    + (1.0 - so) * (1.0 - si) * hide.weft.reflect(wo, wi, back)
+                            } else {
+                                own
+                            }
+                        }
+                        None => own,
+                    }
                 } else if wi.z < 0.0 {
                     let c = (-wi).dot(wo);
-                    body_mask(*mask) * *body_t / PI
+                    *body_t / PI
                         * self.hg.eval(c)
                         * self.hg_norm
-                        * (Rgb::ONE - e_o)
+                        * (1.0 - e_o)
                         * slant.transmitted(s_o, slant.through(wi.z))
                 } else {
                     Rgb::ZERO
@@ -275,7 +278,7 @@ impl CloseUp<'_> {
         let mut pdf = 0.0;
         if wi.z > 0.0 {
             if let Surface::Thread { frame, .. } = &self.surface {
-                let (lo, li) = (out.lo, Self::to_frame(frame, wi));
+                let (lo, li) = (out.lo, to_frame(frame, wi));
                 let h = (lo + li).normalize_or_zero();
                 let oh = lo.dot(h);
                 if oh > 0.0 && lo.z > 0.0 && li.z > 0.0 {

@@ -1,95 +1,255 @@
 //! The distant model (paper §4.2, eqs. 1–3, with §4.3 for transmission): what a footprint of
-//! many threads does with light, from the filtered weave maps.
+//! many threads does with light — built as the close-up model averaged over the footprint.
 //!
-//! With `f̂_p = f_p / (f_warp + f_weft)` the normalised fractions of the two thread populations
-//! (warp about `x`, weft about `y`) and `f_gap` the open fraction:
+//! ## The choice, and why
+//!
+//! The paper's eq. 3 mixes two facet distributions by the fractions of warp and weft. We keep
+//! its idea, a mixture weighted by what the maps say is there, and take its parts from the
+//! close-up geometry instead of fitting them: every visible point of thread belongs to one of
+//! eight classes (warp or weft × rise, flat, dive, dip; see `yarn`), the texel holds the
+//! area fraction `w_k` of each, and
 //!
 //! ```text
-//! f_r = (1 − f_gap) [ Σ_p f̂_p s_p D_p(h) ⟨h·n⟩_p F_p(h·wi) / (4 g_p(wi) g_p(wo))          (eq. 1, 3)
-//!                     + ρ_body(wo, wi)/π · (1 − E(wo)) (1 − E(wi)) / (1 − Ē) ]
-//! f_t = (1 − f_gap) τ_body/π · N·HG(−wi·wo) · (1 − E(wo)) · s(θo) s(θi) / S̄               (eqs. 6, 7)
-//! pass_through = max(0, √f_gap − δ tan θ |cos φ|) · max(0, √f_gap − δ tan θ |sin φ|)
+//! f(wo, wi) = (1 − φ) Σ_k w'_k f_k(wo, wi) + φ Σ_p W_p k_r (1 + c_p)/2 / π
+//! f_k = D̄_k(h) V̄_k(wo) V̄_k(wi) F_p(wi·h) / 4                                  (eqs. 1, 3, 5)
+//!     + [c_p B_k0 + x B_k2 + (c_p B_k1 + x B_k3) b(wo, wi)] / (π (1 − Ē_k))           (body)
+//! f_t = Σ_k w'_k [c_p (X̄_k1 − A_k1(wo)) + x (X̄_k3 − A_k3(wo))] HG s(wo, wi) / π         (eqs. 6, 7)
+//! B_kj = X̄_kj − A_kj(wo) − A_kj(wi) + A_kj(wo) A_kj(wi) / X̄_kj
 //! ```
 //!
-//! - **Mixing lobes, not distributions.** The paper mixes `p(h)` inside eq. 1, whose
-//!   denominators `g` then mix too. We mix the per-population lobes instead (`g_p` of each
-//!   population's own `D_p`). A mip texel averages the cells below it; with lobes mixed, its
-//!   BSDF is exactly the average of theirs and its albedo the average albedo, which is what
-//!   lets the diffuse coupling below be exact and keeps filtering honest.
-//! - **Fresnel** is Schlick's, with base reflectance `specular · lerp(1, c_p, specular_tint)`;
-//!   at grazing angles the warp's moves towards the weft's (below).
-//! - **Diffuse** follows Kelemen and Szirmay-Kalos's coupling: the body only receives what the
-//!   lobes did not reflect, `E(w) = Σ f̂_p E_p(w)` from tabulated albedos (with the larger
-//!   base reflectance of the two populations, an upper bound), so that reflection never
-//!   exceeds the light given, and the term stays reciprocal.
-//! - **The body** of a thread lets `T̄` through (eq. 6, averaged over the cross-section and the
-//!   twist) and scatters the rest back with the thread's colour. Where it lies over the other
-//!   thread, what it lets through meets that thread and is coloured by it on the way back —
-//!   the colour bleeding of the paper's figures 3 and 7b: `ρ_p = (1 − T̄) c_p + χ_p T̄² (1 − T̄)
-//!   c_p ⊙ c_pc_o`, `τ_p = (1 − χ_p) T̄ c_p + χ_p T̄² c_p c_o`, with `χ_p` the share of the
-//!   population lying over a crossing thread.
-//! - **Shot colour.** At grazing angles the lower-lying warp hides behind the weft: the body's
-//!   colour moves `Δ = κ t · 2 f̂_warp f̂_weft` of the warp's weight to the weft, and the warp
-//!   lobe's base reflectance moves the share `κ t · 2 f̂_weft` towards the weft's, with
-//!   `t = 1 − √(cos θi cos θo)` (symmetric, so reciprocal).
-//! - **Slanted paths.** `τ_body` is for light crossing the yarn layer straight; slanted, the
-//!   path through it is `1/cos θ` longer, so only `s(θ) = T̄^(1/|cos θ| − 1)` of it gets
-//!   through (eq. 6 along the path) and the rest is scattered back, a reciprocal term added
-//!   to the body's reflection (see `Slant`): light through the cloth fades to nothing at
-//!   grazing angles, as on real cloth, and none is lost.
+//! with `D̄_k`, `V̄_k`, `X̄_kj`, `A_kj` the class tables (means over the class's points of the
+//! close-up model's own terms), `c_p` the population's mean colour, `x` the crossing colour,
+//! `φ` the stray fibres' cover, `b` and `s` the slant's turned-back and transmitted factors.
+//! Everything of the draft enters linearly, so a mip texel's BSDF is the average of the cells'
+//! below it, and level 0 is the close-up model averaged over the cell up to the one product of
+//! means the lobe takes (measured per cell in `tests/physics.rs`). The calibration scalar of
+//! the fitted model is gone: nothing is left to calibrate.
+//!
+//! - **Shot colour** (after eq. 2). The warp lies `warp_depth` thread thicknesses below the
+//!   weft, so seen at a slant across the picks (`w` leaning along the warp, local `x`), the
+//!   raised picks hide `o(w) = min(1, δ |w.x| / w.z)` of it, `δ` that depth in pick spacings.
+//!   The warp classes keep `ν(wo) ν(wi)` of their weight (`ν = 1 − o`, reciprocal), and
+//!   `o(wo) o(wi)` of it is seen as flat weft in the colour of the picks beside it
+//!   (`Texel::hider_color`); the rest, light that enters between raised picks and is seen
+//!   nowhere, is lost, which keeps the mixture within the light given for any pair of
+//!   directions. The close-up model does the same at each warp point, so the two agree.
+//! - **Sampling.** The lobe of each class is sampled from its `D̄` as a piecewise-constant
+//!   density over the projected half vector (exact pdf), the classes in proportion to their
+//!   weight; the body by cosine, the transmission by the phase function.
 //! - **Gaps** (§4.3) are taken square (`√f_gap` of the cell each way) and closed, as seen at
 //!   `θ`, by the cloth's thickness `δ` in cells: opaque at grazing angles.
 //!
-//! - **Stray fibres.** The fraction `φ` of the cloth the close-up model's fibres cover takes
-//!   their albedo in place of the threads', in the body and the lobes alike.
-//! - **Calibration.** The lobes are scaled per side by `k`, found when the material is built,
-//!   so that this model's mean over the cloth and over a set of direction pairs is the
-//!   close-up model's (see `ClothMaterial::calibrate_lobes`); the coupling then uses `k E(w)`,
-//!   so the body takes what the scaled lobes leave. Without it the image jumps by 5–8 % where
-//!   the two models blend (the gallery's dolly). What a scalar cannot fix is the lobes' shape:
-//!   the hemispherical albedo of dark threads at grazing views still differs between the two
-//!   models by up to a third (`tests/physics.rs`).
-//! - **Shadowing.** The close-up model's shadow mask, averaged per population and side over
-//!   the repeat when the material is built, darkens each population's lobe and body, so that
-//!   the two models agree where they blend.
-//!
 //! The back is this same model on the back's maps, where `f_warp` and `f_weft` trade places
-//! (the paper: "obtained by exchanging the values of f_warp and f_weft").
+//! (the paper: "obtained by exchanging the values of f_warp and f_weft"); its classes are
+//! looked up in the back's frame.
 
-// The two populations are indexed by `p` across several parallel arrays.
+// The two populations and four segments index several parallel arrays.
 #![allow(clippy::needless_range_loop)]
 
 use std::f32::consts::PI;
 
+use drawloom_weave::{SEGMENTS, Segment, Side};
 use glam::Vec3;
 
-use crate::microfacet::{HemiPoint, Population, TwoLobeHg, schlick};
-
+use crate::microfacet::{TwoLobeHg, schlick};
+use crate::yarn::{ClassTable, ClassTables};
 use crate::{BsdfSample, Lobe, Rgb, luminance, pick, reflect, sample_cosine};
+
+/// A local direction in the frame of population `p`'s class tables (the thread along `x`).
+#[inline(always)]
+pub(crate) fn to_table(side: Side, p: usize, w: Vec3) -> Vec3 {
+    match (p, side) {
+        (0, _) => w,
+        (_, Side::Front) => Vec3::new(w.y, -w.x, w.z),
+        (_, Side::Back) => Vec3::new(-w.y, w.x, w.z),
+    }
+}
+
+/// The inverse of [`to_table`].
+#[inline(always)]
+fn from_table(side: Side, p: usize, w: Vec3) -> Vec3 {
+    match (p, side) {
+        (0, _) => w,
+        (_, Side::Front) => Vec3::new(-w.y, w.x, w.z),
+        (_, Side::Back) => Vec3::new(w.y, -w.x, w.z),
+    }
+}
+
+/// What the warp keeps seen along `w` past the raised picks: `1 − min(1, δ |w.x| / w.z)`.
+#[inline(always)]
+pub(crate) fn warp_seen(depth: f32, w: Vec3) -> f32 {
+    if depth <= 0.0 {
+        return 1.0;
+    }
+    1.0 - (depth * w.x.abs() / w.z.max(1e-6)).min(1.0)
+}
+
+/// One class's body terms `B_j(wo, wi)`.
+#[inline(always)]
+fn body_terms(t: &ClassTable, ao: &Dir, ai: &Dir) -> [f32; 4] {
+    std::array::from_fn(|j| {
+        let x = t.x_mean[j];
+        if x <= 0.0 {
+            0.0
+        } else {
+            (x - ao[1 + j] - ai[1 + j] + ao[1 + j] * ai[1 + j] / x).max(0.0)
+        }
+    })
+}
+
+/// The response of a mixture of classes, for two directions: what both models share (the
+/// distant model's whole texel, and the close-up model's stand-in for the warp it sees hidden).
+#[derive(Clone, Debug)]
+pub(crate) struct ClassMix<'a> {
+    pub tables: &'a ClassTables,
+    pub side: Side,
+    /// `[warp, weft][segment]` area fractions.
+    pub w: [[f32; SEGMENTS]; 2],
+    pub colors: [Rgb; 2],
+    pub cross: Rgb,
+    pub f0: [Rgb; 2],
+    /// The colour of what hides the warp, and its base reflectance.
+    pub hider: Rgb,
+    pub hider_f0: Rgb,
+    /// `δ` of [`warp_seen`].
+    pub warp_depth: f32,
+}
+
+/// Looked-up table values of one class for one direction.
+type Dir = [f32; 6];
+
+impl ClassMix<'_> {
+    /// The direction tables of every class with weight, for `w`.
+    #[inline]
+    fn dirs(&self, w: Vec3) -> [[Dir; SEGMENTS]; 2] {
+        let mut out = [[[0.0; 6]; SEGMENTS]; 2];
+        for p in 0..2 {
+            let t = to_table(self.side, p, w);
+            for s in 0..SEGMENTS {
+                if self.w[p][s] > 0.0 || (p == 1 && s == Segment::Flat as usize) {
+                    out[p][s] = self.tables.classes[p][s].dir.at(t.x, t.y);
+                }
+            }
+        }
+        out
+    }
+
+    /// Reflection, from the direction tables of both directions.
+    fn reflect_with(
+        &self,
+        wo: Vec3,
+        wi: Vec3,
+        back: f32,
+        ao: &[[Dir; SEGMENTS]; 2],
+        ai: &[[Dir; SEGMENTS]; 2],
+    ) -> Rgb {
+        let h = (wo + wi).normalize_or_zero();
+        let fresnel_c = wi.dot(h);
+        let inv_cos = 0.25 / (wo.z * wi.z).max(1e-8);
+        let (seen_o, seen_i) = (
+            warp_seen(self.warp_depth, wo),
+            warp_seen(self.warp_depth, wi),
+        );
+        let (seen, hide) = (seen_o * seen_i, (1.0 - seen_o) * (1.0 - seen_i));
+        let mut out = Rgb::ZERO;
+        let mut hidden = 0.0;
+        let class = |p: usize, s: usize, w: f32, ht: Vec3| -> (f32, f32, f32) {
+            let t = &self.tables.classes[p][s];
+            let (o, i) = (&ao[p][s], &ai[p][s]);
+            let d = t.d.at(ht.x, ht.y)[0];
+            let b = body_terms(t, o, i);
+            let norm = w / (1.0 - t.coupling_mean);
+            (
+                w * d * o[0] * i[0] * o[5].min(i[5]) * inv_cos,
+                norm * (b[0] + b[1] * back),
+                norm * (b[2] + b[3] * back),
+            )
+        };
+        for p in 0..2 {
+            let ht = to_table(self.side, p, h);
+            let (mut spec, mut body_c, mut body_x) = (0.0f32, 0.0f32, 0.0f32);
+            for s in 0..SEGMENTS {
+                let mut w = self.w[p][s];
+                if w <= 0.0 {
+                    continue;
+                }
+                if p == 0 {
+                    hidden += w * hide;
+                    w *= seen;
+                }
+                let (a, b, c) = class(p, s, w, ht);
+                spec += a;
+                body_c += b;
+                body_x += c;
+            }
+            out += spec * schlick(self.f0[p], fresnel_c)
+                + (body_c / PI) * self.colors[p]
+                + (body_x / PI) * self.cross;
+        }
+        if hidden > 0.0 {
+            // The hidden warp is seen as flat weft in the colour of the picks that hide it.
+            let (spec, body_c, body_x) =
+                class(1, Segment::Flat as usize, hidden, to_table(self.side, 1, h));
+            out += spec * schlick(self.hider_f0, fresnel_c)
+                + (body_c / PI) * self.hider
+                + (body_x / PI) * self.cross;
+        }
+        out
+    }
+
+    /// Reflection.
+    pub(crate) fn reflect(&self, wo: Vec3, wi: Vec3, back: f32) -> Rgb {
+        self.reflect_with(wo, wi, back, &self.dirs(wo), &self.dirs(wi))
+    }
+
+    /// Light through the threads, per unit of the phase function and the slant's factor: what
+    /// the yarn lets through, less what the lobes took on the way out.
+    pub(crate) fn transmit_with(&self, ao: &[[Dir; SEGMENTS]; 2]) -> Rgb {
+        let mut out = Rgb::ZERO;
+        for p in 0..2 {
+            let (mut c, mut x) = (0.0f32, 0.0f32);
+            for s in 0..SEGMENTS {
+                let w = self.w[p][s];
+                if w <= 0.0 {
+                    continue;
+                }
+                let t = &self.tables.classes[p][s];
+                let o = &ao[p][s];
+                c += w * (t.x_mean[1] - o[2]).max(0.0);
+                x += w * (t.x_mean[3] - o[4]).max(0.0);
+            }
+            out += c * self.colors[p] + x * self.cross;
+        }
+        out
+    }
+
+    /// `(reflection body, transmission)` albedo estimates for lobe selection.
+    fn body_estimates(&self) -> (f32, f32) {
+        let (lc, lx) = (self.colors.map(luminance), luminance(self.cross));
+        let (mut r, mut t) = (0.0, 0.0);
+        for p in 0..2 {
+            for s in 0..SEGMENTS {
+                let w = self.w[p][s];
+                if w > 0.0 {
+                    let x = &self.tables.classes[p][s].x_mean;
+                    r += w * (x[0] * lc[p] + x[2] * lx);
+                    t += w * (x[1] * lc[p] + x[3] * lx);
+                }
+            }
+        }
+        (r, t)
+    }
+}
 
 /// Everything the distant model needs at one footprint, by value.
 #[derive(Clone, Debug)]
 pub struct Distant<'a> {
-    pub(crate) pops: [&'a Population; 2],
-    /// Normalised fractions of warp and weft among the threads seen.
-    pub(crate) frac: [f32; 2],
-    /// The close-up model's mean shadow mask of each population (it darkens the lobes; the
-    /// body colours already carry it).
-    pub(crate) shade: [f32; 2],
-    /// `1 − f_gap`.
-    pub(crate) threads: f32,
-    pub(crate) f0: [Rgb; 2],
-    pub(crate) f0_bound: Rgb,
-    /// `1 / (1 − Ē)` of the coupling.
-    pub(crate) inv_mean_rest: Rgb,
-    /// The calibration of the lobes against the close-up model (in `shade` already); the
-    /// coupling gives the body what the scaled lobes leave.
-    pub(crate) lobe_k: f32,
-    pub(crate) body_r: [Rgb; 2],
-    pub(crate) body_t: Rgb,
-    /// Slanted paths through threads of mean transmittance `T̄`.
+    pub(crate) mix: ClassMix<'a>,
+    /// The share of the cloth the stray fibres cover, and what they reflect there.
+    pub(crate) fibre_cover: f32,
+    pub(crate) fibre_albedo: Rgb,
+    /// Slanted paths through the yarn layer.
     pub(crate) slant: crate::Slant,
-    pub(crate) shot: f32,
     pub(crate) hg: TwoLobeHg,
     pub(crate) hg_norm: f32,
     /// `√f_gap`.
@@ -98,193 +258,132 @@ pub struct Distant<'a> {
     pub(crate) depth_cells: f32,
 }
 
-/// `w` in the frame of population `p` (warp: axis `x`; weft: axis `y`).
-#[inline]
-fn in_frame(p: usize, w: Vec3) -> Vec3 {
-    if p == 0 { w } else { Vec3::new(w.y, w.x, w.z) }
-}
+/// Lobe weights: one per class lobe (`[warp, weft] × segment`), then the body, then the
+/// light through.
+type Weights = [f32; 2 * SEGMENTS + 2];
 
-impl<'a> Distant<'a> {
-    /// `[g, E₁, E₅]` of a direction for both populations.
-    #[inline(always)]
-    fn lookups(&self, w: Vec3) -> [[f32; 3]; 2] {
-        let p = HemiPoint::of(w);
-        [
-            self.pops[0].ash_lookup_point(&p, true),
-            self.pops[1].ash_lookup_point(&p, false),
-        ]
-    }
-
-    /// Specular albedo bound `E(w)` from the lookups of `w`.
-    #[inline(always)]
-    fn spec_albedo(&self, t: &[[f32; 3]; 2]) -> Rgb {
-        let mut e = Rgb::ZERO;
-        for p in 0..2 {
-            let [_, e1, e5] = t[p];
-            e += self.frac[p] * (self.f0_bound * (e1 - e5) + Rgb::splat(e5));
-        }
-        (e * self.lobe_k).min(Rgb::splat(0.999))
-    }
-
-    /// How grazing the pair of directions is: 0 at the normal, 1 when either lies in the plane.
-    #[inline]
-    fn grazing(&self, wo: Vec3, wi: Vec3) -> f32 {
-        1.0 - (wo.z.abs() * wi.z.abs()).sqrt()
-    }
-
-    fn body_color(&self, wo: Vec3, wi: Vec3) -> Rgb {
-        let delta = self.shot * self.grazing(wo, wi) * 2.0 * self.frac[0] * self.frac[1];
-        (self.frac[0] - delta) * self.body_r[0] + (self.frac[1] + delta) * self.body_r[1]
-    }
-
+impl Distant<'_> {
     /// The value, without the cosine.
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {
-        if wo.z <= 0.0 || self.threads <= 0.0 {
+        if wo.z <= 0.0 {
             return Rgb::ZERO;
         }
-        let to = self.lookups(wo);
-        self.eval_with(wo, wi, &to, self.slant.through(wo.z))
+        self.eval_with(wo, wi, &self.mix.dirs(wo), self.slant.through(wo.z))
     }
 
     /// `eval` and `pdf` together, sharing the lookups of `wo`.
     pub fn eval_pdf(&self, wo: Vec3, wi: Vec3) -> (Rgb, f32) {
-        if wo.z <= 0.0 || self.threads <= 0.0 {
+        if wo.z <= 0.0 {
             return (Rgb::ZERO, 0.0);
         }
-        let (to, s_o) = (self.lookups(wo), self.slant.through(wo.z));
+        let (ao, s_o) = (self.mix.dirs(wo), self.slant.through(wo.z));
         (
-            self.eval_with(wo, wi, &to, s_o),
-            self.pdf_with(wo, wi, &self.weights(&to, s_o)),
+            self.eval_with(wo, wi, &ao, s_o),
+            self.pdf_with(wo, wi, &self.weights(&ao, s_o)),
         )
     }
 
-    /// The value, from the lookups `to` and the slant `s_o` of `wo`.
-    fn eval_with(&self, wo: Vec3, wi: Vec3, to: &[[f32; 3]; 2], s_o: f32) -> Rgb {
-        let e_o = self.spec_albedo(to);
+    fn eval_with(&self, wo: Vec3, wi: Vec3, ao: &[[Dir; SEGMENTS]; 2], s_o: f32) -> Rgb {
+        let open = 1.0 - self.fibre_cover;
         if wi.z > 0.0 {
-            let ti = self.lookups(wi);
-            let h = (wo + wi).normalize_or_zero();
-            let fresnel_c = wi.dot(h);
-            // At grazing angles the warp's highlight takes the weft's colour (the weft stands
-            // higher); the same share as the body's shift below, and bounded by `f0_bound`.
-            let q = (self.shot * self.grazing(wo, wi) * 2.0 * self.frac[1]).min(1.0);
-            let f0 = [self.f0[0].lerp(self.f0[1], q), self.f0[1]];
-            let mut spec = Rgb::ZERO;
-            for p in 0..2 {
-                if self.frac[p] > 0.0 {
-                    let lobe = self.pops[p].ashikhmin_with(in_frame(p, h), to[p][0], ti[p][0]);
-                    spec += (self.frac[p] * self.shade[p] * lobe) * schlick(f0[p], fresnel_c);
-                }
-            }
-            let e_i = self.spec_albedo(&ti);
-            let coupling = (Rgb::ONE - e_o) * (Rgb::ONE - e_i) * self.inv_mean_rest;
             let back = self.slant.turned_back(s_o, self.slant.through(wi.z));
-            let diffuse = (self.body_color(wo, wi) + self.body_t * back) / PI * coupling;
-            self.threads * (spec + diffuse)
+            let ai = self.mix.dirs(wi);
+            open * self.mix.reflect_with(wo, wi, back, ao, &ai)
+                + (self.fibre_cover / PI) * self.fibre_albedo
         } else if wi.z < 0.0 {
             let c = (-wi).dot(wo);
             let slant = self.slant.transmitted(s_o, self.slant.through(wi.z));
-            self.threads * self.body_t / PI
-                * self.hg.eval(c)
-                * self.hg_norm
-                * (Rgb::ONE - e_o)
-                * slant
+            open * self.mix.transmit_with(ao) * (self.hg.eval(c) * self.hg_norm * slant / PI)
         } else {
             Rgb::ZERO
         }
     }
 
-    /// Lobe weights for `wo`: specular per population, diffuse, transmission.
-    fn weights(&self, to: &[[f32; 3]; 2], s_o: f32) -> [f32; 4] {
-        let e = self.spec_albedo(to);
-        let rest = Rgb::ONE - e;
-        let mut w = [0.0; 4];
+    fn weights(&self, ao: &[[Dir; SEGMENTS]; 2], s_o: f32) -> Weights {
+        let mut w = [0.0; 2 * SEGMENTS + 2];
+        let open = 1.0 - self.fibre_cover;
         for p in 0..2 {
-            if self.frac[p] > 0.0 {
-                let [_, e1, e5] = to[p];
-                w[p] =
-                    self.frac[p] * self.lobe_k * luminance(self.f0[p] * (e1 - e5) + Rgb::splat(e5));
+            let f0 = luminance(self.mix.f0[p]);
+            for s in 0..SEGMENTS {
+                let x = self.mix.w[p][s];
+                if x > 0.0 && !self.mix.tables.classes[p][s].empty {
+                    w[p * SEGMENTS + s] = open * x * ao[p][s][0] * (f0 + 0.05) + 1e-4;
+                }
             }
         }
-        w[2] = luminance(
-            rest * (self.frac[0] * self.body_r[0]
-                + self.frac[1] * self.body_r[1]
-                + self.body_t * (1.0 - s_o)),
-        );
-        w[3] = luminance(rest * self.body_t) * s_o;
-        // Keep every lobe reachable: a lobe with value must have some probability.
-        for x in &mut w {
-            *x = x.max(0.0) + 1e-3;
-        }
-        if self.frac[0] <= 0.0 {
-            w[0] = 0.0;
-        }
-        if self.frac[1] <= 0.0 {
-            w[1] = 0.0;
-        }
+        let (r, t) = self.mix.body_estimates();
+        w[2 * SEGMENTS] =
+            open * (r + t * (1.0 - s_o)) + self.fibre_cover * luminance(self.fibre_albedo) + 1e-3;
+        w[2 * SEGMENTS + 1] = open * t * s_o + 1e-3;
         w
     }
 
     /// The density of [`Distant::sample`].
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
-        if wo.z <= 0.0 || self.threads <= 0.0 {
+        if wo.z <= 0.0 {
             return 0.0;
         }
-        self.pdf_with(
-            wo,
-            wi,
-            &self.weights(&self.lookups(wo), self.slant.through(wo.z)),
-        )
+        let ao = self.mix.dirs(wo);
+        self.pdf_with(wo, wi, &self.weights(&ao, self.slant.through(wo.z)))
     }
 
-    fn pdf_with(&self, wo: Vec3, wi: Vec3, w: &[f32; 4]) -> f32 {
+    fn pdf_with(&self, wo: Vec3, wi: Vec3, w: &Weights) -> f32 {
         let total: f32 = w.iter().sum();
+        if total <= 0.0 {
+            return 0.0;
+        }
         let mut pdf = 0.0;
         if wi.z > 0.0 {
             let h = (wo + wi).normalize_or_zero();
             let oh = wo.dot(h);
-            if oh > 0.0 {
+            if oh > 0.0 && h.z > 0.0 {
                 for p in 0..2 {
-                    if w[p] > 0.0 {
-                        pdf += w[p] * self.pops[p].pdf_h(in_frame(p, h)) / (4.0 * oh);
+                    let ht = to_table(self.mix.side, p, h);
+                    for s in 0..SEGMENTS {
+                        let x = w[p * SEGMENTS + s];
+                        if x > 0.0 {
+                            pdf += x * self.mix.tables.classes[p][s].pdf_h(ht) / (4.0 * oh);
+                        }
                     }
                 }
             }
-            pdf += w[2] * wi.z / PI;
+            pdf += w[2 * SEGMENTS] * wi.z / PI;
         } else if wi.z < 0.0 {
-            pdf += w[3] * self.hg.pdf((-wi).dot(wo));
+            pdf += w[2 * SEGMENTS + 1] * self.hg.pdf((-wi).dot(wo));
         }
         pdf / total
     }
 
     /// Draw a direction.
     pub fn sample(&self, wo: Vec3, u_lobe: f32, u: [f32; 2]) -> Option<BsdfSample> {
-        if wo.z <= 0.0 || self.threads <= 0.0 {
+        if wo.z <= 0.0 {
             return None;
         }
-        let to = self.lookups(wo);
+        let ao = self.mix.dirs(wo);
         let s_o = self.slant.through(wo.z);
-        let w = self.weights(&to, s_o);
+        let w = self.weights(&ao, s_o);
         let (lobe, u_within) = pick(&w, u_lobe)?;
-        let (wi, kind) = match lobe {
-            0 | 1 => {
-                let h = in_frame(lobe, self.pops[lobe].sample_h(u));
-                let wi = reflect(wo, h);
-                if wi.z <= 0.0 || wo.dot(h) <= 0.0 {
-                    return None;
-                }
-                (wi, Lobe::GlossyReflection)
+        let (wi, kind) = if lobe < 2 * SEGMENTS {
+            let (p, s) = (lobe / SEGMENTS, lobe % SEGMENTS);
+            let ht = self.mix.tables.classes[p][s].sample_h(u)?;
+            let h = from_table(self.mix.side, p, ht);
+            let wi = reflect(wo, h);
+            if wi.z <= 0.0 || wo.dot(h) <= 0.0 {
+                return None;
             }
-            2 => (sample_cosine(u), Lobe::DiffuseReflection),
-            _ => (
+            (wi, Lobe::GlossyReflection)
+        } else if lobe == 2 * SEGMENTS {
+            (sample_cosine(u), Lobe::DiffuseReflection)
+        } else {
+            (
                 self.hg.sample_transmission(wo, u_within, u)?,
                 Lobe::DiffuseTransmission,
-            ),
+            )
         };
         let pdf = self.pdf_with(wo, wi, &w);
         (pdf > 0.0).then(|| BsdfSample {
             wi,
-            f: self.eval_with(wo, wi, &to, s_o),
+            f: self.eval_with(wo, wi, &ao, s_o),
             pdf,
             lobe: kind,
         })

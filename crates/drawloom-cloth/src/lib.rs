@@ -43,6 +43,7 @@ mod material;
 pub mod microfacet;
 mod params;
 pub mod testing;
+mod yarn;
 
 use glam::Vec3;
 

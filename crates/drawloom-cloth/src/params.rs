@@ -2,11 +2,10 @@
 //!
 //! | parameter | default | meaning | paper |
 //! |---|---|---|---|
-//! | `sigma` | from the geometry | width (rad) of the cylindrical Gaussian of each population; `None` uses the rule below | §4.2, `σ_x` of eq. 3 |
-//! | `sigma_scale` | 1.0 | multiplies the geometric rule `σ = atan(1/(1 + L̄))`, `L̄` the mean float length (cells) of that population on that side | §4.2 ("the width of the thread is used to choose σ_x") |
+//! | `crimp_deg` | 30 | the angle at which a float dives under the crossing thread, at the cell's edge; the yarn bends from flat to it over the half cell at each end of a float. So long floats are mostly flat (sharp highlights) and plain weave all bend (broad ones): the spread of normals the paper's `σ_x` stands for comes from here | §4.2, `σ_x` of eq. 3 |
 //! | `specular` | 0.2 | normal-incidence specular reflectance of a yarn (several fibre layers, more than one interface's 0.04); Schlick to 1 at grazing | eq. 1, 5: `F` |
 //! | `specular_tint` | 0.5 | how much the base reflectance takes the thread colour (0 white, 1 the colour) | eq. 1: `F(·, λ)` |
-//! | `grazing_weft` | 0.5 | how strongly the weft's colour takes over at grazing view and light, where the lower-lying warp is hidden | §4.2, after eq. 2 |
+//! | `warp_depth` | 0.25 | how far the warp lies below the weft, in mean thread thicknesses: seen at a slant across the wefts, the raised wefts hide that much of it (shot colour), in both models alike | §4.2, after eq. 2 |
 //! | `twist_angle_deg` | 25 | angle of the fibres to the yarn axis | §4.2, close-up |
 //! | `twist` | Z | twist direction, S or Z | §4.2, close-up |
 //! | `fibre_sigma` | 0.15 | spread (rad) of facet normals about a fibre | eq. 5 |
@@ -34,16 +33,14 @@ pub enum Twist {
 /// Parameters of a cloth material. See the module documentation for each one.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ClothParams {
-    /// Fixed Gaussian width (radians) for every population; `None` for the geometric rule.
-    pub sigma: Option<f32>,
-    /// Scale of the geometric rule for `σ`.
-    pub sigma_scale: f32,
+    /// The angle (degrees) at which a float dives under the crossing thread.
+    pub crimp_deg: f32,
     /// Normal-incidence specular reflectance of a yarn.
     pub specular: f32,
     /// How much the specular reflectance takes the thread colour.
     pub specular_tint: f32,
-    /// Strength of the weft's colour at grazing angles.
-    pub grazing_weft: f32,
+    /// How far the warp lies below the weft, in mean thread thicknesses.
+    pub warp_depth: f32,
     /// Fibre angle to the yarn axis, degrees.
     pub twist_angle_deg: f32,
     /// Twist direction.
@@ -85,11 +82,10 @@ pub struct ClothParams {
 impl Default for ClothParams {
     fn default() -> Self {
         ClothParams {
-            sigma: None,
-            sigma_scale: 1.0,
+            crimp_deg: 30.0,
             specular: 0.2,
             specular_tint: 0.5,
-            grazing_weft: 0.5,
+            warp_depth: 0.25,
             twist_angle_deg: 25.0,
             twist: Twist::Z,
             fibre_sigma: 0.15,
@@ -172,13 +168,10 @@ impl ClothParams {
                 Err(ParamError::OutOfRange { name, value, range })
             }
         };
-        if let Some(s) = self.sigma {
-            check("sigma", s, 0.02, 1.5, "[0.02, 1.5] radians")?;
-        }
-        check("sigma_scale", self.sigma_scale, 0.05, 10.0, "[0.05, 10]")?;
+        check("crimp_deg", self.crimp_deg, 0.0, 70.0, "[0, 70] degrees")?;
         check("specular", self.specular, 0.0, 1.0, "[0, 1]")?;
         check("specular_tint", self.specular_tint, 0.0, 1.0, "[0, 1]")?;
-        check("grazing_weft", self.grazing_weft, 0.0, 1.0, "[0, 1]")?;
+        check("warp_depth", self.warp_depth, 0.0, 2.0, "[0, 2]")?;
         check(
             "twist_angle_deg",
             self.twist_angle_deg,
@@ -241,12 +234,11 @@ impl ClothParams {
     }
 
     /// Every parameter's name, as [`ClothParams::set`] takes them.
-    pub const NAMES: [&'static str; 23] = [
-        "sigma",
-        "sigma_scale",
+    pub const NAMES: [&'static str; 22] = [
+        "crimp_deg",
         "specular",
         "specular_tint",
-        "grazing_weft",
+        "warp_depth",
         "twist_angle_deg",
         "twist",
         "fibre_sigma",
@@ -267,8 +259,8 @@ impl ClothParams {
         "seed",
     ];
 
-    /// Set a parameter by name from text (`twist` takes `S` or `Z`, `sigma` takes a number or
-    /// `auto`, `seed` a whole number, the rest numbers). The range is checked by
+    /// Set a parameter by name from text (`twist` takes `S` or `Z`, `seed` a whole number, the
+    /// rest numbers). The range is checked by
     /// [`ClothParams::validate`].
     pub fn set(&mut self, name: &str, value: &str) -> Result<(), ParamError> {
         let v = value.trim();
@@ -283,17 +275,10 @@ impl ClothParams {
                 })
         };
         match name {
-            "sigma" => {
-                self.sigma = if v.eq_ignore_ascii_case("auto") {
-                    None
-                } else {
-                    Some(number()?)
-                }
-            }
-            "sigma_scale" => self.sigma_scale = number()?,
+            "crimp_deg" => self.crimp_deg = number()?,
             "specular" => self.specular = number()?,
             "specular_tint" => self.specular_tint = number()?,
-            "grazing_weft" => self.grazing_weft = number()?,
+            "warp_depth" => self.warp_depth = number()?,
             "twist_angle_deg" => self.twist_angle_deg = number()?,
             "twist" => {
                 self.twist = match v {
@@ -338,13 +323,6 @@ impl ClothParams {
         }
         Ok(())
     }
-
-    /// The geometric rule for `σ` of a population whose floats are `mean_float` cells long.
-    pub fn sigma_for(&self, mean_float: f32) -> f32 {
-        self.sigma
-            .unwrap_or_else(|| self.sigma_scale * (1.0 / (1.0 + mean_float.max(0.0))).atan())
-            .clamp(0.02, 1.5)
-    }
 }
 
 #[cfg(test)]
@@ -357,7 +335,6 @@ mod tests {
             let mut p = ClothParams::default();
             let value = match name {
                 "twist" => "S",
-                "sigma" => "0.3",
                 "seed" => "7",
                 "far_cells" => "3",
                 _ => "0.375",

@@ -16,5 +16,7 @@ pub mod color;
 mod maps;
 mod weave;
 
-pub use maps::{Level, PointQuery, Region, Texel, ThreadKind, Visible, WeaveMaps};
+pub use maps::{
+    Level, PointQuery, Region, SEGMENTS, Segment, Texel, ThreadKind, Visible, WeaveMaps,
+};
 pub use weave::{Floats, Side, Thread, Weave, WeaveOptions};

@@ -44,6 +44,9 @@
 //! thread in its own half-widths, the position along its float, the float's length in cells,
 //! and whether the float dives under the crossing thread at its ends.
 
+// Texels hold parallel arrays (channels, populations, segments) indexed together.
+#![allow(clippy::needless_range_loop)]
+
 use crate::weave::{Side, Weave};
 
 /// What one texel holds, for one side of the cloth. Everything here averages linearly.
@@ -67,6 +70,33 @@ pub struct Texel {
     /// `f_cross · c_warp ⊙ c_weft` over both kinds of crossing: the colour light takes through
     /// both threads (it commutes, so one sum serves either thread on top).
     pub cross_color: [f32; 3],
+    /// `[warp, weft][segment]`: the area fraction where that population is seen in each
+    /// segment of the yarn's shape, [`Segment`] order (rise, flat, dive, dip). Each row sums to
+    /// `warp` or `weft`. The cloth model's distant view weighs its per-segment tables by these.
+    pub classes: [[f32; SEGMENTS]; 2],
+    /// `f_warp · c_weft`: the colour of the picks beside the warp seen, weighted by it. Where
+    /// the weft lies higher it hides part of the warp at a slant (shot cloth), and what hides
+    /// it has this colour.
+    pub hider_color: [f32; 3],
+}
+
+/// How many [`Segment`]s there are.
+pub const SEGMENTS: usize = 4;
+
+/// The part of a thread's shape a point of it lies in, by half cells along the thread: a float
+/// rises from under the crossing thread in the first half of its first cell, lies flat, and
+/// dives in the second half of its last cell; a thread that is down in a cell is seen (beside
+/// the crossing thread, over the gaps) in its dip.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Segment {
+    /// The half cell where a float comes up from under the last crossing thread.
+    Rise = 0,
+    /// The flat middle of a float.
+    Flat = 1,
+    /// The half cell where a float goes down under the next crossing thread.
+    Dive = 2,
+    /// A thread seen in a cell where it lies under the crossing thread.
+    Dip = 3,
 }
 
 impl Texel {
@@ -78,10 +108,16 @@ impl Texel {
         self.gap += w * other.gap;
         self.warp_cross += w * other.warp_cross;
         self.weft_cross += w * other.weft_cross;
+        for p in 0..2 {
+            for k in 0..SEGMENTS {
+                self.classes[p][k] += w * other.classes[p][k];
+            }
+        }
         for k in 0..3 {
             self.warp_color[k] += w * other.warp_color[k];
             self.weft_color[k] += w * other.weft_color[k];
             self.cross_color[k] += w * other.cross_color[k];
+            self.hider_color[k] += w * other.hider_color[k];
         }
     }
 
@@ -160,7 +196,45 @@ impl Cells {
             warp_cross: if warp_on_top { both } else { 0.0 },
             weft_cross: if warp_on_top { 0.0 } else { both },
             cross_color: [0, 1, 2].map(|k| both * cw[k] * cf[k]),
+            classes: self.classes(side, i, j),
+            hider_color: cf.map(|c| c * fw),
         }
+    }
+
+    /// Whether the warp is on top at `(i, j)` seen from `side`, indices wrapping.
+    #[inline(always)]
+    fn warp_top(&self, front: bool, i: usize, j: usize) -> bool {
+        self.bits.get_row(j, i) == front
+    }
+
+    /// The area fractions of cell `(i, j)` in each [`Segment`], `[warp, weft][segment]`. The
+    /// thread on top covers its whole width `a` (or `b`) of the cell, half of it in each half
+    /// cell: the first half rises if the float starts here, the second dives if it ends here,
+    /// and the rest is flat. The thread beneath is seen only beside the one on top, over the
+    /// gaps: `a(1 − b)` or `(1 − a)b`, all of it in its dip.
+    #[inline(always)]
+    fn classes(&self, side: Side, i: usize, j: usize) -> [[f32; SEGMENTS]; 2] {
+        let (a, b) = (self.warp[i].0, self.weft[j].0);
+        let front = side == Side::Front;
+        let (ends, picks) = (self.bits.ends, self.bits.picks);
+        let mut out = [[0.0; SEGMENTS]; 2];
+        let on_top = |cover: f32, first: bool, last: bool| {
+            let rise = if first { 0.5 * cover } else { 0.0 };
+            let dive = if last { 0.5 * cover } else { 0.0 };
+            [rise, cover - rise - dive, dive, 0.0]
+        };
+        if self.warp_top(front, i, j) {
+            let first = !self.warp_top(front, i, (j + picks - 1) % picks);
+            let last = !self.warp_top(front, i, (j + 1) % picks);
+            out[0] = on_top(a, first, last);
+            out[1][Segment::Dip as usize] = (1.0 - a) * b;
+        } else {
+            let first = self.warp_top(front, (i + ends - 1) % ends, j);
+            let last = self.warp_top(front, (i + 1) % ends, j);
+            out[1] = on_top(b, first, last);
+            out[0][Segment::Dip as usize] = a * (1.0 - b);
+        }
+        out
     }
 }
 
@@ -196,6 +270,15 @@ impl Cells {
                 let (cw, cf) = (self.warp[i].1, self.weft[j].1);
                 for k in 0..3 {
                     t.cross_color[k] += cross * cw[k] * cf[k];
+                }
+                for k in 0..3 {
+                    t.hider_color[k] += w * fw * cf[k];
+                }
+                let classes = self.classes(side, i, j);
+                for p in 0..2 {
+                    for k in 0..SEGMENTS {
+                        t.classes[p][k] += w * classes[p][k];
+                    }
                 }
             }
         }
@@ -328,6 +411,8 @@ impl Level {
     /// The area-weighted mean over the level.
     pub fn mean(&self, side: Side) -> Texel {
         let mut sum = [0f64; 14];
+        let mut classes = [[0f64; SEGMENTS]; 2];
+        let mut hider = [0f64; 3];
         let mut area = 0f64;
         for r in 0..self.height {
             for c in 0..self.width {
@@ -352,6 +437,14 @@ impl Level {
                 for k in 0..14 {
                     sum[k] += w * f64::from(v[k]);
                 }
+                for p in 0..2 {
+                    for k in 0..SEGMENTS {
+                        classes[p][k] += w * f64::from(t.classes[p][k]);
+                    }
+                }
+                for k in 0..3 {
+                    hider[k] += w * f64::from(t.hider_color[k]);
+                }
                 area += w;
             }
         }
@@ -365,6 +458,8 @@ impl Level {
             warp_cross: m[9],
             weft_cross: m[10],
             cross_color: [m[11], m[12], m[13]],
+            classes: classes.map(|row| row.map(|c| (c / area) as f32)),
+            hider_color: hider.map(|c| (c / area) as f32),
         }
     }
 }
@@ -412,6 +507,11 @@ pub struct Visible {
     /// Whether the float goes under a crossing thread at its ends (false only for a thread that
     /// floats over the whole repeat; true for a dip, which rises at both ends).
     pub dives_at_ends: bool,
+    /// Position along the thread within this cell, in half cells from the cell's centre: −1 at
+    /// the edge the float comes from, 1 at the edge it goes to.
+    pub along_cell: f32,
+    /// The part of the thread's shape the point lies in.
+    pub segment: Segment,
 }
 
 /// What is at a point of the cloth.
@@ -427,6 +527,8 @@ pub struct PointQuery {
     pub visible: Option<Visible>,
     /// In a two-thread region, the colour of the thread beneath the one seen.
     pub beneath: Option<[f32; 3]>,
+    /// The colours of the end and the pick that cross in this cell, `[warp, weft]`.
+    pub cell_colors: [[f32; 3]; 2],
 }
 
 /// Finds the slot holding a coordinate in O(1): a bucket table over uneven slot widths.
@@ -709,7 +811,7 @@ impl WeaveMaps {
             (false, true) => Region::WeftOnly,
             (false, false) => Region::Gap,
         };
-        let across = |d: f32, h: f32| {
+        let offset = |d: f32, h: f32| {
             if h > 0.0 {
                 (d / h).clamp(-1.0, 1.0)
             } else {
@@ -725,10 +827,30 @@ impl WeaveMaps {
             let float = on_top.then(|| self.bits().float_at(side, i, j));
             let (kind, index, color, across, (along, float_cells, dives_at_ends)) = if warp_seen {
                 let place = self.along_float(&self.rows, j, y, float, self.picks);
-                (ThreadKind::Warp, i, warp_color, across(dx, hx), place)
+                (ThreadKind::Warp, i, warp_color, offset(dx, hx), place)
             } else {
                 let place = self.along_float(&self.cols, i, x, float, self.ends);
-                (ThreadKind::Weft, j, weft_color, across(dy, hy), place)
+                (ThreadKind::Weft, j, weft_color, offset(dy, hy), place)
+            };
+            let front = side == Side::Front;
+            let top = |i: usize, j: usize| self.bits().get_row(j, i) == front;
+            let (along_cell, first, last) = if warp_seen {
+                let half = 0.5 * (self.rows.start[j + 1] - self.rows.start[j]);
+                let (prev, next) = ((j + self.picks - 1) % self.picks, (j + 1) % self.picks);
+                (offset(dy, half), !top(i, prev), !top(i, next))
+            } else {
+                let half = 0.5 * (self.cols.start[i + 1] - self.cols.start[i]);
+                let (prev, next) = ((i + self.ends - 1) % self.ends, (i + 1) % self.ends);
+                (offset(dx, half), top(prev, j), top(next, j))
+            };
+            let segment = if !on_top {
+                Segment::Dip
+            } else if along_cell < 0.0 {
+                if first { Segment::Rise } else { Segment::Flat }
+            } else if last {
+                Segment::Dive
+            } else {
+                Segment::Flat
             };
             Visible {
                 kind,
@@ -738,6 +860,8 @@ impl WeaveMaps {
                 along,
                 float_cells,
                 dives_at_ends,
+                along_cell,
+                segment,
             }
         });
         let beneath = match (region, warp_top) {
@@ -751,6 +875,7 @@ impl WeaveMaps {
             offset_mm: (dx, dy),
             visible,
             beneath,
+            cell_colors: [warp_color, weft_color],
         }
     }
 

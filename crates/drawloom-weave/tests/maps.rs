@@ -288,3 +288,67 @@ proptest! {
         }
     }
 }
+
+/// The segment classes of every texel add up to what each population covers, at every level,
+/// and the point query finds each segment where the texel says it is.
+#[test]
+fn segment_classes_add_up_and_match_the_point_query() {
+    use drawloom_weave::{SEGMENTS, Segment};
+    let options = WeaveOptions {
+        warp_thickness_ratio: Some(0.8),
+        weft_thickness_ratio: Some(0.7),
+        ..Default::default()
+    };
+    let m = maps(&["##...", ".##..", "..##.", "...##", "#...#"], &options);
+    for side in [Side::Front, Side::Back] {
+        for level in 0..m.levels().len() {
+            let l = &m.levels()[level];
+            for r in 0..l.height {
+                for c in 0..l.width {
+                    let t = l.texel(side, c, r);
+                    let sums = t.classes.map(|row| row.iter().sum::<f32>());
+                    assert!(
+                        close(sums[0], t.warp, 1e-5),
+                        "{side:?} L{level}: {sums:?} vs {t:?}"
+                    );
+                    assert!(
+                        close(sums[1], t.weft, 1e-5),
+                        "{side:?} L{level}: {sums:?} vs {t:?}"
+                    );
+                }
+            }
+        }
+        // Level 0 against the point query, over a fine grid of each cell.
+        let l0 = &m.levels()[0];
+        let n = 40;
+        for r in 0..l0.height {
+            for c in 0..l0.width {
+                let mut found = [[0f32; SEGMENTS]; 2];
+                let (w, h) = (l0.col_width[c], l0.row_height[r]);
+                let (x0, y0) = (c as f32 * w, r as f32 * h);
+                for a in 0..n {
+                    for b in 0..n {
+                        let x = x0 + (a as f32 + 0.5) / n as f32 * w;
+                        let y = y0 + (b as f32 + 0.5) / n as f32 * h;
+                        if let Some(v) = m.query(side, x, y).visible {
+                            let p = usize::from(v.kind == ThreadKind::Weft);
+                            found[p][v.segment as usize] += 1.0 / (n * n) as f32;
+                        }
+                    }
+                }
+                let t = l0.texel(side, c, r);
+                for p in 0..2 {
+                    for s in [Segment::Rise, Segment::Flat, Segment::Dive, Segment::Dip] {
+                        let k = s as usize;
+                        assert!(
+                            (found[p][k] - t.classes[p][k]).abs() < 0.03,
+                            "{side:?} cell ({c}, {r}) pop {p} {s:?}: query {} vs texel {}",
+                            found[p][k],
+                            t.classes[p][k]
+                        );
+                    }
+                }
+            }
+        }
+    }
+}

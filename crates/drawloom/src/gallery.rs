@@ -1275,9 +1275,11 @@ fn still_wrong(name: &str) -> &'static str {
              up."
         }
         "shot" => {
-            "The hue moves towards the weft through the distant model's grazing shift (the \
-             `grazing_weft` parameter), a smooth function of the view angle alone: the threads' \
-             own geometry does not hide the warp at grazing, and the azimuth plays no part."
+            "The hue moves towards the weft because the raised picks hide the lower-lying warp \
+             when the view slants along it (`warp_depth`), in the close-up and the distant \
+             model alike. The hiding is a statistical visibility per population, not traced \
+             between neighbouring threads, and it depends on the azimuth only through the \
+             slant along the warp."
         }
         "gaps" => {
             "The uniform surface has no stripes: our diffuse material takes no texture, so it \
