@@ -337,14 +337,14 @@ fn segment_classes_add_up_and_match_the_point_query() {
                     }
                 }
                 let t = l0.texel(side, c, r);
-                for p in 0..2 {
+                for (p, (found, classes)) in found.iter().zip(&t.classes).enumerate() {
                     for s in [Segment::Rise, Segment::Flat, Segment::Dive, Segment::Dip] {
                         let k = s as usize;
                         assert!(
-                            (found[p][k] - t.classes[p][k]).abs() < 0.03,
+                            (found[k] - classes[k]).abs() < 0.03,
                             "{side:?} cell ({c}, {r}) pop {p} {s:?}: query {} vs texel {}",
-                            found[p][k],
-                            t.classes[p][k]
+                            found[k],
+                            classes[k]
                         );
                     }
                 }
