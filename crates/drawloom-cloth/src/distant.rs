@@ -52,7 +52,7 @@ use drawloom_weave::{SEGMENTS, Segment, Side};
 use glam::Vec3;
 
 use crate::microfacet::{TwoLobeHg, schlick};
-use crate::yarn::{ClassTable, ClassTables};
+use crate::yarn::{ClassTables, D_CHANNELS, DIR_CHANNELS, GROUPS, facet_lobe_fast};
 use crate::{BsdfSample, Lobe, Rgb, luminance, pick, reflect, sample_cosine};
 
 /// A local direction in the frame of population `p`'s class tables (the thread along `x`).
@@ -84,19 +84,6 @@ pub(crate) fn warp_seen(depth: f32, w: Vec3) -> f32 {
     1.0 - (depth * w.x.abs() / w.z.max(1e-6)).min(1.0)
 }
 
-/// One class's body terms `B_j(wo, wi)`.
-#[inline(always)]
-fn body_terms(t: &ClassTable, ao: &Dir, ai: &Dir) -> [f32; 4] {
-    std::array::from_fn(|j| {
-        let x = t.x_mean[j];
-        if x <= 0.0 {
-            0.0
-        } else {
-            (x - ao[1 + j] - ai[1 + j] + ao[1 + j] * ai[1 + j] / x).max(0.0)
-        }
-    })
-}
-
 /// The response of a mixture of classes, for two directions: what both models share (the
 /// distant model's whole texel, and the close-up model's stand-in for the warp it sees hidden).
 #[derive(Clone, Debug)]
@@ -115,58 +102,69 @@ pub(crate) struct ClassMix<'a> {
     pub warp_depth: f32,
 }
 
-/// Looked-up table values of one class for one direction.
-type Dir = [f32; 6];
+/// Looked-up direction-table values of every segment of one population.
+type Dir = [f32; DIR_CHANNELS * SEGMENTS];
+
+/// What a pair of directions looked up, shared by every class.
+struct Pair<'a> {
+    ao: &'a [Dir; 2],
+    ai: &'a [Dir; 2],
+    /// `[wo, wi, h]` in each population's table frame.
+    frames: [[Vec3; 3]; 2],
+    /// The half-vector table's row of each population.
+    dvs: [[f32; D_CHANNELS * SEGMENTS]; 2],
+    oh: f32,
+    inv_oh: f32,
+    back: f32,
+}
 
 impl ClassMix<'_> {
-    /// The direction tables of every class with weight, for `w`.
+    /// The direction tables of both populations, for `w`.
     #[inline]
-    fn dirs(&self, w: Vec3) -> [[Dir; SEGMENTS]; 2] {
-        let mut out = [[[0.0; 6]; SEGMENTS]; 2];
-        for p in 0..2 {
-            let t = to_table(self.side, p, w);
-            for s in 0..SEGMENTS {
-                if self.w[p][s] > 0.0 || (p == 1 && s == Segment::Flat as usize) {
-                    out[p][s] = self.tables.classes[p][s].dir.at(t.x, t.y);
-                }
-            }
-        }
-        out
+    fn dirs(&self, w: Vec3) -> [Dir; 2] {
+        // Written out: `[0, 1].map(..)` is not inlined and copies both tables' rows around.
+        let (t0, t1) = (to_table(self.side, 0, w), to_table(self.side, 1, w));
+        [
+            self.tables.pops[0].dir.at_dir(t0),
+            self.tables.pops[1].dir.at_dir(t1),
+        ]
     }
 
     /// Reflection, from the direction tables of both directions.
-    fn reflect_with(
-        &self,
-        wo: Vec3,
-        wi: Vec3,
-        back: f32,
-        ao: &[[Dir; SEGMENTS]; 2],
-        ai: &[[Dir; SEGMENTS]; 2],
-    ) -> Rgb {
+    fn reflect_with(&self, wo: Vec3, wi: Vec3, back: f32, ao: &[Dir; 2], ai: &[Dir; 2]) -> Rgb {
         let h = (wo + wi).normalize_or_zero();
-        let fresnel_c = wi.dot(h);
-        let inv_cos = 0.25 / (wo.z * wi.z).max(1e-8);
+        let oh = wo.dot(h);
+        let inv_oh = 1.0 / oh.max(1e-6);
         let (seen_o, seen_i) = (
             warp_seen(self.warp_depth, wo),
             warp_seen(self.warp_depth, wi),
         );
         let (seen, hide) = (seen_o * seen_i, (1.0 - seen_o) * (1.0 - seen_i));
+        let frame = |p: usize| {
+            [
+                to_table(self.side, p, wo),
+                to_table(self.side, p, wi),
+                to_table(self.side, p, h),
+            ]
+        };
+        let frames = [frame(0), frame(1)];
+        let dvs = [
+            self.tables.pops[0].d.at_dir(frames[0][2]),
+            self.tables.pops[1].d.at_dir(frames[1][2]),
+        ];
+        let pair = Pair {
+            ao,
+            ai,
+            frames,
+            dvs,
+            oh,
+            inv_oh,
+            back,
+        };
+        let class = |p: usize, s: usize, w: f32| self.class_response(&pair, p, s, w);
         let mut out = Rgb::ZERO;
         let mut hidden = 0.0;
-        let class = |p: usize, s: usize, w: f32, ht: Vec3| -> (f32, f32, f32) {
-            let t = &self.tables.classes[p][s];
-            let (o, i) = (&ao[p][s], &ai[p][s]);
-            let d = t.d.at(ht.x, ht.y)[0];
-            let b = body_terms(t, o, i);
-            let norm = w / (1.0 - t.coupling_mean);
-            (
-                w * d * o[0] * i[0] * o[5].min(i[5]) * inv_cos,
-                norm * (b[0] + b[1] * back),
-                norm * (b[2] + b[3] * back),
-            )
-        };
         for p in 0..2 {
-            let ht = to_table(self.side, p, h);
             let (mut spec, mut body_c, mut body_x) = (0.0f32, 0.0f32, 0.0f32);
             for s in 0..SEGMENTS {
                 let mut w = self.w[p][s];
@@ -177,24 +175,49 @@ impl ClassMix<'_> {
                     hidden += w * hide;
                     w *= seen;
                 }
-                let (a, b, c) = class(p, s, w, ht);
+                let (a, b, c) = class(p, s, w);
                 spec += a;
                 body_c += b;
                 body_x += c;
             }
-            out += spec * schlick(self.f0[p], fresnel_c)
+            out += spec * schlick(self.f0[p], oh)
                 + (body_c / PI) * self.colors[p]
                 + (body_x / PI) * self.cross;
         }
         if hidden > 0.0 {
             // The hidden warp is seen as flat weft in the colour of the picks that hide it.
-            let (spec, body_c, body_x) =
-                class(1, Segment::Flat as usize, hidden, to_table(self.side, 1, h));
-            out += spec * schlick(self.hider_f0, fresnel_c)
+            let (spec, body_c, body_x) = class(1, Segment::Flat as usize, hidden);
+            out += spec * schlick(self.hider_f0, oh)
                 + (body_c / PI) * self.hider
                 + (body_x / PI) * self.cross;
         }
         out
+    }
+
+    /// One class's (lobe, body per unit colour, body per unit crossing colour) for a pair of
+    /// directions, weighted by `w`.
+    #[inline(always)]
+    fn class_response(&self, pair: &Pair<'_>, p: usize, s: usize, w: f32) -> (f32, f32, f32) {
+        let t = &self.tables.classes[p][s];
+        let o = &pair.ao[p][DIR_CHANNELS * s..DIR_CHANNELS * (s + 1)];
+        let i = &pair.ai[p][DIR_CHANNELS * s..DIR_CHANNELS * (s + 1)];
+        let k = D_CHANNELS * s;
+        let dv = &pair.dvs[p];
+        let spec = if dv[k] > 0.0 && pair.oh > 0.0 {
+            let [ot, it, ht] = pair.frames[p];
+            let n = Vec3::new(dv[k + 1], dv[k + 2], dv[k + 3]);
+            w * dv[k] * facet_lobe_fast(n, ot, it, ht, pair.inv_oh) * o[GROUPS].min(i[GROUPS])
+        } else {
+            0.0
+        };
+        let (mut c, mut x) = (0.0, 0.0);
+        for (g, m) in t.x_mean.iter().enumerate() {
+            let coupling = (1.0 - o[g]) * (1.0 - i[g]);
+            c += coupling * (m[0] + m[1] * pair.back);
+            x += coupling * (m[2] + m[3] * pair.back);
+        }
+        let norm = w * t.inv_rest;
+        (spec, norm * c, norm * x)
     }
 
     /// Reflection.
@@ -204,7 +227,7 @@ impl ClassMix<'_> {
 
     /// Light through the threads, per unit of the phase function and the slant's factor: what
     /// the yarn lets through, less what the lobes took on the way out.
-    pub(crate) fn transmit_with(&self, ao: &[[Dir; SEGMENTS]; 2]) -> Rgb {
+    pub(crate) fn transmit_with(&self, ao: &[Dir; 2]) -> Rgb {
         let mut out = Rgb::ZERO;
         for p in 0..2 {
             let (mut c, mut x) = (0.0f32, 0.0f32);
@@ -213,10 +236,11 @@ impl ClassMix<'_> {
                 if w <= 0.0 {
                     continue;
                 }
-                let t = &self.tables.classes[p][s];
-                let o = &ao[p][s];
-                c += w * (t.x_mean[1] - o[2]).max(0.0);
-                x += w * (t.x_mean[3] - o[4]).max(0.0);
+                let o = &ao[p][DIR_CHANNELS * s..DIR_CHANNELS * (s + 1)];
+                for (g, m) in self.tables.classes[p][s].x_mean.iter().enumerate() {
+                    c += w * (1.0 - o[g]) * m[1];
+                    x += w * (1.0 - o[g]) * m[3];
+                }
             }
             out += c * self.colors[p] + x * self.cross;
         }
@@ -231,9 +255,10 @@ impl ClassMix<'_> {
             for s in 0..SEGMENTS {
                 let w = self.w[p][s];
                 if w > 0.0 {
-                    let x = &self.tables.classes[p][s].x_mean;
-                    r += w * (x[0] * lc[p] + x[2] * lx);
-                    t += w * (x[1] * lc[p] + x[3] * lx);
+                    for x in &self.tables.classes[p][s].x_mean {
+                        r += w * (x[0] * lc[p] + x[2] * lx);
+                        t += w * (x[1] * lc[p] + x[3] * lx);
+                    }
                 }
             }
         }
@@ -283,7 +308,7 @@ impl Distant<'_> {
         )
     }
 
-    fn eval_with(&self, wo: Vec3, wi: Vec3, ao: &[[Dir; SEGMENTS]; 2], s_o: f32) -> Rgb {
+    fn eval_with(&self, wo: Vec3, wi: Vec3, ao: &[Dir; 2], s_o: f32) -> Rgb {
         let open = 1.0 - self.fibre_cover;
         if wi.z > 0.0 {
             let back = self.slant.turned_back(s_o, self.slant.through(wi.z));
@@ -299,7 +324,7 @@ impl Distant<'_> {
         }
     }
 
-    fn weights(&self, ao: &[[Dir; SEGMENTS]; 2], s_o: f32) -> Weights {
+    fn weights(&self, ao: &[Dir; 2], s_o: f32) -> Weights {
         let mut w = [0.0; 2 * SEGMENTS + 2];
         let open = 1.0 - self.fibre_cover;
         for p in 0..2 {
@@ -307,7 +332,8 @@ impl Distant<'_> {
             for s in 0..SEGMENTS {
                 let x = self.mix.w[p][s];
                 if x > 0.0 && !self.mix.tables.classes[p][s].empty {
-                    w[p * SEGMENTS + s] = open * x * ao[p][s][0] * (f0 + 0.05) + 1e-4;
+                    let r = ao[p][DIR_CHANNELS * s + GROUPS];
+                    w[p * SEGMENTS + s] = open * x * (f0 + 0.05) * r.min(2.0) + 1e-4;
                 }
             }
         }

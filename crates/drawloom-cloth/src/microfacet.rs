@@ -13,14 +13,10 @@
 //!
 //! ## What is tabulated, once per `σ`
 //!
-//! - `⟨h·n⟩ = ∫ D (h·n) dω` (paper eq. 1), and `g(w) = ∫ max(0, h·w) D dω` (eq. 2) over the
-//!   elevation and the azimuth of `w` to the axis;
-//! - the directional albedo of the Ashikhmin lobe `D ⟨h·n⟩ F / (4 g(wi) g(wo))` (eq. 1) for
-//!   `F = 1` and for the `(1 − cos)⁵` part of Schlick's Fresnel, so the albedo for any base
-//!   reflectance is `F0 (E₁ − E₅) + E₅`. The lobe is scaled by `1 / max E₁` when that exceeds
-//!   one, a constant, so that the lobe stays reciprocal and never reflects more than arrives;
-//! - the same for the Cook–Torrance lobe of eq. 5 (`D / ⟨h·n⟩` as its normalised distribution,
-//!   with its `min(1, …)` masking), used by the close-up model about the fibre direction;
+//! - `⟨h·n⟩ = ∫ D (h·n) dω`, which normalises the Cook–Torrance lobe of eq. 5 (`D / ⟨h·n⟩`
+//!   as its distribution, with its `min(1, …)` masking), used about the fibre direction;
+//! - that lobe's directional albedo for `F = 1` and for the `(1 − cos)⁵` part of Schlick's
+//!   Fresnel, so the albedo for any base reflectance is `F0 (E₁ − E₅) + E₅`;
 //! - the inverse CDF of `β` for sampling half vectors. Sampling draws `γ` uniformly and `β`
 //!   from a 256-bin piecewise-constant density; [`Population::pdf_h`] is that density exactly,
 //!   so the sampler passes a χ² test against its own pdf while the BSDF keeps the true `D`.
@@ -32,7 +28,7 @@ use glam::Vec3;
 const BETA_BINS: usize = 256;
 const TAB_COS: usize = 24;
 const TAB_PHI: usize = 9;
-const QUAD: usize = 72;
+const QUAD: usize = 48;
 const D_TABLE: usize = 1024;
 
 #[inline]
@@ -173,12 +169,6 @@ pub struct Population {
     pub mean_cos: f32,
     /// `D` over `|h·axis|`, for lookups without `asin` and `exp`.
     d_table: Vec<f32>,
-    /// `g`, and the albedo of the (scaled) Ashikhmin lobe for `F = 1` and for
-    /// `F = (1 − cos)⁵`.
-    ash: HemiTable<3>,
-    ash_mean: (f32, f32),
-    /// `1 / max E₁` (at most 1): keeps every lobe at or below unit albedo.
-    pub ash_scale: f32,
     /// The Cook–Torrance lobe's albedo for `F = 1` and `F = (1 − cos)⁵`.
     ct: HemiTable<2>,
     ct_mean: (f32, f32),
@@ -224,9 +214,6 @@ impl Population {
             k,
             mean_cos,
             d_table: Vec::new(),
-            ash: HemiTable { v: Vec::new() },
-            ash_mean: (0.0, 0.0),
-            ash_scale: 1.0,
             ct: HemiTable { v: Vec::new() },
             ct_mean: (0.0, 0.0),
             cdf,
@@ -237,19 +224,9 @@ impl Population {
                 k_value(pop.k, b, sigma)
             })
             .collect();
-        // g(w) by quadrature over h (with the exact D).
         let grid = pop.quadrature();
-        let g_of = |w: Vec3| -> f32 {
-            grid.iter()
-                .map(|&(h, dw)| h.dot(w).max(0.0) * pop.d_exact(h) * dw)
-                .sum()
-        };
-        let g_table: HemiTable<1> = HemiTable::build(|w| [g_of(w)]);
-        pop.ash = HemiTable {
-            v: g_table.v.iter().map(|g| [g[0], 0.0, 0.0]).collect(),
-        };
         // Albedos, integrated over half vectors: dωi = 4 |wo·h| dωh.
-        let albedo = |wo: Vec3, lobe: &dyn Fn(Vec3, Vec3, Vec3) -> f32, fresnel5: bool| -> f32 {
+        let albedo = |wo: Vec3, fresnel5: bool| -> f32 {
             grid.iter()
                 .map(|&(h, dw)| {
                     let oh = wo.dot(h);
@@ -261,26 +238,11 @@ impl Population {
                         return 0.0;
                     }
                     let f = if fresnel5 { schlick_weight(oh) } else { 1.0 };
-                    lobe(wo, wi, h) * f * wi.z * 4.0 * oh * dw
+                    pop.cook_torrance(wo, wi, h) * f * wi.z * 4.0 * oh * dw
                 })
                 .sum()
         };
-        let (ash, ct) = {
-            let p = &pop;
-            let ash = |wo: Vec3, wi: Vec3, h: Vec3| p.ashikhmin(wo, wi, h);
-            let ct = |wo: Vec3, wi: Vec3, h: Vec3| p.cook_torrance(wo, wi, h);
-            (
-                HemiTable::<2>::build(|wo| [albedo(wo, &ash, false), albedo(wo, &ash, true)]),
-                HemiTable::<2>::build(|wo| [albedo(wo, &ct, false), albedo(wo, &ct, true)]),
-            )
-        };
-        let max_e = ash.v.iter().map(|e| e[0]).fold(0.0f32, f32::max);
-        pop.ash_scale = if max_e > 1.0 { 1.0 / max_e } else { 1.0 };
-        for (t, e) in pop.ash.v.iter_mut().zip(&ash.v) {
-            t[1] = e[0] * pop.ash_scale;
-            t[2] = e[1] * pop.ash_scale;
-        }
-        pop.ash_mean = (pop.ash.cosine_mean(1), pop.ash.cosine_mean(2));
+        let ct = HemiTable::<2>::build(|wo| [albedo(wo, false), albedo(wo, true)]);
         pop.ct = ct;
         pop.ct_mean = (pop.ct.cosine_mean(0), pop.ct.cosine_mean(1));
         pop
@@ -327,45 +289,6 @@ impl Population {
         self.d_table[i] * (1.0 - f) + self.d_table[i + 1] * f
     }
 
-    /// `g(w)` (eq. 2).
-    #[inline]
-    pub fn g(&self, w: Vec3) -> f32 {
-        self.ash.at(w)[0].max(1e-4)
-    }
-
-    /// `[g(w), E₁(w), E₅(w)]` in one lookup at precomputed coordinates: what the distant model
-    /// needs of a direction. `axis_x` is true when the population's axis is `x` (its azimuth
-    /// sine is then `sin_y`).
-    #[inline(always)]
-    pub fn ash_lookup_point(&self, p: &HemiPoint, axis_x: bool) -> [f32; 3] {
-        let sp = if axis_x { p.sin_y } else { p.sin_x };
-        let mut v = self.ash.at_point(p.c0, p.fc, sp);
-        v[0] = v[0].max(1e-4);
-        v
-    }
-
-    /// The scaled Ashikhmin lobe for a half vector, given `g` of both directions.
-    #[inline(always)]
-    pub fn ashikhmin_with(&self, h: Vec3, g_o: f32, g_i: f32) -> f32 {
-        self.ash_scale * self.d(h) * self.mean_cos / (4.0 * g_o * g_i)
-    }
-
-    /// The Ashikhmin lobe `D ⟨h·n⟩ / (4 g(wi) g(wo))` without Fresnel and without the scale.
-    #[inline]
-    fn ashikhmin(&self, wo: Vec3, wi: Vec3, h: Vec3) -> f32 {
-        self.d(h) * self.mean_cos / (4.0 * self.g(wi) * self.g(wo))
-    }
-
-    /// The scaled Ashikhmin lobe of eq. 1 with Fresnel weight `fresnel` applied by the caller.
-    #[inline]
-    pub fn ashikhmin_lobe(&self, wo: Vec3, wi: Vec3) -> f32 {
-        let h = (wo + wi).normalize_or_zero();
-        if h.z <= 0.0 {
-            return 0.0;
-        }
-        self.ash_scale * self.ashikhmin(wo, wi, h)
-    }
-
     /// The Cook–Torrance lobe of eq. 5, `D' G / (4 cos θi cos θo)` with `D' = D / ⟨h·n⟩`,
     /// without Fresnel.
     #[inline]
@@ -378,12 +301,6 @@ impl Population {
         let ih = wi.dot(h).max(1e-6);
         let g = (2.0 * nh * wo.z / oh).min(2.0 * nh * wi.z / ih).min(1.0);
         self.d(h) / self.mean_cos * g / (4.0 * wi.z * wo.z)
-    }
-
-    /// Cosine-weighted mean albedo of the scaled Ashikhmin lobe for base reflectance `f0`.
-    #[inline]
-    pub fn ash_mean_albedo(&self, f0: Vec3) -> Vec3 {
-        f0 * (self.ash_mean.0 - self.ash_mean.1) + Vec3::splat(self.ash_mean.1)
     }
 
     /// Directional albedo of the Cook–Torrance lobe for base reflectance `f0`.
@@ -519,9 +436,6 @@ mod tests {
                 .sum();
             assert!((exact - 1.0).abs() < 0.02, "σ={sigma}: ∫D = {exact}");
             assert!((total - 1.0).abs() < 0.02, "σ={sigma}: ∫D = {total}");
-            // A flat facet field gives g(n) = ⟨h·n⟩.
-            let gn = p.g(Vec3::Z);
-            assert!((gn - p.mean_cos).abs() < 0.02, "{gn} {}", p.mean_cos);
         }
     }
 
@@ -529,13 +443,7 @@ mod tests {
     fn albedos_stay_at_or_below_one() {
         for sigma in [0.05, 0.2, 0.5, 1.0] {
             let p = Population::new(sigma);
-            for v in p
-                .ash
-                .v
-                .iter()
-                .map(|e| e[1])
-                .chain(p.ct.v.iter().map(|e| e[0]))
-            {
+            for v in p.ct.v.iter().map(|e| e[0]) {
                 assert!((0.0..=1.001).contains(&v), "σ={sigma}: {v}");
             }
         }

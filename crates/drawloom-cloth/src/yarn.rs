@@ -241,26 +241,152 @@ pub(crate) fn to_frame(frame: &[Vec3; 3], w: Vec3) -> Vec3 {
     Vec3::new(frame[0].dot(w), frame[1].dot(w), frame[2].dot(w))
 }
 
-/// A table over the unit disk of projected directions `(w.x, w.y)`, `G × G` nodes over
-/// `[−1, 1]²`, bilinear: no trigonometry at lookup.
+/// Every how many points [`lobe_albedo`] takes (3, prime to the 8 points along, so that every
+/// place along the class is taken), and the side of its grid of draws.
+const POINT_STEP: usize = 3;
+const SIDE: usize = 5;
+
+/// The mean over a class's points (every third) of the albedo of their own lobes towards `wo`
+/// for the white base reflectance `f0`, `mask m(wo) ∫ f_ct F min(wi.z, li.z) dωi`, by 25 half
+/// vectors per point drawn from the fibre facets on a stratified 5 × 5 grid (fixed, so the
+/// tables are the same on every build). With 4 draws it was biased by 5–10 %; per cell, this
+/// brings the distant model within 2 % of the close-up's albedo.
+fn lobe_albedo(
+    fibre: &Population,
+    draws: &[(Vec3, f32)],
+    yarn: &[(YarnPoint, [f32; 4])],
+    wo: Vec3,
+    f0: f32,
+) -> f32 {
+    let (mut sum, mut count) = (0.0f32, 0usize);
+    for (pt, _) in yarn.iter().step_by(POINT_STEP) {
+        count += 1;
+        let lo = to_frame(&pt.frame, wo);
+        if lo.z <= 0.0 || wo.z <= 0.0 {
+            continue;
+        }
+        let m_o = (lo.z / wo.z).min(1.0);
+        let mut e = 0.0;
+        for &(h, pdf_h) in draws {
+            let oh = lo.dot(h);
+            if oh <= 0.0 {
+                continue;
+            }
+            let li = 2.0 * oh * h - lo;
+            if li.z <= 0.0 {
+                continue;
+            }
+            let wi_z = pt.frame[0].z * li.x + pt.frame[1].z * li.y + pt.frame[2].z * li.z;
+            if wi_z <= 0.0 {
+                continue;
+            }
+            let fresnel = f0 + (1.0 - f0) * crate::microfacet::schlick_weight(oh);
+            e += fibre.cook_torrance(lo, li, h) * fresnel * wi_z.min(li.z) * 4.0 * oh / pdf_h;
+        }
+        sum += pt.mask * m_o * e / draws.len() as f32;
+    }
+    sum / count.max(1) as f32
+}
+
+/// The half vectors [`lobe_albedo`] draws, with their densities: the same for every point and
+/// direction, so drawn once.
+fn lobe_draws(fibre: &Population) -> Vec<(Vec3, f32)> {
+    (0..SIDE * SIDE)
+        .filter_map(|k| {
+            let u = [
+                ((k % SIDE) as f32 + 0.5) / SIDE as f32,
+                ((k / SIDE) as f32 + 0.5) / SIDE as f32,
+            ];
+            let h = fibre.sample_h(u);
+            let pdf = fibre.pdf_h(h);
+            (pdf > 0.0).then_some((h, pdf))
+        })
+        .collect()
+}
+
+/// The class lobe per unit `D̄`, from the half-vector table's entry `v` (`[D̄, Σ D n]`): the
+/// close-up point's own lobe, `G / (4 max(n·wo, wo.z) max(n·wi, wi.z))`, for the facet-weighted
+/// mean normal `n̄` of the points that have facets along `h`. Taking the normal of those points,
+/// and not of the whole class, keeps what the visibility of a direction and the facets facing
+/// `h` have to do with each other: the tilted parts of a yarn that face a half vector are the
+/// ones that see both directions.
+#[inline(always)]
+pub(crate) fn mean_facet_lobe(v: &[f32; 4], wo: Vec3, wi: Vec3, h: Vec3) -> f32 {
+    let n = Vec3::new(v[1], v[2], v[3]).normalize_or_zero();
+    let (no, ni, nh) = (n.dot(wo), n.dot(wi), n.dot(h));
+    if no <= 0.0 || ni <= 0.0 || nh <= 0.0 {
+        return 0.0;
+    }
+    let (oh, ih) = (wo.dot(h).max(1e-6), wi.dot(h).max(1e-6));
+    let g = (2.0 * nh * no / oh).min(2.0 * nh * ni / ih).min(1.0);
+    g / (4.0 * no.max(wo.z) * ni.max(wi.z))
+}
+
+/// [`mean_facet_lobe`] for a normal `n` already normalised and `inv_oh = 1 / (wo·h)` (the same
+/// for `wi`, `h` being their half vector): what the distant model's `eval` runs per class.
+#[inline(always)]
+pub(crate) fn facet_lobe_fast(n: Vec3, wo: Vec3, wi: Vec3, h: Vec3, inv_oh: f32) -> f32 {
+    let (no, ni, nh) = (n.dot(wo), n.dot(wi), n.dot(h));
+    if no <= 0.0 || ni <= 0.0 || nh <= 0.0 {
+        return 0.0;
+    }
+    let g = (2.0 * nh * inv_oh * no.min(ni)).min(1.0);
+    g / (4.0 * no.max(wo.z) * ni.max(wi.z))
+}
+
+/// A table over the upper hemisphere, `G × G` nodes over `[−1, 1]²` in Lambert's equal-area
+/// map `(x, y) / √(1 + z)` (radius `√(1 − z)`: the whole hemisphere in the unit disk, areas
+/// kept, `dA = dω / 2`), bilinear. The map needs one square root, no trigonometry, and keeps
+/// the resolution in angle nearly even down to the horizon, where a projection onto the plane
+/// (radius `sin θ`) would squeeze the last 30° into an eighth of the radius.
 #[derive(Clone, Debug)]
 pub(crate) struct DiskTable<const N: usize> {
     g: usize,
     v: Vec<[f32; N]>,
 }
 
+/// The equal-area map of a direction of the upper hemisphere.
+#[inline(always)]
+pub(crate) fn disk_of(w: Vec3) -> (f32, f32) {
+    let k = 1.0 / (1.0 + w.z.clamp(0.0, 1.0)).sqrt();
+    (w.x * k, w.y * k)
+}
+
+/// The direction at a point of the map (points outside the disk go to its rim; the rim itself
+/// to 0.6° above the horizon, so that no table holds the values of a grazing limit).
+#[inline]
+pub(crate) fn dir_of_disk(u: f32, v: f32) -> Vec3 {
+    let r2 = u * u + v * v;
+    let (u, v, r2) = if r2 > 1.0 {
+        let r = r2.sqrt();
+        (u / r, v / r, 1.0)
+    } else {
+        (u, v, r2)
+    };
+    let z = (1.0 - r2).max(0.01);
+    let s = (1.0 - z * z).max(0.0).sqrt();
+    let r = r2.sqrt();
+    if r > 0.0 {
+        Vec3::new(u / r * s, v / r * s, z)
+    } else {
+        Vec3::Z
+    }
+}
+
 impl<const N: usize> DiskTable<N> {
-    /// The direction of node `(i, j)` (nodes outside the disk take the horizon's).
+    /// The map coordinates of node `(i, j)`.
+    #[inline]
+    fn node_uv(g: usize, i: usize, j: usize) -> (f32, f32) {
+        (
+            -1.0 + 2.0 * i as f32 / (g - 1) as f32,
+            -1.0 + 2.0 * j as f32 / (g - 1) as f32,
+        )
+    }
+
+    /// The direction of node `(i, j)`.
     fn node(g: usize, i: usize, j: usize) -> Vec3 {
-        let x = -1.0 + 2.0 * i as f32 / (g - 1) as f32;
-        let y = -1.0 + 2.0 * j as f32 / (g - 1) as f32;
-        let r2 = x * x + y * y;
-        if r2 >= 1.0 {
-            let r = r2.sqrt();
-            Vec3::new(x / r, y / r, 1e-3).normalize()
-        } else {
-            Vec3::new(x, y, (1.0 - r2).sqrt())
-        }
+        let (u, v) = Self::node_uv(g, i, j);
+        dir_of_disk(u, v)
     }
 
     fn build(g: usize, mut f: impl FnMut(Vec3) -> [f32; N]) -> Self {
@@ -273,8 +399,15 @@ impl<const N: usize> DiskTable<N> {
         DiskTable { g, v }
     }
 
+    /// The value for direction `w` (upper hemisphere).
     #[inline(always)]
-    pub(crate) fn at(&self, x: f32, y: f32) -> [f32; N] {
+    pub(crate) fn at_dir(&self, w: Vec3) -> [f32; N] {
+        let (x, y) = disk_of(w);
+        self.at(x, y)
+    }
+
+    #[inline(always)]
+    fn at(&self, x: f32, y: f32) -> [f32; N] {
         let s = (self.g - 1) as f32 * 0.5;
         let fx = ((x + 1.0) * s).clamp(0.0, (self.g - 1) as f32 - 1e-4);
         let fy = ((y + 1.0) * s).clamp(0.0, (self.g - 1) as f32 - 1e-4);
@@ -300,23 +433,29 @@ impl<const N: usize> DiskTable<N> {
 /// One class's tables (see the module documentation).
 #[derive(Clone, Debug)]
 pub(crate) struct ClassTable {
-    /// `D̄(h)` over the projected half vector.
-    pub d: DiskTable<1>,
-    /// `[w.z V̄(w), A₀(w) … A₃(w), r(w)]` with `A_j = mean(X_j Ê(w))` and `r` the lobe's
-    /// energy match: `mean(mask Ê(w)) / E(w)` (at most 4), `E` the albedo of `D̄ V̄ V̄` itself.
-    /// The lobe is scaled by `min(r(wo), r(wi))`: reciprocal, never more than the points' own
-    /// bound (the product of means overshoots at grazing, where the points' masking is lost),
-    /// and as much as the body's coupling took away for it, so no light is lost either.
-    pub dir: DiskTable<6>,
-    /// `mean(X_j)`.
-    pub x_mean: [f32; 4],
+    /// `[D̄(h), Σ D n]` over the projected half vector: the mean masked facet density, and the
+    /// facet-weighted sum of the tilted normals that carry it (see [`mean_facet_lobe`]).
+    pub d: DiskTable<4>,
+    /// `[Ē_g(w) for each group g, r(w)]`. `Ē_g` is the body-weighted mean of the points' lobe
+    /// bound `Ê`, which couples the body to the lobe, over the points of group `g` (a quarter
+    /// of the yarn's width each: the points of a group tilt alike, so the mean of
+    /// `(1 − Ê(wo))(1 − Ê(wi))` over them is close to the product of their means, which it is
+    /// not over the whole class, where the parts that face `wo` turn away from `wi`). `r` is
+    /// the lobe's energy match: the points' own mean lobe albedo over `E(w)`, the albedo of the
+    /// class lobe (at most 4). The lobe is scaled by `min(r(wo), r(wi))`, which is reciprocal
+    /// and never more than the points give.
+    pub dir: DiskTable<{ GROUPS + 1 }>,
+    /// `mean(X_j)` over the points of each group (the sum over groups is the class mean).
+    pub x_mean: [[f32; 4]; GROUPS],
     /// The coupling's normaliser: at most every point's cosine-weighted mean of `Ê`.
     pub coupling_mean: f32,
+    /// `1 / (1 − coupling_mean)`.
+    pub inv_rest: f32,
     /// Whether the class has any points (a dip has none without gaps).
     pub empty: bool,
-    /// Cumulative mass of the cells of `d` (row-major), for sampling half vectors from it:
-    /// `D̄` per solid angle is `D̄ h.z` per unit of projected area, so a piecewise-constant
-    /// density over the projected cells samples `h ∝ D̄ h.z` with an exact pdf.
+    /// Cumulative mass of the cells of `d` (row-major), for sampling half vectors from it: a
+    /// piecewise-constant density over the cells of the equal-area map, of mass `D̄ h.z` (the
+    /// microfacet sampling density), with an exact pdf (`dω = 2 dA`).
     cdf: Vec<f32>,
 }
 
@@ -349,7 +488,11 @@ impl ClassTable {
         let px = -1.0 + (i as f32 + fx) * step;
         let py = -1.0 + (j as f32 + u[1].clamp(0.0, 1.0)) * step;
         let r2 = px * px + py * py;
-        (r2 < 1.0).then(|| Vec3::new(px, py, (1.0 - r2).sqrt()))
+        (r2 < 1.0).then(|| {
+            let z = 1.0 - r2;
+            let k = (1.0 + z).sqrt();
+            Vec3::new(px * k, py * k, z)
+        })
     }
 
     /// The solid-angle density with which [`ClassTable::sample_h`] draws `h`.
@@ -362,17 +505,19 @@ impl ClassTable {
         }
         let n = self.cells();
         let step = 2.0 / n as f32;
-        let i = (((h.x + 1.0) / step) as usize).min(n - 1);
-        let j = (((h.y + 1.0) / step) as usize).min(n - 1);
+        let (x, y) = disk_of(h);
+        let i = (((x + 1.0) / step).max(0.0) as usize).min(n - 1);
+        let j = (((y + 1.0) / step).max(0.0) as usize).min(n - 1);
         let k = j * n + i;
         let lo = if k == 0 { 0.0 } else { self.cdf[k - 1] };
-        (self.cdf[k] - lo) / total / (step * step) * h.z
+        // Density over the map, and dA = dω / 2.
+        0.5 * (self.cdf[k] - lo) / total / (step * step)
     }
 }
 
-/// The cumulative cell masses of a half-vector table: the mean of each cell's corners, for
+/// The cumulative cell masses of a half-vector table: `D̄ h.z` at each cell's centre, for
 /// cells whose centre lies in the disk.
-fn half_vector_cdf(d: &DiskTable<1>) -> Vec<f32> {
+fn half_vector_cdf(d: &DiskTable<4>) -> Vec<f32> {
     let n = d.g - 1;
     let mut cdf = Vec::with_capacity(n * n);
     let mut acc = 0.0f64;
@@ -381,9 +526,8 @@ fn half_vector_cdf(d: &DiskTable<1>) -> Vec<f32> {
             let cx = -1.0 + (i as f32 + 0.5) * 2.0 / n as f32;
             let cy = -1.0 + (j as f32 + 0.5) * 2.0 / n as f32;
             if cx * cx + cy * cy < 1.0 {
-                let k = j * d.g + i;
-                let m = 0.25 * (d.v[k][0] + d.v[k + 1][0] + d.v[k + d.g][0] + d.v[k + d.g + 1][0]);
-                acc += f64::from(m.max(0.0));
+                let h = dir_of_disk(cx, cy);
+                acc += f64::from((d.at(cx, cy)[0] * h.z).max(0.0));
             }
             cdf.push(acc as f32);
         }
@@ -391,18 +535,70 @@ fn half_vector_cdf(d: &DiskTable<1>) -> Vec<f32> {
     cdf
 }
 
+/// Groups of points across the yarn, for the body's coupling.
+pub(crate) const GROUPS: usize = 2;
+
 /// Points across and along a class.
 const ACROSS: usize = 32;
 const ALONG: usize = 8;
 /// Nodes of the half-vector and the direction tables.
-const D_NODES: usize = 65;
-const DIR_NODES: usize = 25;
+const D_NODES: usize = 49;
+const DIR_NODES: usize = 17;
 
 /// The class tables of a yarn: `[warp, weft][segment]`, in the frame where the thread runs
 /// along `x`.
 #[derive(Debug)]
 pub(crate) struct ClassTables {
     pub classes: [[ClassTable; SEGMENTS]; 2],
+    /// The same tables, the four segments of each population side by side, so that one
+    /// lookup per direction and population serves every class (what the distant model's
+    /// `eval` reads).
+    pub pops: [PopTables; 2],
+}
+
+/// Channels of [`PopTables::d`] per segment: `[D̄, n̄]`, `n̄` normalised.
+pub(crate) const D_CHANNELS: usize = 4;
+/// Channels of [`PopTables::dir`] per segment: `[Ē_g …, r]`.
+pub(crate) const DIR_CHANNELS: usize = GROUPS + 1;
+
+/// One population's class tables, interleaved by segment.
+#[derive(Debug)]
+pub(crate) struct PopTables {
+    pub d: DiskTable<{ D_CHANNELS * SEGMENTS }>,
+    pub dir: DiskTable<{ DIR_CHANNELS * SEGMENTS }>,
+}
+
+impl PopTables {
+    fn new(classes: &[ClassTable; SEGMENTS]) -> PopTables {
+        let d = DiskTable {
+            g: classes[0].d.g,
+            v: (0..classes[0].d.v.len())
+                .map(|k| {
+                    let mut out = [0.0; D_CHANNELS * SEGMENTS];
+                    for (s, c) in classes.iter().enumerate() {
+                        let v = c.d.v[k];
+                        let n = Vec3::new(v[1], v[2], v[3]).normalize_or_zero();
+                        out[D_CHANNELS * s..D_CHANNELS * (s + 1)]
+                            .copy_from_slice(&[v[0], n.x, n.y, n.z]);
+                    }
+                    out
+                })
+                .collect(),
+        };
+        let dir = DiskTable {
+            g: classes[0].dir.g,
+            v: (0..classes[0].dir.v.len())
+                .map(|k| {
+                    let mut out = [0.0; DIR_CHANNELS * SEGMENTS];
+                    for (s, c) in classes.iter().enumerate() {
+                        out[DIR_CHANNELS * s..DIR_CHANNELS * (s + 1)].copy_from_slice(&c.dir.v[k]);
+                    }
+                    out
+                })
+                .collect(),
+        };
+        PopTables { d, dir }
+    }
 }
 
 /// What the class tables depend on, for sharing them.
@@ -490,8 +686,9 @@ impl ClassTables {
         });
         let mut it = built.into_iter().map(|t| t.expect("every class built"));
         let mut row = || std::array::from_fn(|_| it.next().expect("eight classes"));
-        let classes = [row(), row()];
-        ClassTables { classes }
+        let classes: [[ClassTable; SEGMENTS]; 2] = [row(), row()];
+        let pops = [PopTables::new(&classes[0]), PopTables::new(&classes[1])];
+        ClassTables { classes, pops }
     }
 }
 
@@ -526,57 +723,60 @@ fn class_table(key: &TableKey, fibre: &Population, pop: usize, segment: Segment)
         })
         .collect();
     let n = yarn.len().max(1) as f32;
-    let mask_sum: f32 = yarn.iter().map(|(p, _)| p.mask).sum::<f32>().max(1e-6);
     let inv_mc = 1.0 / fibre.mean_cos;
-    let d = DiskTable::<1>::build(D_NODES, |h| {
-        let mut sum = 0.0;
+    let d = DiskTable::<4>::build(D_NODES, |h| {
+        let mut out = [0.0; 4];
         for (pt, _) in &yarn {
             let hl = to_frame(&pt.frame, h);
             if hl.z > 0.0 {
-                sum += pt.mask * fibre.d(hl);
+                let d = pt.mask * fibre.d(hl);
+                out[0] += d;
+                for k in 0..3 {
+                    out[1 + k] += d * pt.frame[2][k];
+                }
             }
         }
-        [sum * inv_mc / n]
+        out[0] *= inv_mc / n;
+        out
     });
     let f0 = key.specular;
-    let mut dir = DiskTable::<6>::build(DIR_NODES, |w| {
-        let mut out = [0.0; 6];
-        for (pt, x) in &yarn {
-            let l = to_frame(&pt.frame, w);
-            if l.z > 0.0 {
-                out[0] += pt.mask * w.z / l.z.max(w.z);
-            }
-            let e = lobe_bound(fibre, &pt.frame, w, f0);
-            for j in 0..4 {
-                out[1 + j] += x[j] * e;
-            }
-            out[5] += pt.mask * e;
+    let group = |u: f32| (((u + 1.0) * 0.5 * GROUPS as f32) as usize).min(GROUPS - 1);
+    let groups: Vec<usize> = points.iter().map(|&(u, _, _)| group(u)).collect();
+    let mut body_sum = [0.0f32; GROUPS];
+    for ((_, x), &g) in yarn.iter().zip(&groups) {
+        body_sum[g] += x[0] + x[2];
+    }
+    let mut dir = DiskTable::<{ GROUPS + 1 }>::build(DIR_NODES, |w| {
+        let mut out = [0.0; GROUPS + 1];
+        for ((pt, x), &g) in yarn.iter().zip(&groups) {
+            out[g] += (x[0] + x[2]) * lobe_bound(fibre, &pt.frame, w, f0);
         }
-        out[0] /= mask_sum;
-        for v in &mut out[1..] {
-            *v /= n;
+        for g in 0..GROUPS {
+            out[g] /= body_sum[g].max(1e-6);
         }
         out
     });
-    // The albedo of the product-of-means lobe, over half vectors on every other node of the
-    // half-vector table (dωi = 4 (wo·h) dωh, dωh = dA / h.z), against the points' bound.
+    // The albedo of the class lobe, over half vectors on every other node of the half-vector
+    // table inside the disk (dωi = 4 (wo·h) dωh, dωh = 2 dA), against the points' own.
     let step = 2;
     let cell_area = (2.0 * step as f32 / (D_NODES - 1) as f32).powi(2);
-    let halves: Vec<(Vec3, f32)> = (0..D_NODES)
+    let halves: Vec<(Vec3, [f32; 4], f32)> = (0..D_NODES)
         .step_by(step)
         .flat_map(|j| (0..D_NODES).step_by(step).map(move |i| (i, j)))
         .filter_map(|(i, j)| {
-            let h = DiskTable::<1>::node(D_NODES, i, j);
-            (h.z > 0.01).then(|| (h, d.v[j * D_NODES + i][0] * cell_area / h.z))
+            let (u, v) = DiskTable::<4>::node_uv(D_NODES, i, j);
+            let h = DiskTable::<4>::node(D_NODES, i, j);
+            let val = d.v[j * D_NODES + i];
+            (u * u + v * v <= 1.0 && val[0] > 0.0).then_some((h, val, 2.0 * cell_area))
         })
         .collect();
-    let vz = |w: Vec3, table: &DiskTable<6>| table.at(w.x, w.y)[0];
+    let draws = lobe_draws(fibre);
     let ratios: Vec<f32> = (0..dir.v.len())
         .map(|k| {
             let (i, j) = (k % DIR_NODES, k / DIR_NODES);
-            let wo = DiskTable::<6>::node(DIR_NODES, i, j);
+            let wo = DiskTable::<{ GROUPS + 1 }>::node(DIR_NODES, i, j);
             let mut e = 0.0;
-            for &(h, dh) in &halves {
+            for &(h, v, dh) in &halves {
                 let oh = wo.dot(h);
                 if oh <= 0.0 {
                     continue;
@@ -586,20 +786,19 @@ fn class_table(key: &TableKey, fibre: &Population, pop: usize, segment: Segment)
                     continue;
                 }
                 let fresnel = f0 + (1.0 - f0) * crate::microfacet::schlick_weight(oh);
-                e += dh * vz(wi, &dir) * oh * fresnel;
+                e += v[0] * dh * mean_facet_lobe(&v, wo, wi, h) * 4.0 * oh * wi.z * fresnel;
             }
-            let e = e * dir.v[k][0] / wo.z.max(1e-3);
-            let target = dir.v[k][5];
+            let target = lobe_albedo(fibre, &draws, &yarn, wo, f0);
             if e > 1e-6 { (target / e).min(4.0) } else { 1.0 }
         })
         .collect();
     for (v, r) in dir.v.iter_mut().zip(ratios) {
-        v[5] = r;
+        v[GROUPS] = r;
     }
-    let mut x_mean = [0.0; 4];
-    for (_, x) in &yarn {
+    let mut x_mean = [[0.0; 4]; GROUPS];
+    for ((_, x), &g) in yarn.iter().zip(&groups) {
         for j in 0..4 {
-            x_mean[j] += x[j] / n;
+            x_mean[g][j] += x[j] / n;
         }
     }
     // Each point's cosine-weighted mean of Ê, over a stratified set of directions.
@@ -619,17 +818,19 @@ fn class_table(key: &TableKey, fibre: &Population, pop: usize, segment: Segment)
         })
         .fold(f32::INFINITY, f32::min);
     let cdf = half_vector_cdf(&d);
+    // The means above are estimates over 64 directions: keep a margin below them.
+    let coupling_mean = if coupling_mean.is_finite() {
+        (0.95 * coupling_mean).clamp(0.0, 0.9)
+    } else {
+        0.0
+    };
     ClassTable {
         cdf,
         d,
         dir,
         x_mean,
-        // The means above are estimates over 64 directions: keep a margin below them.
-        coupling_mean: if coupling_mean.is_finite() {
-            (0.95 * coupling_mean).clamp(0.0, 0.9)
-        } else {
-            0.0
-        },
+        coupling_mean,
+        inv_rest: 1.0 / (1.0 - coupling_mean),
         empty: points.is_empty(),
     }
 }

@@ -162,10 +162,7 @@ fn white_non_absorbing_cloth_without_gaps_keeps_nearly_all_light() {
                 let wo = dir(theta.to_radians(), 0.4);
                 let (re, tr) = albedo(&b, wo, 96);
                 let total = luminance(re + tr);
-                // Measured 0.88 at 80° since the distant model is built from the close-up's
-                // class tables (0.90 before): the coupling's cross term and the lobe's energy
-                // match leave a little light at slanted views; tracked in issue 10.
-                assert!(total >= 0.87, "{side:?} r={r} θo={theta}: {total}");
+                assert!(total >= 0.9, "{side:?} r={r} θo={theta}: {total}");
                 assert!(total <= 1.01, "{side:?} r={r} θo={theta}: {total}");
             }
         }
@@ -295,9 +292,10 @@ fn back_is_front_with_warp_and_weft_swapped() {
 
 /// The distant model at level 0 against the close-up model averaged over each cell (32 × 32
 /// points), for a plain weave, a 2/2 twill and an 8-end satin on both faces: the hemispherical
-/// albedo at four views, and the BSDF over a grid of direction pairs (RMS of the difference
-/// over the RMS of the close-up mean). The stray fibres are off: they are a hashed layer whose
-/// cover in one cell is not its mean, so only a whole repeat can agree on them.
+/// albedo at three views (both integrated alike, 32 × 64 cells a hemisphere), within 3 %, and
+/// the BSDF over a grid of 324 direction pairs from 5° to 75°, within 10 % RMS of the
+/// difference over the RMS of the close-up mean. The stray fibres are off: they are a hashed
+/// layer whose cover in one cell is not its mean, so only a whole repeat can agree on them.
 #[test]
 fn close_up_averages_to_the_distant_model() {
     const SATIN8: [&str; 8] = [
@@ -335,14 +333,14 @@ fn close_up_averages_to_the_distant_model() {
                         Bsdf::CloseUp(m.close_up(side, x, y))
                     })
                     .collect();
-                for theta in [0.0f32, 30.0, 60.0, 75.0] {
+                for theta in [0.0f32, 45.0, 75.0] {
                     let wo = dir(theta.to_radians(), 0.3);
-                    let (fr, ft) = albedo(&far, wo, 48);
+                    let (fr, ft) = albedo(&far, wo, 32);
                     let far_albedo = luminance(fr + ft);
                     let near_albedo = near
                         .iter()
                         .map(|b| {
-                            let (r, t) = albedo(b, wo, 24);
+                            let (r, t) = albedo(b, wo, 32);
                             luminance(r + t)
                         })
                         .sum::<f32>()
@@ -350,7 +348,7 @@ fn close_up_averages_to_the_distant_model() {
                     let rel = (far_albedo - near_albedo).abs() / near_albedo;
                     worst_albedo = worst_albedo.max(rel);
                     assert!(
-                        rel <= 0.09,
+                        rel <= 0.03,
                         "{name} {side:?} cell ({i}, {j}) θo={theta}: close-up {near_albedo:.3} vs distant {far_albedo:.3}"
                     );
                 }
@@ -358,7 +356,7 @@ fn close_up_averages_to_the_distant_model() {
                 for theta_o in [10f32, 35.0, 60.0] {
                     for phi_o in [0f32, 1.0, 2.5] {
                         let wo = dir(theta_o.to_radians(), phi_o);
-                        for theta_i in [5f32, 25.0, 45.0, 65.0, 80.0] {
+                        for theta_i in [5f32, 20.0, 35.0, 50.0, 65.0, 75.0] {
                             for k in 0..8 {
                                 let wi = dir(theta_i.to_radians(), k as f32 * 0.785 + 0.2);
                                 let f = luminance(far.eval(wo, wi));
@@ -372,11 +370,10 @@ fn close_up_averages_to_the_distant_model() {
                 }
                 let rms = (err / norm).sqrt() as f32;
                 worst_rms = worst_rms.max(rms);
-                assert!(rms <= 0.26, "{name} {side:?} cell ({i}, {j}): RMS {rms:.3}");
+                assert!(rms <= 0.10, "{name} {side:?} cell ({i}, {j}): RMS {rms:.3}");
             }
         }
     }
-    // The issue's goals are 3 % and 10 %; what the class tables reach today is printed.
     println!("per cell: worst albedo difference {worst_albedo:.3}, worst BSDF RMS {worst_rms:.3}");
 }
 
