@@ -26,8 +26,10 @@
 //!   the flat weft of the cell's pick, as in the distant model.
 //! - **Stray fibres** (eq. 4): a hashed, deterministic layer of short curved fibres (a few per
 //!   mm², in 1 mm tiles). Where one covers the point it replaces the thread: diffuse, with
-//!   albedo `k_r (1 + c_thread)/2` — eq. 4's `k_r (I_L + I_thread)`, halved so that `k_r` is the
-//!   albedo over a white thread and nothing reflects more than it receives.
+//!   albedo `k_r c (1 + c)/2` — eq. 4's `k_r (I_L + I_thread)` for a fibre of its own thread's
+//!   colour `c` (a stray fibre comes loose from that yarn), halved so that `k_r` is the albedo
+//!   of a white fibre over a white thread and nothing reflects more than it receives. The
+//!   paper's white fibres over coloured threads paled every colour under diffuse light.
 //! - **Slanted paths.** Of the light through the thread, a slanted path lets `s(θ) =
 //!   T̄^(1/|cos θ| − 1)` through and turns the rest back (eq. 6 along the path, with the yarn
 //!   layer's mean `T̄`, exactly as in the distant model; see `Slant`).

@@ -10,7 +10,7 @@
 //! area fraction `w_k` of each, and
 //!
 //! ```text
-//! f(wo, wi) = (1 − φ) Σ_k w'_k f_k(wo, wi) + φ Σ_p W_p k_r (1 + c_p)/2 / π
+//! f(wo, wi) = (1 − φ) Σ_k w'_k f_k(wo, wi) + φ Σ_p W_p k_r c_p (1 + c_p)/2 / π
 //! f_k = D̄_k(h) V̄_k(wo) V̄_k(wi) F_p(wi·h) / 4                                  (eqs. 1, 3, 5)
 //!     + [c_p B_k0 + x B_k2 + (c_p B_k1 + x B_k3) b(wo, wi)] / (π (1 − Ē_k))           (body)
 //! f_t = Σ_k w'_k [c_p (X̄_k1 − A_k1(wo)) + x (X̄_k3 − A_k3(wo))] HG s(wo, wi) / π         (eqs. 6, 7)

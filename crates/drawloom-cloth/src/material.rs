@@ -435,7 +435,8 @@ impl ClothMaterial {
         let kr = self.params.fibre_kr;
         let fibre_albedo = kr
             * 0.5
-            * (t.warp.max(0.0) * (Rgb::ONE + colors[0]) + t.weft.max(0.0) * (Rgb::ONE + colors[1]));
+            * (t.warp.max(0.0) * colors[0] * (Rgb::ONE + colors[0])
+                + t.weft.max(0.0) * colors[1] * (Rgb::ONE + colors[1]));
         let mut w = t.classes;
         for row in &mut w {
             for v in row.iter_mut() {
@@ -502,7 +503,7 @@ impl ClothMaterial {
         if self.fibre_at(side, x, y) {
             return CloseUp {
                 surface: Surface::Fibre {
-                    albedo: p.fibre_kr * (Rgb::ONE + color) * 0.5,
+                    albedo: p.fibre_kr * color * (Rgb::ONE + color) * 0.5,
                 },
                 ..base
             };

@@ -4,7 +4,7 @@
 //! |---|---|---|---|
 //! | `crimp_deg` | 30 | the angle at which a float dives under the crossing thread, at the cell's edge; the yarn bends from flat to it over the half cell at each end of a float. So long floats are mostly flat (sharp highlights) and plain weave all bend (broad ones): the spread of normals the paper's `σ_x` stands for comes from here | §4.2, `σ_x` of eq. 3 |
 //! | `specular` | 0.2 | normal-incidence specular reflectance of a yarn (several fibre layers, more than one interface's 0.04); Schlick to 1 at grazing | eq. 1, 5: `F` |
-//! | `specular_tint` | 0.5 | how much the base reflectance takes the thread colour (0 white, 1 the colour) | eq. 1: `F(·, λ)` |
+//! | `specular_tint` | 0.8 | how much the base reflectance takes the thread colour (0 white, 1 the colour): of a yarn's 0.2, one fibre surface's 0.04 is white and the rest has passed through dyed fibre; at 0.5 the sheen kept colours at 56 % of their chroma under a uniform sky | eq. 1: `F(·, λ)` |
 //! | `warp_depth` | 0.25 | how far the warp lies below the weft, in mean thread thicknesses: seen at a slant across the wefts, the raised wefts hide that much of it (shot colour), in both models alike | §4.2, after eq. 2 |
 //! | `twist_angle_deg` | 25 | angle of the fibres to the yarn axis | §4.2, close-up |
 //! | `twist` | Z | twist direction, S or Z | §4.2, close-up |
@@ -84,7 +84,7 @@ impl Default for ClothParams {
         ClothParams {
             crimp_deg: 30.0,
             specular: 0.2,
-            specular_tint: 0.5,
+            specular_tint: 0.8,
             warp_depth: 0.25,
             twist_angle_deg: 25.0,
             twist: Twist::Z,

@@ -67,28 +67,6 @@ pub fn albedo(bsdf: &Bsdf<'_>, wo: Vec3, n: usize) -> (Rgb, Rgb) {
     (r, t)
 }
 
-/// `∫ eval(wo, wi) |cos θi| dωi + pass_through(wo)`'s first term over the whole sphere, by
-/// importance sampling with the BSDF's own `sample`: `n` draws from a fixed low-discrepancy
-/// sequence (the R₃ sequence of the plastic number), so the estimate is the same on every
-/// run. Unbiased wherever the sampler covers the BSDF (which the χ² test checks); far fewer
-/// evaluations than [`albedo`] for sharp lobes, which a midpoint rule resolves only with a fine
-/// grid.
-pub fn albedo_sampled(bsdf: &Bsdf<'_>, wo: Vec3, n: usize) -> Rgb {
-    // Powers of 1/φ₃, φ₃ the plastic number's three-dimensional sibling (R₃).
-    let g = 1.220_744_1_f64;
-    let a = [1.0 / g, 1.0 / (g * g), 1.0 / (g * g * g)];
-    let mut sum = Rgb::ZERO;
-    for k in 0..n {
-        let u = a.map(|a| ((0.5 + a * k as f64) % 1.0) as f32);
-        if let Some(s) = bsdf.sample(wo, u[0], [u[1], u[2]]) {
-            if s.pdf > 0.0 {
-                sum += s.f * (s.wi.z.abs() / s.pdf);
-            }
-        }
-    }
-    sum / n as f32
-}
-
 /// Regularised upper incomplete gamma `Q(a, x)` (series for small `x`, a continued fraction
 /// otherwise), for χ² p-values.
 pub fn gamma_q(a: f64, x: f64) -> f64 {

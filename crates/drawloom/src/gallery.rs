@@ -23,6 +23,7 @@ use std::f32::consts::PI;
 use glam::{Vec2, Vec3};
 
 use crate::output;
+use crate::thresholds::*;
 
 /// The capabilities, in the order of the paper's list.
 pub const NAMES: [&str; 7] = [
@@ -217,8 +218,8 @@ impl Gallery<'_> {
         );
         let ratio = r.figure("rmse_ratio", e_on / e_off, "RMSE with LOD / without");
         r.check(
-            format!("RMSE with LOD ≤ ¼ of point sampling (ratio {ratio:.3})"),
-            ratio <= 0.25,
+            format!("RMSE with LOD ≤ {LOD_RMSE_RATIO} of point sampling (ratio {ratio:.3})"),
+            ratio <= LOD_RMSE_RATIO,
         );
         self.save(&mut r, &on, "lod-on.png", "1 spp, level of detail on", 0.0)?;
         self.save(
@@ -277,7 +278,7 @@ impl Gallery<'_> {
                 "no jump at the blend: neighbouring frames within 3 % ({:.1} %)",
                 worst * 100.0
             ),
-            worst <= 0.03,
+            worst <= DOLLY_STEP,
         );
         self.save(
             &mut r,
@@ -286,7 +287,133 @@ impl Gallery<'_> {
             "the dolly, 0.15 to 16 cells per pixel (left to right, top to bottom)",
             0.0,
         )?;
+        self.lod_bias(&mut r, &shot)?;
         Ok(r)
+    }
+
+    /// The level of detail keeps the mean: at views of 30° and 65° and from 0.25 to 16 cells a
+    /// pixel, the mean of 1-spp renders with LOD (16 of them, other seeds, so that the noise of
+    /// one sample a pixel does not hide a bias) against a 256-spp point-sampled render (64 with
+    /// `--quick`), in luminance and per channel, and how much that bias moves between
+    /// neighbouring distances; and a white furnace (a uniform sky, no lights) near and far.
+    fn lod_bias(&self, r: &mut Report, shot: &Shot) -> Result<()> {
+        let s = shot.settings;
+        let small = Settings {
+            width: (s.width / 4).max(40),
+            height: (s.height / 4).max(30),
+            ..s
+        };
+        let reference_spp = if self.opts.quick { 64 } else { 256 };
+        let mean = |f: &Film| {
+            let sum: Rgb = f.pixels.iter().copied().sum();
+            sum / f.pixels.len().max(1) as f32
+        };
+        let distances = [0.25f32, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0];
+        let (mut worst_lum, mut worst_channel, mut worst_step) = (0f64, 0f64, 0f64);
+        let at = |scene: &Scene, theta: f32, want: f32| -> Result<Scene> {
+            let mut scene = scene.clone();
+            scene.camera = orbit(&scene, theta, 1.0);
+            let fp = fabric(&scene, &small);
+            let cells = cells_per_pixel(&fp, small.width, small.height, cloth(&scene, &fp)?);
+            if !cells.is_finite() || cells <= 0.0 {
+                bail!("the lod scene's centre is not on the cloth at {theta}°");
+            }
+            scene.camera = orbit(&scene, theta, want / cells);
+            Ok(scene)
+        };
+        for theta in [30.0f32, 65.0] {
+            let mut previous: Option<f64> = None;
+            for &want in &distances {
+                let scene = at(&shot.scene, theta, want)?;
+                let seeds = 16;
+                let a = (0..seeds)
+                    .map(|k| {
+                        mean(&scene.render(&Settings {
+                            spp: 1,
+                            seed: s.seed + 100 + k,
+                            ..small
+                        }))
+                    })
+                    .sum::<Rgb>()
+                    / seeds as f32;
+                let reference = scene.render(&Settings {
+                    spp: reference_spp,
+                    lod: false,
+                    seed: s.seed + 7,
+                    ..small
+                });
+                let b = mean(&reference);
+                let bias = f64::from(luminance(a) / luminance(b).max(1e-9)) - 1.0;
+                let channel = (0..3)
+                    .map(|k| f64::from(a[k] / b[k].max(1e-9)) - 1.0)
+                    .fold(0.0f64, |m, v| m.max(v.abs()));
+                r.figure(
+                    &format!("lod_bias_{theta:.0}_{want}"),
+                    bias,
+                    format!(
+                        "view {theta:.0}°, {want} cells a pixel: 1-spp LOD mean over the \
+                         {reference_spp}-spp point-sampled mean, less 1"
+                    ),
+                );
+                worst_lum = worst_lum.max(bias.abs());
+                worst_channel = worst_channel.max(channel);
+                if let Some(p) = previous {
+                    worst_step = worst_step.max((bias - p).abs());
+                }
+                previous = Some(bias);
+            }
+        }
+        r.figure(
+            "lod_bias_worst",
+            worst_lum,
+            "largest |bias| of the LOD mean, both views, every distance",
+        );
+        r.figure(
+            "lod_bias_worst_channel",
+            worst_channel,
+            "largest |bias| of one channel",
+        );
+        r.figure(
+            "lod_step_worst",
+            worst_step,
+            "largest change of that bias between neighbouring distances",
+        );
+        r.check(
+            format!(
+                "the LOD mean within 2 % of the point-sampled one ({:.2} %)",
+                worst_lum * 100.0
+            ),
+            worst_lum <= LOD_BIAS,
+        );
+        r.check(
+            format!("each channel within 3 % ({:.2} %)", worst_channel * 100.0),
+            worst_channel <= LOD_BIAS_CHANNEL,
+        );
+        r.check(
+            format!(
+                "no step over 1.5 % between neighbouring distances ({:.2} %)",
+                worst_step * 100.0
+            ),
+            worst_step <= LOD_BIAS_STEP,
+        );
+        // A white furnace: a uniform sky and no lights, near and far, at 45°.
+        let mut furnace = only_lights(&shot.scene, |_| false);
+        furnace.environment = Rgb::ONE;
+        let near = at(&furnace, 45.0, 0.25)?.render(&Settings { spp: 16, ..small });
+        let far = at(&furnace, 45.0, 16.0)?.render(&Settings { spp: 16, ..small });
+        let ratio = r.figure(
+            "furnace_far_over_near",
+            mean_luminance(&far, None) / mean_luminance(&near, None).max(1e-9),
+            "under a uniform sky at 45°: mean at 16 cells a pixel over the mean at 0.25",
+        );
+        r.check(
+            format!(
+                "the furnace near and far within 2 % ({:.2} %)",
+                (ratio - 1.0) * 100.0
+            ),
+            (ratio - 1.0).abs() <= FURNACE_NEAR_FAR,
+        );
+        Ok(())
     }
 
     /// Capability 2: front and back.
@@ -317,11 +444,11 @@ impl Gallery<'_> {
         );
         r.check(
             format!("front correlates ≥ 0.9 with the front pattern ({front_corr:.3})"),
-            front_corr >= 0.9,
+            front_corr >= PATTERN_CORRELATION,
         );
         r.check(
             format!("back correlates ≥ 0.9 with the back pattern ({back_corr:.3})"),
-            back_corr >= 0.9,
+            back_corr >= PATTERN_CORRELATION,
         );
         self.save(&mut r, &front, "front-back-front.png", "the front", 0.0)?;
         self.save(
@@ -407,7 +534,7 @@ impl Gallery<'_> {
             let nearest_hue = (0..hue_off.len())
                 .min_by(|&a, &b| hue_off[a].total_cmp(&hue_off[b]))
                 .unwrap_or(i);
-            all &= nearest_hue == i;
+            all &= nearest_hue == i && hue_off[i] < HUE_OFF_DEG as f32;
             let nearest = (0..dist.len())
                 .min_by(|&a, &b| dist[a].total_cmp(&dist[b]))
                 .unwrap_or(i);
@@ -441,13 +568,93 @@ impl Gallery<'_> {
         r.check(
             format!(
                 "each of the {} colours is nearer its own chromaticity than any other (by hue \
-                 about the white point)",
+                 about the white point), and within {HUE_OFF_DEG}° of it",
                 palette.len()
             ),
             all && palette.len() == 8,
         );
         self.save(&mut r, &film, "colours.png", "eight colours", 0.0)?;
+        self.colours_under_sky(&mut r, &shot, &palette)?;
         Ok(r)
+    }
+
+    /// The eight colours under a uniform white sky (no lights): how much of the chroma its
+    /// threads predict each stripe keeps (the goal is [`CHROMA_KEPT`]) (CIELAB `C*`, the thread's colour scaled to the
+    /// stripe's luminance, so that darkening is not counted as paling), and whether each is
+    /// nearest its own thread by `a*b*` alone.
+    fn colours_under_sky(
+        &self,
+        r: &mut Report,
+        shot: &Shot,
+        palette: &[&drawloom_weave::Thread],
+    ) -> Result<()> {
+        let mut sky = only_lights(&shot.scene, |_| false);
+        sky.environment = Rgb::ONE;
+        let film = sky.render(&shot.settings);
+        let fp = fabric(&sky, &shot.settings);
+        let weave = cloth(&sky, &fp)?.weave();
+        let mut sums = vec![(Rgb::ZERO, 0usize); palette.len()];
+        for (k, p) in fp.iter().enumerate() {
+            let Some(p) = p else { continue };
+            let Some(seen) = thread_at(weave, p.side, p.xy_mm) else {
+                continue;
+            };
+            if seen.off_centre > 0.3 {
+                continue;
+            }
+            let c = seen.color(weave);
+            if let Some(i) = palette.iter().position(|q| q.color == c) {
+                sums[i].0 += film.pixels[k];
+                sums[i].1 += 1;
+            }
+        }
+        let (mut worst, mut all_nearest) = (f64::INFINITY, true);
+        for (i, (sum, n)) in sums.iter().enumerate() {
+            if *n == 0 {
+                r.check(format!("colour {} is seen under the sky", i + 1), false);
+                all_nearest = false;
+                continue;
+            }
+            let seen = *sum / *n as f32;
+            let y = luminance(seen).max(1e-6);
+            // A thread's colour at the stripe's luminance.
+            let at_y = |c: Rgb| c * (y / luminance(c).max(1e-6));
+            let lab_seen = lab(seen);
+            let ab = |l: [f64; 3]| Vec2::new(l[1] as f32, l[2] as f32);
+            let own = lab(at_y(Rgb::from(palette[i].color)));
+            let kept = f64::from(ab(lab_seen).length()) / f64::from(ab(own).length()).max(1e-9);
+            r.figure(
+                &format!("colour_{}_chroma_kept", i + 1),
+                kept,
+                format!(
+                    "colour {} under a uniform sky: C* kept of what its thread predicts",
+                    i + 1
+                ),
+            );
+            worst = worst.min(kept);
+            let dist: Vec<f32> = palette
+                .iter()
+                .map(|q| (ab(lab(at_y(Rgb::from(q.color)))) - ab(lab_seen)).length())
+                .collect();
+            let nearest = (0..dist.len())
+                .min_by(|&a, &b| dist[a].total_cmp(&dist[b]))
+                .unwrap_or(i);
+            all_nearest &= nearest == i;
+        }
+        r.figure(
+            "chroma_kept_worst",
+            worst,
+            format!(
+                "the least C* any stripe keeps of its thread's, under a uniform sky (goal \
+                 {CHROMA_KEPT}, not yet met)"
+            ),
+        );
+        // The goal (CHROMA_KEPT) is not met yet: reported, not checked (see `still_wrong`).
+        r.check(
+            "under a uniform sky each stripe is nearest its own thread by a*b* alone",
+            all_nearest,
+        );
+        Ok(())
     }
 
     /// Capability 4: self-design.
@@ -485,7 +692,7 @@ impl Gallery<'_> {
         );
         r.check(
             format!("contrast ≥ 0.1 ({c_along:.3})"),
-            c_along.abs() >= 0.1,
+            c_along.abs() >= SELF_DESIGN_CONTRAST,
         );
         r.check(
             format!("its sign inverts with the light turned 90° ({c_along:.3} → {c_across:.3})"),
@@ -493,7 +700,7 @@ impl Gallery<'_> {
         );
         r.check(
             format!("a plain white texture shows none (|{c_plain:.4}| < 0.01)"),
-            c_plain.abs() < 0.01,
+            c_plain.abs() < PLAIN_TEXTURE_CONTRAST,
         );
         // A raking light leaves white cloth dim: one stop up for the page.
         self.save(
@@ -555,7 +762,7 @@ impl Gallery<'_> {
             format!(
                 "the hue moves towards the weft's from normal to grazing ({first:.1}° → {last:.1}° from it)"
             ),
-            last < first - 5.0 && steady,
+            last < first - SHOT_HUE_SHIFT_DEG && steady,
         );
         self.save(
             &mut r,
@@ -621,7 +828,7 @@ impl Gallery<'_> {
         );
         r.check(
             format!("the light through correlates with the gap map ({corr:.3} ≥ 0.5)"),
-            corr >= 0.5,
+            corr >= GAP_CORRELATION,
         );
         let diff = r.figure(
             "uniform_difference",
@@ -1070,6 +1277,24 @@ fn mean_colour(film: &Film, points: &[Option<FabricPoint>]) -> Rgb {
     s / n.max(1) as f32
 }
 
+/// CIELAB `[L*, a*, b*]` of a linear sRGB colour (D65 white at `Y = 1`).
+fn lab(c: Rgb) -> [f64; 3] {
+    let (r, g, b) = (f64::from(c.x), f64::from(c.y), f64::from(c.z));
+    let x = (0.4124 * r + 0.3576 * g + 0.1805 * b) / 0.950_47;
+    let y = 0.2126 * r + 0.7152 * g + 0.0722 * b;
+    let z = (0.0193 * r + 0.1192 * g + 0.9505 * b) / 1.088_83;
+    let f = |t: f64| {
+        let d = 6.0 / 29.0;
+        if t > d * d * d {
+            t.cbrt()
+        } else {
+            t / (3.0 * d * d) + 4.0 / 29.0
+        }
+    };
+    let (fx, fy, fz) = (f(x), f(y), f(z));
+    [116.0 * fy - 16.0, 500.0 * (fx - fy), 200.0 * (fy - fz)]
+}
+
 /// Hue angle in degrees, `[0, 360)`, of a linear RGB colour (the HSV hue).
 fn hue(c: Rgb) -> f64 {
     let (r, g, b) = (f64::from(c.x), f64::from(c.y), f64::from(c.z));
@@ -1258,21 +1483,23 @@ fn still_wrong(name: &str) -> &'static str {
              faint arcs too: the close-up share of the blend still aliases there at 16 spp."
         }
         "front-back" => {
-            "The stray fibres read as bright scratches on the navy face, stronger than on real \
-             cloth: they take half their colour from the light (eq. 4's k_r (I_L + I_thread)). \
-             Every float has the same highlight, where real yarn varies from float to float."
+            "The stray fibres now take their thread's colour, but they are still hard-edged \
+             straight-ish strands of one width, where real fibres are thinner, curved and \
+             soft. Every float has the same highlight, where real yarn varies from float to \
+             float."
         }
         "colours" => {
-            "Each colour is paler than its thread, under the white sheen of stray fibres and \
-             highlights. By plain xy distance a pale colour can fall nearer a neighbour (the \
-             blue nearer the violet at full size; the figures give both measures); by hue \
-             about the white point every colour is its own."
+            "Under a uniform sky the stripes keep 76–89 % of their threads' chroma (56 % before \
+             the sheen took the threads' colour and the stray fibres their thread's): short of \
+             the 85 % goal for the darker ones. What still pales them is the white first \
+             surface of the fibres, Fresnel at grazing, and the crossing threads of other \
+             colours that the light meets inside the cloth. By a*b* alone every stripe is \
+             nearest its own thread."
         }
         "self-design" => {
-            "Clear close up, where the blocks' floats catch the raking light. From afar it is \
-             weaker: the distant model's lobes are calibrated down to the close-up model's mean \
-             (about half), and the BSDF test holds only 3 % contrast there, against 10 % close \
-             up."
+            "Clear close up, where the blocks' floats catch the raking light, and from afar as \
+             well: the distant model is the close-up model averaged over its classes of yarn, \
+             so the blocks keep their contrast with distance."
         }
         "shot" => {
             "The hue moves towards the weft because the raised picks hide the lower-lying warp \

@@ -16,6 +16,7 @@ mod gallery;
 mod info;
 mod maps_image;
 mod output;
+mod thresholds;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;

@@ -6,6 +6,11 @@ use std::collections::HashMap;
 use std::path::PathBuf;
 use std::process::Command;
 
+#[allow(dead_code)]
+#[path = "../src/thresholds.rs"]
+mod thresholds;
+use thresholds::*;
+
 fn scenes() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenes")
 }
@@ -61,19 +66,37 @@ fn level_of_detail_beats_point_sampling_and_the_dolly_has_no_jump() {
     let (f, ok) = run("lod");
     assert!(get(&f, "cells_per_pixel") > 2.0, "the view must be distant");
     let ratio = get(&f, "rmse_lod") / get(&f, "rmse_point");
-    assert!(ratio <= 0.25, "RMSE ratio {ratio}");
+    assert!(ratio <= LOD_RMSE_RATIO, "RMSE ratio {ratio}");
     let frames: Vec<f64> = (0..8).map(|k| get(&f, &format!("dolly_{k}"))).collect();
     for w in frames.windows(2) {
-        assert!((w[1] - w[0]).abs() <= 0.03 * w[0], "dolly {frames:?}");
+        assert!((w[1] - w[0]).abs() <= DOLLY_STEP * w[0], "dolly {frames:?}");
     }
+    // The LOD keeps the mean at 30° and 65°, from 0.25 to 16 cells a pixel.
+    for theta in [30, 65] {
+        let biases: Vec<f64> = ["0.25", "0.5", "1", "2", "4", "8", "16"]
+            .iter()
+            .map(|d| get(&f, &format!("lod_bias_{theta}_{d}")))
+            .collect();
+        for b in &biases {
+            assert!(b.abs() <= LOD_BIAS, "view {theta}°: {biases:?}");
+        }
+        for w in biases.windows(2) {
+            assert!(
+                (w[1] - w[0]).abs() <= LOD_BIAS_STEP,
+                "view {theta}°: {biases:?}"
+            );
+        }
+    }
+    assert!(get(&f, "lod_bias_worst_channel") <= LOD_BIAS_CHANNEL);
+    assert!((get(&f, "furnace_far_over_near") - 1.0).abs() <= FURNACE_NEAR_FAR);
     assert!(ok);
 }
 
 #[test]
 fn front_and_back_show_their_own_patterns() {
     let (f, ok) = run("front-back");
-    assert!(get(&f, "front_vs_front") >= 0.9, "{f:?}");
-    assert!(get(&f, "back_vs_back") >= 0.9, "{f:?}");
+    assert!(get(&f, "front_vs_front") >= PATTERN_CORRELATION, "{f:?}");
+    assert!(get(&f, "back_vs_back") >= PATTERN_CORRELATION, "{f:?}");
     // The two faces are complements.
     assert!(get(&f, "back_vs_front") < 0.0, "{f:?}");
     assert!(ok);
@@ -84,7 +107,7 @@ fn eight_colours_stay_recognisable() {
     let (f, ok) = run("colours");
     for k in 1..=8 {
         let off = get(&f, &format!("colour_{k}_hue_off"));
-        assert!(off < 22.5, "colour {k} is {off}° off its own hue");
+        assert!(off < HUE_OFF_DEG, "colour {k} is {off}° off its own hue");
     }
     assert!(ok);
 }
@@ -94,9 +117,9 @@ fn self_design_contrast_inverts_with_the_light_and_a_texture_has_none() {
     let (f, ok) = run("self-design");
     let along = get(&f, "contrast_light_along_warp");
     let across = get(&f, "contrast_light_across_warp");
-    assert!(along.abs() >= 0.1, "{along}");
+    assert!(along.abs() >= SELF_DESIGN_CONTRAST, "{along}");
     assert!(along * across < 0.0, "{along} {across}");
-    assert!(get(&f, "contrast_plain_texture").abs() < 0.01);
+    assert!(get(&f, "contrast_plain_texture").abs() < PLAIN_TEXTURE_CONTRAST);
     assert!(ok);
 }
 
@@ -110,7 +133,10 @@ fn shot_cloth_moves_towards_the_weft_at_grazing() {
     };
     let normal = dist(get(&f, "hue_0"));
     let grazing = dist(get(&f, "hue_82"));
-    assert!(grazing < normal - 5.0, "{normal} → {grazing}");
+    assert!(
+        grazing < normal - SHOT_HUE_SHIFT_DEG,
+        "{normal} → {grazing}"
+    );
     assert!(ok);
 }
 
@@ -118,7 +144,7 @@ fn shot_cloth_moves_towards_the_weft_at_grazing() {
 fn gaps_let_light_through_less_as_the_view_slants_and_white_takes_a_tint() {
     let (f, ok) = run("gaps");
     assert!(get(&f, "gap_fraction") > 0.2);
-    assert!(get(&f, "gap_correlation") >= 0.5, "{f:?}");
+    assert!(get(&f, "gap_correlation") >= GAP_CORRELATION, "{f:?}");
     assert!(get(&f, "gap_correlation_uniform").abs() < 0.5 * get(&f, "gap_correlation"));
     let t0 = get(&f, "transmittance_0");
     let sweep: Vec<f64> = [0, 30, 50, 65, 75, 85]
