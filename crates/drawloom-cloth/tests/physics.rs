@@ -482,3 +482,112 @@ fn stray_fibres_cover_what_their_density_says_and_differ_by_side() {
     .unwrap();
     assert!(!none.fibre_at(Side::Front, 0.3, 0.3));
 }
+
+/// The luminance-free share of blue in red-and-blue light: what "towards the weft" means for a
+/// red warp and a blue weft.
+fn weft_share(c: Rgb) -> f32 {
+    c.z / (c.x + c.z).max(1e-9)
+}
+
+/// Shot cloth from geometry: at a slant along the warp the raised picks hide the warp, in
+/// both models alike. A red-warp, blue-weft plain weave under a uniform sky: the share of blue
+/// in what it reflects, close up (averaged over a repeat) and from afar, at the normal and at
+/// 75°.
+#[test]
+fn shot_colour_moves_towards_the_weft_in_both_models_alike() {
+    let m = ClothMaterial::new(
+        &weave(&["#.", ".#"], [220, 20, 20], [20, 20, 220], 1.0),
+        ClothParams::default(),
+    )
+    .unwrap();
+    let n = 32;
+    let near: Vec<Bsdf<'_>> = (0..n * n)
+        .map(|k| {
+            let (a, b) = ((k % n) as f32 + 0.5, (k / n) as f32 + 0.5);
+            Bsdf::CloseUp(m.close_up(Side::Front, a / n as f32, b / n as f32))
+        })
+        .collect();
+    let far = Bsdf::Distant(m.distant(Side::Front, 0.5, 0.5, Footprint::round(5.0)));
+    let share = |theta: f32| {
+        let wo = dir(theta.to_radians(), 0.3);
+        let near: Rgb = near.iter().map(|b| albedo(b, wo, 24).0).sum::<Rgb>() / near.len() as f32;
+        (weft_share(near), weft_share(albedo(&far, wo, 48).0))
+    };
+    let (near_0, far_0) = share(0.0);
+    let (near_75, far_75) = share(75.0);
+    println!("weft share: close-up {near_0:.3} → {near_75:.3}, distant {far_0:.3} → {far_75:.3}");
+    assert!((near_75 - far_75).abs() <= 0.03, "{near_75} vs {far_75}");
+    assert!(near_75 > near_0 + 0.02, "close-up {near_0} → {near_75}");
+    assert!(far_75 > far_0 + 0.02, "distant {far_0} → {far_75}");
+}
+
+/// Self-design from afar: a white 8-end damask (blocks of warp-faced satin and weft-faced
+/// sateen, 16 ends each), seen near the normal with a light 30° and then 10° above the cloth.
+/// The distant model over a footprint of 6 cells inside each block against the close-up model
+/// averaged over the same blocks: the contrast `(L_warp − L_weft)/(L_warp + L_weft)` is at
+/// least 0.05, inverts when the light turns 90° about the normal, and keeps at least 0.7 of the
+/// close-up's.
+#[test]
+fn self_design_survives_distance() {
+    // 32 ends × 8 picks: ends 0–15 warp-faced 8-end satin, 16–31 its weft-faced complement.
+    let step = [0usize, 3, 6, 1, 4, 7, 2, 5];
+    let pattern: Vec<Vec<bool>> = (0..8)
+        .map(|j| {
+            (0..32)
+                .map(|i| {
+                    let tie = i % 8 == step[j];
+                    if i < 16 { !tie } else { tie }
+                })
+                .collect()
+        })
+        .collect();
+    let white = Rgb8([245, 245, 245]);
+    let w = Weave::from_drawdown(&pattern, white, white, 0.25, 1.0);
+    let m = ClothMaterial::new(&w, ClothParams::default()).unwrap();
+    let cell = 0.25f32;
+    // Block centres, in mm: ends 4–11 and 20–27, every pick.
+    let (warp_x, weft_x, y) = (8.0 * cell, 24.0 * cell, 4.0 * cell);
+    let block = |x0: f32, wo: Vec3, wi: Vec3| {
+        let n = 48;
+        let mut sum = 0.0;
+        for a in 0..n {
+            for b in 0..n {
+                let x = x0 - 4.0 * cell + 8.0 * cell * (a as f32 + 0.5) / n as f32;
+                let y = 8.0 * cell * (b as f32 + 0.5) / n as f32;
+                sum += luminance(m.close_up(Side::Front, x, y).eval(wo, wi));
+            }
+        }
+        sum / (n * n) as f32
+    };
+    let far = |x: f32, wo: Vec3, wi: Vec3| {
+        luminance(
+            m.distant(Side::Front, x, y, Footprint::round(3.0 * cell))
+                .eval(wo, wi),
+        )
+    };
+    let contrast = |a: f32, b: f32| (a - b) / (a + b);
+    let wo = dir(10f32.to_radians(), 0.4);
+    for elevation in [30.0f32, 10.0] {
+        let theta_i = (90.0 - elevation).to_radians();
+        let mut signs = Vec::new();
+        for phi in [0.0f32, std::f32::consts::FRAC_PI_2] {
+            let wi = dir(theta_i, phi);
+            let c_far = contrast(far(warp_x, wo, wi), far(weft_x, wo, wi));
+            let c_near = contrast(block(warp_x, wo, wi), block(weft_x, wo, wi));
+            println!(
+                "light {elevation}° above, azimuth {:.0}°: contrast far {c_far:.3}, close-up {c_near:.3}",
+                phi.to_degrees()
+            );
+            assert!(c_far.abs() >= 0.05, "far contrast {c_far}");
+            assert!(
+                c_far.abs() >= 0.7 * c_near.abs() && c_far * c_near > 0.0,
+                "far {c_far} against close-up {c_near}"
+            );
+            signs.push(c_far.signum());
+        }
+        assert!(
+            signs[0] != signs[1],
+            "the contrast must invert when the light turns"
+        );
+    }
+}
