@@ -702,6 +702,7 @@ impl Gallery<'_> {
             format!("a plain white texture shows none (|{c_plain:.4}| < 0.01)"),
             c_plain.abs() < PLAIN_TEXTURE_CONTRAST,
         );
+        self.self_design_afar(&mut r, &shot, &turned)?;
         // A raking light leaves white cloth dim: one stop up for the page.
         self.save(
             &mut r,
@@ -725,6 +726,155 @@ impl Gallery<'_> {
             1.0,
         )?;
         Ok(r)
+    }
+
+    /// Self-design from afar and on a garment: a white 8-end damask with blocks 96 cells wide
+    /// (so that a block spans a dozen pixels at 8 cells a pixel), in the scene's light and its
+    /// yarn. From afar (8 cells a pixel, the distant model only) under both lights, against the
+    /// close-up model point-sampled at 64 spp in the same view; and on the draped garment,
+    /// against a plain white texture of it.
+    fn self_design_afar(&self, r: &mut Report, shot: &Shot, turned: &Scene) -> Result<()> {
+        let s = shot.settings;
+        let (params, mm_per_uv) = shot
+            .scene
+            .materials
+            .iter()
+            .find_map(|m| match m {
+                Material::Cloth { cloth, mm_per_uv } => Some((cloth.params().clone(), *mm_per_uv)),
+                Material::Diffuse(_) => None,
+            })
+            .context("the self-design scene has no cloth")?;
+        let step = [0usize, 3, 6, 1, 4, 7, 2, 5];
+        let rows: Vec<Vec<bool>> = (0..8)
+            .map(|j| {
+                (0..192)
+                    .map(|i| {
+                        let tie = i % 8 == step[j];
+                        if i < 96 { !tie } else { tie }
+                    })
+                    .collect()
+            })
+            .collect();
+        let white = drawloom_wif::Rgb8([244, 242, 236]);
+        let weave = Weave::from_drawdown(&rows, white, white, 0.4, 1.0);
+        let damask = Material::Cloth {
+            cloth: std::sync::Arc::new(ClothMaterial::new(&weave, params)?),
+            mm_per_uv,
+        };
+        let dress = |scene: &Scene| {
+            let mut out = scene.clone();
+            out.materials = vec![damask.clone()];
+            for o in &mut out.objects {
+                o.material = 0;
+            }
+            out
+        };
+        let near = dress(&shot.scene);
+        let fp = fabric(&near, &s);
+        let cells = cells_per_pixel(&fp, s.width, s.height, cloth(&near, &fp)?);
+        let cam = near.camera;
+        let target = near
+            .intersect(cam.position, cam.direction(0.0, 0.0), f32::INFINITY)
+            .map(|h| h.p)
+            .context("the self-design scene's central ray meets no cloth")?;
+        let want = 8.0;
+        let away = |scene: &Scene| {
+            let mut far = dress(scene);
+            far.camera.position = target + (cam.position - target) * (want / cells);
+            far
+        };
+        let (far_along, far_across) = (away(&shot.scene), away(turned));
+        let fp_far = fabric(&far_along, &s);
+        r.figure(
+            "afar_cells_per_pixel",
+            f64::from(cells_per_pixel(
+                &fp_far,
+                s.width,
+                s.height,
+                cloth(&far_along, &fp_far)?,
+            )),
+            "the 96-cell damask: cells one pixel spans in the far view",
+        );
+        let reference = Settings {
+            spp: 64,
+            lod: false,
+            ..s
+        };
+        let mut contrasts = Vec::new();
+        for (name, scene) in [("along", &far_along), ("across", &far_across)] {
+            let lod = block_contrast(&scene.render(&s), &fp_far, &weave);
+            let point = block_contrast(&scene.render(&reference), &fp_far, &weave);
+            r.figure(
+                &format!("afar_contrast_{name}"),
+                lod,
+                format!("the 96-cell damask from afar, light {name} the warp: contrast with LOD"),
+            );
+            r.figure(
+                &format!("afar_contrast_{name}_close_up"),
+                point,
+                "the same view point-sampled at 64 spp (the close-up model)",
+            );
+            contrasts.push((lod, point));
+        }
+        let (a, b) = (contrasts[0], contrasts[1]);
+        r.check(
+            format!(
+                "from afar the contrast is ≥ {AFAR_CONTRAST} and inverts ({:.3} → {:.3})",
+                a.0, b.0
+            ),
+            a.0.abs() >= AFAR_CONTRAST && a.0 * b.0 < 0.0,
+        );
+        r.check(
+            format!(
+                "from afar it keeps ≥ {AFAR_SHARE} of the close-up's ({:.2}, {:.2})",
+                a.0 / a.1,
+                b.0 / b.1
+            ),
+            a.0 / a.1 >= AFAR_SHARE && b.0 / b.1 >= AFAR_SHARE,
+        );
+        // On the draped garment, in the garment scene's light.
+        let garment = self.load("garment", (180, 144, 16))?;
+        let dressed = dress(&garment.scene);
+        let gs = garment.settings;
+        let fp_g = fabric(&dressed, &gs);
+        let film = dressed.render(&gs);
+        let plain = everything_in(&dressed, Diffuse::opaque(Rgb::from(weave.warp[0].color)));
+        let shading = plain.render(&gs);
+        // The folds shade both block kinds alike: divide them out with the plain render of
+        // the same garment, so that what is left is what the weave does.
+        let mut ratio = film.clone();
+        for (p, q) in ratio.pixels.iter_mut().zip(&shading.pixels) {
+            let l = luminance(*q);
+            *p = if l > 1e-4 { *p / l } else { Rgb::ZERO };
+        }
+        let on_garment = block_contrast(&ratio, &fp_g, &weave);
+        let control = block_contrast(&film, &fp_g, &weave);
+        r.figure(
+            "garment_contrast",
+            on_garment,
+            "the damask on the draped garment: contrast of its blocks, with the folds' shading \
+             divided out (the render over a plain white render of the same garment)",
+        );
+        r.figure(
+            "garment_contrast_raw",
+            control,
+            "the same contrast without dividing the shading out",
+        );
+        r.check(
+            format!(
+                "the blocks show on the garment (|{on_garment:.3}| ≥ {AFAR_CONTRAST}, \
+                 shading divided out)"
+            ),
+            on_garment.abs() >= AFAR_CONTRAST,
+        );
+        self.save(
+            r,
+            &film,
+            "self-design-garment.png",
+            "the 96-cell damask on the draped garment",
+            0.0,
+        )?;
+        Ok(())
     }
 
     /// Capability 5: shot cloth.

@@ -28,6 +28,11 @@ pub const CHROMA_KEPT: f64 = 0.85;
 pub const SELF_DESIGN_CONTRAST: f64 = 0.1;
 /// Self-design: a plain white texture of the same draft shows at most this contrast.
 pub const PLAIN_TEXTURE_CONTRAST: f64 = 0.01;
+/// Self-design from afar (8 cells a pixel) and on the draped garment: the block contrast, at
+/// least…
+pub const AFAR_CONTRAST: f64 = 0.05;
+/// …and, from afar, the share of the close-up model's contrast in the same view it keeps.
+pub const AFAR_SHARE: f64 = 0.7;
 /// Shot cloth: how much nearer the weft's hue (degrees) the cloth lies at grazing than at the
 /// normal, at least.
 pub const SHOT_HUE_SHIFT_DEG: f64 = 5.0;

@@ -120,6 +120,21 @@ fn self_design_contrast_inverts_with_the_light_and_a_texture_has_none() {
     assert!(along.abs() >= SELF_DESIGN_CONTRAST, "{along}");
     assert!(along * across < 0.0, "{along} {across}");
     assert!(get(&f, "contrast_plain_texture").abs() < PLAIN_TEXTURE_CONTRAST);
+    // From afar (8 cells a pixel), a damask of 96-cell blocks, against the close-up model.
+    assert!(get(&f, "afar_cells_per_pixel") >= 6.0);
+    let (far_along, far_across) = (
+        get(&f, "afar_contrast_along"),
+        get(&f, "afar_contrast_across"),
+    );
+    assert!(far_along.abs() >= AFAR_CONTRAST, "{far_along}");
+    assert!(far_along * far_across < 0.0, "{far_along} {far_across}");
+    for (lod, close) in [
+        (far_along, get(&f, "afar_contrast_along_close_up")),
+        (far_across, get(&f, "afar_contrast_across_close_up")),
+    ] {
+        assert!(lod / close >= AFAR_SHARE, "{lod} against {close} close up");
+    }
+    assert!(get(&f, "garment_contrast").abs() >= AFAR_CONTRAST);
     assert!(ok);
 }
 
