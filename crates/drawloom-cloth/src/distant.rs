@@ -52,7 +52,7 @@ use drawloom_weave::{SEGMENTS, Segment, Side};
 use glam::Vec3;
 
 use crate::microfacet::{TwoLobeHg, schlick};
-use crate::yarn::{ClassTables, D_CHANNELS, DIR_CHANNELS, GROUPS, facet_lobe_fast};
+use crate::yarn::{CLASSES, ClassTables, DIR_CHANNELS, GROUPS, SideTables};
 use crate::{BsdfSample, Lobe, Rgb, luminance, pick, reflect, sample_cosine};
 
 /// A local direction in the frame of population `p`'s class tables (the thread along `x`).
@@ -67,7 +67,7 @@ pub(crate) fn to_table(side: Side, p: usize, w: Vec3) -> Vec3 {
 
 /// The inverse of [`to_table`].
 #[inline(always)]
-fn from_table(side: Side, p: usize, w: Vec3) -> Vec3 {
+pub(crate) fn from_table(side: Side, p: usize, w: Vec3) -> Vec3 {
     match (p, side) {
         (0, _) => w,
         (_, Side::Front) => Vec3::new(-w.y, w.x, w.z),
@@ -102,122 +102,104 @@ pub(crate) struct ClassMix<'a> {
     pub warp_depth: f32,
 }
 
-/// Looked-up direction-table values of every segment of one population.
-type Dir = [f32; DIR_CHANNELS * SEGMENTS];
-
-/// What a pair of directions looked up, shared by every class.
-struct Pair<'a> {
-    ao: &'a [Dir; 2],
-    ai: &'a [Dir; 2],
-    /// `[wo, wi, h]` in each population's table frame.
-    frames: [[Vec3; 3]; 2],
-    /// The half-vector table's row of each population.
-    dvs: [[f32; D_CHANNELS * SEGMENTS]; 2],
-    oh: f32,
-    inv_oh: f32,
-    back: f32,
-}
+/// Looked-up direction-table values of every class, for one direction.
+type Dir = [f32; DIR_CHANNELS * CLASSES];
 
 impl ClassMix<'_> {
-    /// The direction tables of both populations, for `w`.
-    #[inline]
-    fn dirs(&self, w: Vec3) -> [Dir; 2] {
-        // Written out: `[0, 1].map(..)` is not inlined and copies both tables' rows around.
-        let (t0, t1) = (to_table(self.side, 0, w), to_table(self.side, 1, w));
-        [
-            self.tables.pops[0].dir.at_dir(t0),
-            self.tables.pops[1].dir.at_dir(t1),
-        ]
+    #[inline(always)]
+    fn side_tables(&self) -> &SideTables {
+        &self.tables.sides[usize::from(self.side == Side::Back)]
     }
 
-    /// Reflection, from the direction tables of both directions.
-    fn reflect_with(&self, wo: Vec3, wi: Vec3, back: f32, ao: &[Dir; 2], ai: &[Dir; 2]) -> Rgb {
+    /// The direction tables of every class, for `w`.
+    #[inline(always)]
+    fn dirs(&self, w: Vec3) -> Dir {
+        self.side_tables().dir.at_dir(w)
+    }
+
+    /// Every class's (lobe, body per unit colour, body per unit crossing colour), unweighted,
+    /// for a pair of directions, and `wo·h`: the classes side by side, as one vector.
+    #[inline(always)]
+    fn responses(&self, wo: Vec3, wi: Vec3, back: f32, ao: &Dir, ai: &Dir) -> Responses {
+        let t = self.side_tables();
         let h = (wo + wi).normalize_or_zero();
         let oh = wo.dot(h);
         let inv_oh = 1.0 / oh.max(1e-6);
+        let dv = t.d.at_dir(h);
+        let mut spec = [0.0f32; CLASSES];
+        if oh > 0.0 {
+            for k in 0..CLASSES {
+                let (nx, ny, nz) = (dv[CLASSES + k], dv[2 * CLASSES + k], dv[3 * CLASSES + k]);
+                let no = nx * wo.x + ny * wo.y + nz * wo.z;
+                let ni = nx * wi.x + ny * wi.y + nz * wi.z;
+                let nh = nx * h.x + ny * h.y + nz * h.z;
+                let g = (2.0 * nh * inv_oh * no.min(ni)).min(1.0);
+                let r = ao[GROUPS * CLASSES + k].min(ai[GROUPS * CLASSES + k]);
+                let lobe = dv[k] * g * r / (4.0 * no.max(wo.z) * ni.max(wi.z));
+                spec[k] = if no > 0.0 && ni > 0.0 && nh > 0.0 {
+                    lobe
+                } else {
+                    0.0
+                };
+            }
+        }
+        let (mut body_c, mut body_x) = ([0.0f32; CLASSES], [0.0f32; CLASSES]);
+        for g in 0..GROUPS {
+            for k in 0..CLASSES {
+                let coupling =
+                    (1.0 - ao[g * CLASSES + k]) * (1.0 - ai[g * CLASSES + k]) * t.inv_rest[k];
+                body_c[k] += coupling * (t.x_mean[0][g][k] + t.x_mean[1][g][k] * back);
+                body_x[k] += coupling * (t.x_mean[2][g][k] + t.x_mean[3][g][k] * back);
+            }
+        }
+        Responses {
+            spec,
+            body_c,
+            body_x,
+            oh,
+        }
+    }
+
+    /// Reflection, from the direction tables of both directions.
+    fn reflect_with(&self, wo: Vec3, wi: Vec3, back: f32, ao: &Dir, ai: &Dir) -> Rgb {
+        let Responses {
+            spec,
+            body_c,
+            body_x,
+            oh,
+        } = self.responses(wo, wi, back, ao, ai);
         let (seen_o, seen_i) = (
             warp_seen(self.warp_depth, wo),
             warp_seen(self.warp_depth, wi),
         );
         let (seen, hide) = (seen_o * seen_i, (1.0 - seen_o) * (1.0 - seen_i));
-        let frame = |p: usize| {
-            [
-                to_table(self.side, p, wo),
-                to_table(self.side, p, wi),
-                to_table(self.side, p, h),
-            ]
-        };
-        let frames = [frame(0), frame(1)];
-        let dvs = [
-            self.tables.pops[0].d.at_dir(frames[0][2]),
-            self.tables.pops[1].d.at_dir(frames[1][2]),
-        ];
-        let pair = Pair {
-            ao,
-            ai,
-            frames,
-            dvs,
-            oh,
-            inv_oh,
-            back,
-        };
-        let class = |p: usize, s: usize, w: f32| self.class_response(&pair, p, s, w);
         let mut out = Rgb::ZERO;
         let mut hidden = 0.0;
         for p in 0..2 {
-            let (mut spec, mut body_c, mut body_x) = (0.0f32, 0.0f32, 0.0f32);
+            let (mut sp, mut bc, mut bx) = (0.0f32, 0.0f32, 0.0f32);
             for s in 0..SEGMENTS {
                 let mut w = self.w[p][s];
-                if w <= 0.0 {
-                    continue;
-                }
                 if p == 0 {
                     hidden += w * hide;
                     w *= seen;
                 }
-                let (a, b, c) = class(p, s, w);
-                spec += a;
-                body_c += b;
-                body_x += c;
+                let k = SEGMENTS * p + s;
+                sp += w * spec[k];
+                bc += w * body_c[k];
+                bx += w * body_x[k];
             }
-            out += spec * schlick(self.f0[p], oh)
-                + (body_c / PI) * self.colors[p]
-                + (body_x / PI) * self.cross;
+            out +=
+                sp * schlick(self.f0[p], oh) + (bc / PI) * self.colors[p] + (bx / PI) * self.cross;
         }
         if hidden > 0.0 {
             // The hidden warp is seen as flat weft in the colour of the picks that hide it.
-            let (spec, body_c, body_x) = class(1, Segment::Flat as usize, hidden);
-            out += spec * schlick(self.hider_f0, oh)
-                + (body_c / PI) * self.hider
-                + (body_x / PI) * self.cross;
+            let k = SEGMENTS + Segment::Flat as usize;
+            out += hidden
+                * (spec[k] * schlick(self.hider_f0, oh)
+                    + (body_c[k] / PI) * self.hider
+                    + (body_x[k] / PI) * self.cross);
         }
         out
-    }
-
-    /// One class's (lobe, body per unit colour, body per unit crossing colour) for a pair of
-    /// directions, weighted by `w`.
-    #[inline(always)]
-    fn class_response(&self, pair: &Pair<'_>, p: usize, s: usize, w: f32) -> (f32, f32, f32) {
-        let t = &self.tables.classes[p][s];
-        let o = &pair.ao[p][DIR_CHANNELS * s..DIR_CHANNELS * (s + 1)];
-        let i = &pair.ai[p][DIR_CHANNELS * s..DIR_CHANNELS * (s + 1)];
-        let k = D_CHANNELS * s;
-        let dv = &pair.dvs[p];
-        let spec = if dv[k] > 0.0 && pair.oh > 0.0 {
-            let [ot, it, ht] = pair.frames[p];
-            let n = Vec3::new(dv[k + 1], dv[k + 2], dv[k + 3]);
-            w * dv[k] * facet_lobe_fast(n, ot, it, ht, pair.inv_oh) * o[GROUPS].min(i[GROUPS])
-        } else {
-            0.0
-        };
-        let (mut c, mut x) = (0.0, 0.0);
-        for (g, m) in t.x_mean.iter().enumerate() {
-            let coupling = (1.0 - o[g]) * (1.0 - i[g]);
-            c += coupling * (m[0] + m[1] * pair.back);
-            x += coupling * (m[2] + m[3] * pair.back);
-        }
-        let norm = w * t.inv_rest;
-        (spec, norm * c, norm * x)
     }
 
     /// Reflection.
@@ -227,19 +209,17 @@ impl ClassMix<'_> {
 
     /// Light through the threads, per unit of the phase function and the slant's factor: what
     /// the yarn lets through, less what the lobes took on the way out.
-    pub(crate) fn transmit_with(&self, ao: &[Dir; 2]) -> Rgb {
+    pub(crate) fn transmit_with(&self, ao: &Dir) -> Rgb {
+        let t = self.side_tables();
         let mut out = Rgb::ZERO;
         for p in 0..2 {
             let (mut c, mut x) = (0.0f32, 0.0f32);
             for s in 0..SEGMENTS {
-                let w = self.w[p][s];
-                if w <= 0.0 {
-                    continue;
-                }
-                let o = &ao[p][DIR_CHANNELS * s..DIR_CHANNELS * (s + 1)];
-                for (g, m) in self.tables.classes[p][s].x_mean.iter().enumerate() {
-                    c += w * (1.0 - o[g]) * m[1];
-                    x += w * (1.0 - o[g]) * m[3];
+                let (w, k) = (self.w[p][s], SEGMENTS * p + s);
+                for g in 0..GROUPS {
+                    let through = w * (1.0 - ao[g * CLASSES + k]);
+                    c += through * t.x_mean[1][g][k];
+                    x += through * t.x_mean[3][g][k];
                 }
             }
             out += c * self.colors[p] + x * self.cross;
@@ -264,6 +244,14 @@ impl ClassMix<'_> {
         }
         (r, t)
     }
+}
+
+/// Every class's response to a pair of directions (see [`ClassMix::responses`]).
+struct Responses {
+    spec: [f32; CLASSES],
+    body_c: [f32; CLASSES],
+    body_x: [f32; CLASSES],
+    oh: f32,
 }
 
 /// Everything the distant model needs at one footprint, by value.
@@ -308,7 +296,7 @@ impl Distant<'_> {
         )
     }
 
-    fn eval_with(&self, wo: Vec3, wi: Vec3, ao: &[Dir; 2], s_o: f32) -> Rgb {
+    fn eval_with(&self, wo: Vec3, wi: Vec3, ao: &Dir, s_o: f32) -> Rgb {
         let open = 1.0 - self.fibre_cover;
         if wi.z > 0.0 {
             let back = self.slant.turned_back(s_o, self.slant.through(wi.z));
@@ -324,7 +312,7 @@ impl Distant<'_> {
         }
     }
 
-    fn weights(&self, ao: &[Dir; 2], s_o: f32) -> Weights {
+    fn weights(&self, ao: &Dir, s_o: f32) -> Weights {
         let mut w = [0.0; 2 * SEGMENTS + 2];
         let open = 1.0 - self.fibre_cover;
         for p in 0..2 {
@@ -332,7 +320,7 @@ impl Distant<'_> {
             for s in 0..SEGMENTS {
                 let x = self.mix.w[p][s];
                 if x > 0.0 && !self.mix.tables.classes[p][s].empty {
-                    let r = ao[p][DIR_CHANNELS * s + GROUPS];
+                    let r = ao[GROUPS * CLASSES + SEGMENTS * p + s];
                     w[p * SEGMENTS + s] = open * x * (f0 + 0.05) * r.min(2.0) + 1e-4;
                 }
             }

@@ -38,23 +38,34 @@
 //! So every point of a visible thread belongs to one of eight classes (warp or weft, times the
 //! four segments), and the weave maps store, per texel, the area fraction of each
 //! ([`drawloom_weave::Texel::classes`]); fractions average linearly, so every mip level stays
-//! exact. Per material, each class's points are integrated once (32 across × 8 along) into:
+//! exact. Per yarn, each class's points (32 across × 8 along) are integrated once into:
 //!
-//! - `D̄(h)`: the mean over the class of the shadow-masked fibre facet distribution, rotated
-//!   into the cloth's frame, as a table over the projected half vector;
-//! - `V̄(w)`: the class's mean visibility factor `1/max(n_t·w, n·w)` of the tilted frames;
+//! - `D̄(h)`: the mean over the class of the shadow-masked fibre facet distribution, in the
+//!   cloth's frame, and `n̄(h)`, the facet-weighted mean of the tilted normals that carry it;
+//! - `Ē(w)`: the body-weighted mean of the points' bound `Ê` on their lobe's albedo, which
+//!   couples each point's body to its lobe;
+//! - `r(w)`: the points' own mean lobe albedo (drawn from each point's facets, see
+//!   [`lobe_albedo`]) over the albedo of the class lobe below;
 //! - the class means of the four body factors `X_j` (what each point's yarn reflects and lets
-//!   through, per unit colour), and of `X_j Ê(w)`, with `Ê` the point's bound on its lobe's
-//!   albedo that couples its body to its lobe.
+//!   through, per unit colour).
 //!
-//! The class's response is then `D̄ V̄ V̄` for the lobe (the one approximation: the mean of a
-//! product taken as the product of means, measured by `tests/physics.rs` per cell) and, for the
-//! body, the exact means of the linear terms of each point's coupling
-//! `(1 − Ê(wo))(1 − Ê(wi))`, with the cross term from the means. Everything that depends on the
-//! draft (colours, class weights) enters linearly, so a texel's BSDF is the average of the
-//! BSDFs of the cells below it. The tables depend on the yarn and the covers, not on the
-//! pattern: [`ClassTables::shared`] builds them once per parameter set and hands the same ones
-//! to every material that asks.
+//! The class lobe is the close-up point's own lobe, `D G F / (4 max(n·wo, wo.z) max(n·wi,
+//! wi.z))`, with `D̄` for `D` and `n̄(h)` for the point's normal, scaled by `min(r(wo),
+//! r(wi))` (reciprocal). Taking the normal of the points that face `h`, not the class's mean
+//! visibility, keeps what a product of means loses: the tilted parts of a yarn that face a half
+//! vector are the ones that see both directions. The body takes `(1 − Ē(wo))(1 − Ē(wi))` of
+//! the class means (the points' coupling is a product whose mean we take as the product of
+//! means: splitting the class into groups across the yarn measured no better, so there is one
+//! group). Measured per cell (`tests/physics.rs`, plain, twill and satin, both faces): albedo
+//! within 3 % and the BSDF within 10 % RMS of the close-up model averaged over the cell.
+//!
+//! Everything that depends on the draft (colours, class weights) enters linearly, so a
+//! texel's BSDF is the average of the BSDFs of the cells below it. The tables depend on the
+//! yarn and the covers, not on the pattern: [`ClassTables::shared`] builds them once per
+//! parameter set and hands the same ones to every material that asks. They are kept over
+//! Lambert's equal-area map of the hemisphere, and for `eval` rearranged per side into the
+//! side's local frame with the eight classes side by side (`SideTables`), so that one lookup a
+//! direction serves every class and the classes are worked on as one vector.
 
 // Body factors and table channels are parallel arrays indexed together.
 #![allow(clippy::needless_range_loop)]
@@ -322,18 +333,6 @@ pub(crate) fn mean_facet_lobe(v: &[f32; 4], wo: Vec3, wi: Vec3, h: Vec3) -> f32 
     g / (4.0 * no.max(wo.z) * ni.max(wi.z))
 }
 
-/// [`mean_facet_lobe`] for a normal `n` already normalised and `inv_oh = 1 / (wo·h)` (the same
-/// for `wi`, `h` being their half vector): what the distant model's `eval` runs per class.
-#[inline(always)]
-pub(crate) fn facet_lobe_fast(n: Vec3, wo: Vec3, wi: Vec3, h: Vec3, inv_oh: f32) -> f32 {
-    let (no, ni, nh) = (n.dot(wo), n.dot(wi), n.dot(h));
-    if no <= 0.0 || ni <= 0.0 || nh <= 0.0 {
-        return 0.0;
-    }
-    let g = (2.0 * nh * inv_oh * no.min(ni)).min(1.0);
-    g / (4.0 * no.max(wo.z) * ni.max(wi.z))
-}
-
 /// A table over the upper hemisphere, `G × G` nodes over `[−1, 1]²` in Lambert's equal-area
 /// map `(x, y) / √(1 + z)` (radius `√(1 − z)`: the whole hemisphere in the unit disk, areas
 /// kept, `dA = dω / 2`), bilinear. The map needs one square root, no trigonometry, and keeps
@@ -437,13 +436,10 @@ pub(crate) struct ClassTable {
     /// facet-weighted sum of the tilted normals that carry it (see [`mean_facet_lobe`]).
     pub d: DiskTable<4>,
     /// `[Ē_g(w) for each group g, r(w)]`. `Ē_g` is the body-weighted mean of the points' lobe
-    /// bound `Ê`, which couples the body to the lobe, over the points of group `g` (a quarter
-    /// of the yarn's width each: the points of a group tilt alike, so the mean of
-    /// `(1 − Ê(wo))(1 − Ê(wi))` over them is close to the product of their means, which it is
-    /// not over the whole class, where the parts that face `wo` turn away from `wi`). `r` is
-    /// the lobe's energy match: the points' own mean lobe albedo over `E(w)`, the albedo of the
-    /// class lobe (at most 4). The lobe is scaled by `min(r(wo), r(wi))`, which is reciprocal
-    /// and never more than the points give.
+    /// bound `Ê`, which couples the body to the lobe, over the points of group `g` (see
+    /// [`GROUPS`]). `r` is the lobe's energy match: the points' own mean lobe albedo over the
+    /// albedo of the class lobe (at most 4). The lobe is scaled by `min(r(wo), r(wi))`, which
+    /// is reciprocal and never more than the points give.
     pub dir: DiskTable<{ GROUPS + 1 }>,
     /// `mean(X_j)` over the points of each group (the sum over groups is the class mean).
     pub x_mean: [[f32; 4]; GROUPS],
@@ -535,8 +531,10 @@ fn half_vector_cdf(d: &DiskTable<4>) -> Vec<f32> {
     cdf
 }
 
-/// Groups of points across the yarn, for the body's coupling.
-pub(crate) const GROUPS: usize = 2;
+/// Groups of points across the yarn, for the body's coupling (each group's mean coupling is
+/// a product of its own means). Two or four groups measured no closer to the close-up model
+/// than one, and cost a lookup channel each.
+pub(crate) const GROUPS: usize = 1;
 
 /// Points across and along a class.
 const ACROSS: usize = 32;
@@ -550,54 +548,105 @@ const DIR_NODES: usize = 17;
 #[derive(Debug)]
 pub(crate) struct ClassTables {
     pub classes: [[ClassTable; SEGMENTS]; 2],
-    /// The same tables, the four segments of each population side by side, so that one
-    /// lookup per direction and population serves every class (what the distant model's
-    /// `eval` reads).
-    pub pops: [PopTables; 2],
+    /// The same tables in each side's local frame, all eight classes side by side, so that
+    /// one lookup per direction serves every class (what the distant model's `eval` reads).
+    pub sides: [SideTables; 2],
 }
 
-/// Channels of [`PopTables::d`] per segment: `[D̄, n̄]`, `n̄` normalised.
-pub(crate) const D_CHANNELS: usize = 4;
-/// Channels of [`PopTables::dir`] per segment: `[Ē_g …, r]`.
+/// How many classes: `[warp, weft] × segment`, class `k = SEGMENTS p + s`.
+pub(crate) const CLASSES: usize = 2 * SEGMENTS;
+/// Channels of [`SideTables::dir`] per class: `[Ē_g …, r]`.
 pub(crate) const DIR_CHANNELS: usize = GROUPS + 1;
 
-/// One population's class tables, interleaved by segment.
+/// Every class's tables on one side, in that side's local frame, channel-major (`[channel]
+/// [class]`), so that the classes can be worked on as one vector.
 #[derive(Debug)]
-pub(crate) struct PopTables {
-    pub d: DiskTable<{ D_CHANNELS * SEGMENTS }>,
-    pub dir: DiskTable<{ DIR_CHANNELS * SEGMENTS }>,
+pub(crate) struct SideTables {
+    /// `[D̄ × 8, n̄x × 8, n̄y × 8, n̄z × 8]`, `n̄` normalised, in the local frame.
+    pub d: DiskTable<{ 4 * CLASSES }>,
+    /// `[Ē_g × 8 for each g, r × 8]`.
+    pub dir: DiskTable<{ DIR_CHANNELS * CLASSES }>,
+    /// `mean(X_j)` of group `g`, `[j][g][class]`.
+    pub x_mean: [[[f32; CLASSES]; GROUPS]; 4],
+    /// `1 / (1 − Ē)` of each class's coupling.
+    pub inv_rest: [f32; CLASSES],
 }
 
-impl PopTables {
-    fn new(classes: &[ClassTable; SEGMENTS]) -> PopTables {
-        let d = DiskTable {
-            g: classes[0].d.g,
-            v: (0..classes[0].d.v.len())
-                .map(|k| {
-                    let mut out = [0.0; D_CHANNELS * SEGMENTS];
-                    for (s, c) in classes.iter().enumerate() {
-                        let v = c.d.v[k];
-                        let n = Vec3::new(v[1], v[2], v[3]).normalize_or_zero();
-                        out[D_CHANNELS * s..D_CHANNELS * (s + 1)]
-                            .copy_from_slice(&[v[0], n.x, n.y, n.z]);
-                    }
-                    out
-                })
-                .collect(),
+impl SideTables {
+    fn new(classes: &[[ClassTable; SEGMENTS]; 2], side: drawloom_weave::Side) -> SideTables {
+        use drawloom_weave::Side;
+        let g = classes[0][0].d.g;
+        // Node (i, j) of the local map, in population p's table: a quarter turn of the
+        // square grid, which maps nodes onto nodes.
+        let source = |p: usize, i: usize, j: usize| -> usize {
+            let (i2, j2) = match (p, side) {
+                (0, _) => (i, j),
+                (_, Side::Front) => (j, g - 1 - i),
+                (_, Side::Back) => (g - 1 - j, i),
+            };
+            j2 * g + i2
         };
-        let dir = DiskTable {
-            g: classes[0].dir.g,
-            v: (0..classes[0].dir.v.len())
-                .map(|k| {
-                    let mut out = [0.0; DIR_CHANNELS * SEGMENTS];
-                    for (s, c) in classes.iter().enumerate() {
-                        out[DIR_CHANNELS * s..DIR_CHANNELS * (s + 1)].copy_from_slice(&c.dir.v[k]);
-                    }
-                    out
-                })
-                .collect(),
+        let unrotate = |p: usize, v: Vec3| crate::distant::from_table(side, p, v);
+        let mut d = DiskTable {
+            g,
+            v: vec![[0.0; 4 * CLASSES]; g * g],
         };
-        PopTables { d, dir }
+        let gd = classes[0][0].dir.g;
+        let mut dir = DiskTable {
+            g: gd,
+            v: vec![[0.0; DIR_CHANNELS * CLASSES]; gd * gd],
+        };
+        for p in 0..2 {
+            for (s, c) in classes[p].iter().enumerate() {
+                let k = SEGMENTS * p + s;
+                for j in 0..g {
+                    for i in 0..g {
+                        let v = c.d.v[source(p, i, j)];
+                        let n = unrotate(p, Vec3::new(v[1], v[2], v[3]).normalize_or_zero());
+                        let out = &mut d.v[j * g + i];
+                        out[k] = v[0];
+                        out[CLASSES + k] = n.x;
+                        out[2 * CLASSES + k] = n.y;
+                        out[3 * CLASSES + k] = n.z;
+                    }
+                }
+                let src = |i: usize, j: usize| {
+                    let (i2, j2) = match (p, side) {
+                        (0, _) => (i, j),
+                        (_, Side::Front) => (j, gd - 1 - i),
+                        (_, Side::Back) => (gd - 1 - j, i),
+                    };
+                    j2 * gd + i2
+                };
+                for j in 0..gd {
+                    for i in 0..gd {
+                        let v = c.dir.v[src(i, j)];
+                        for ch in 0..DIR_CHANNELS {
+                            dir.v[j * gd + i][ch * CLASSES + k] = v[ch];
+                        }
+                    }
+                }
+            }
+        }
+        let mut x_mean = [[[0.0; CLASSES]; GROUPS]; 4];
+        let mut inv_rest = [0.0; CLASSES];
+        for p in 0..2 {
+            for (s, c) in classes[p].iter().enumerate() {
+                let k = SEGMENTS * p + s;
+                inv_rest[k] = c.inv_rest;
+                for g in 0..GROUPS {
+                    for jx in 0..4 {
+                        x_mean[jx][g][k] = c.x_mean[g][jx];
+                    }
+                }
+            }
+        }
+        SideTables {
+            d,
+            dir,
+            x_mean,
+            inv_rest,
+        }
     }
 }
 
@@ -687,8 +736,11 @@ impl ClassTables {
         let mut it = built.into_iter().map(|t| t.expect("every class built"));
         let mut row = || std::array::from_fn(|_| it.next().expect("eight classes"));
         let classes: [[ClassTable; SEGMENTS]; 2] = [row(), row()];
-        let pops = [PopTables::new(&classes[0]), PopTables::new(&classes[1])];
-        ClassTables { classes, pops }
+        let sides = [
+            SideTables::new(&classes, drawloom_weave::Side::Front),
+            SideTables::new(&classes, drawloom_weave::Side::Back),
+        ];
+        ClassTables { classes, sides }
     }
 }
 
@@ -740,7 +792,10 @@ fn class_table(key: &TableKey, fibre: &Population, pop: usize, segment: Segment)
         out
     });
     let f0 = key.specular;
-    let group = |u: f32| (((u + 1.0) * 0.5 * GROUPS as f32) as usize).min(GROUPS - 1);
+    let group = |u: f32| {
+        let g = ((u + 1.0) * 0.5 * GROUPS as f32) as usize;
+        if g >= GROUPS { GROUPS - 1 } else { g }
+    };
     let groups: Vec<usize> = points.iter().map(|&(u, _, _)| group(u)).collect();
     let mut body_sum = [0.0f32; GROUPS];
     for ((_, x), &g) in yarn.iter().zip(&groups) {
