@@ -242,7 +242,9 @@ impl CloseUp<'_> {
                             let (so, si) = (warp_seen(hide.depth, wo), warp_seen(hide.depth, wi));
                             if so * si < 1.0 {
                                 so * si * own
-                                    + (1.0 - so) * (1.0 - si) * hide.weft.reflect(wo, wi, back)
+                                    + (1.0 - so)
+                                        * (1.0 - si)
+                                        * hide.weft.reflect_flat_weft(wo, wi, back)
                             } else {
                                 own
                             }

@@ -52,7 +52,7 @@ use drawloom_weave::{SEGMENTS, Segment, Side};
 use glam::Vec3;
 
 use crate::microfacet::{TwoLobeHg, schlick};
-use crate::yarn::{CLASSES, ClassTables, DIR_CHANNELS, GROUPS, SideTables};
+use crate::yarn::{CLASSES, ClassTables, DIR_CHANNELS, GROUPS, SideTables, mean_facet_lobe};
 use crate::{BsdfSample, Lobe, Rgb, luminance, pick, reflect, sample_cosine};
 
 /// A local direction in the frame of population `p`'s class tables (the thread along `x`).
@@ -202,9 +202,29 @@ impl ClassMix<'_> {
         out
     }
 
-    /// Reflection.
-    pub(crate) fn reflect(&self, wo: Vec3, wi: Vec3, back: f32) -> Rgb {
-        self.reflect_with(wo, wi, back, &self.dirs(wo), &self.dirs(wi))
+    /// Reflection of the flat weft alone, in the colours of population 1 (what hides a warp
+    /// point of the close-up model), from that class's own tables: the same value
+    /// [`ClassMix::reflect_with`] gives a texel of that class alone, for a third of the lookups.
+    pub(crate) fn reflect_flat_weft(&self, wo: Vec3, wi: Vec3, back: f32) -> Rgb {
+        let t = &self.tables.classes[1][Segment::Flat as usize];
+        let [ot, it] = [wo, wi].map(|w| to_table(self.side, 1, w));
+        let h = (ot + it).normalize_or_zero();
+        let oh = ot.dot(h);
+        let (o, i) = (t.dir.at_dir(ot), t.dir.at_dir(it));
+        let mut spec = 0.0;
+        if oh > 0.0 {
+            let v = t.d.at_dir(h);
+            if v[0] > 0.0 {
+                spec = v[0] * mean_facet_lobe(&v, ot, it, h) * o[GROUPS].min(i[GROUPS]);
+            }
+        }
+        let (mut c, mut x) = (0.0, 0.0);
+        for (g, m) in t.x_mean.iter().enumerate() {
+            let coupling = (1.0 - o[g]) * (1.0 - i[g]) * t.inv_rest;
+            c += coupling * (m[0] + m[1] * back);
+            x += coupling * (m[2] + m[3] * back);
+        }
+        spec * schlick(self.f0[1], oh) + (c / PI) * self.colors[1] + (x / PI) * self.cross
     }
 
     /// Light through the threads, per unit of the phase function and the slant's factor: what
