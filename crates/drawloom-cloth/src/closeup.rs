@@ -25,7 +25,9 @@
 //!   picks hide `1 − ν(w)` of a warp point (see `distant::warp_seen`); that share is seen as
 //!   the flat weft of the cell's pick, as in the distant model.
 //! - **Stray fibres** (eq. 4): a hashed, deterministic layer of short curved fibres (a few per
-//!   mm², in 1 mm tiles). Where one covers the point it replaces the thread: diffuse, with
+//!   mm², in 1 mm tiles), with soft edges: where one covers a share `α` of the point (1 inside
+//!   it, falling off across its edge), that share is fibre and the rest thread. A fibre is
+//!   diffuse, with
 //!   albedo `k_r c (1 + c)/2` — eq. 4's `k_r (I_L + I_thread)` for a fibre of its own thread's
 //!   colour `c` (a stray fibre comes loose from that yarn), halved so that `k_r` is the albedo
 //!   of a white fibre over a white thread and nothing reflects more than it receives. The
@@ -70,6 +72,10 @@ pub(crate) enum Surface {
         mask: f32,
         /// `1 / (1 − Ē)` of the coupling.
         inv_rest: f32,
+        /// The share of the point a stray fibre's soft edge covers (0 where none is), and
+        /// that fibre's albedo: the point is that share fibre and the rest thread.
+        fibre: f32,
+        fibre_albedo: Rgb,
     },
     /// A stray fibre lying on the thread.
     Fibre { albedo: Rgb },
@@ -157,15 +163,20 @@ impl CloseUp<'_> {
                 f0_bound,
                 body_r,
                 body_t,
+                fibre,
+                fibre_albedo,
                 ..
             } => {
                 let lo = to_frame(frame, wo);
                 let e_o = lobe_bound(self.fibre_pop, frame, wo, *f0_bound);
                 let s_o = self.slant.through(wo.z);
+                let thread = 1.0 - fibre;
                 let w = [
-                    e_o + 1e-3,
-                    (1.0 - e_o) * luminance(*body_r + *body_t * (1.0 - s_o)) + 1e-3,
-                    (1.0 - e_o) * luminance(*body_t) * s_o + 1e-3,
+                    thread * e_o + 1e-3,
+                    thread * (1.0 - e_o) * luminance(*body_r + *body_t * (1.0 - s_o))
+                        + fibre * luminance(*fibre_albedo)
+                        + 1e-3,
+                    thread * (1.0 - e_o) * luminance(*body_t) * s_o + 1e-3,
                 ];
                 Outgoing { lo, e_o, s_o, w }
             }
@@ -219,8 +230,11 @@ impl CloseUp<'_> {
                 body_t,
                 mask,
                 inv_rest,
+                fibre,
+                fibre_albedo,
             } => {
                 let (lo, e_o, s_o) = (out.lo, out.e_o, out.s_o);
+                let thread = 1.0 - fibre;
                 let slant = &self.slant;
                 if wi.z > 0.0 {
                     let li = to_frame(frame, wi);
@@ -237,7 +251,7 @@ impl CloseUp<'_> {
                     let coupling = (1.0 - e_o) * (1.0 - e_i) * inv_rest;
                     let back = slant.turned_back(s_o, slant.through(wi.z));
                     let own = *mask * spec + (*body_r + *body_t * back) * (coupling / PI);
-                    match &self.hiding {
+                    let seen = match &self.hiding {
                         Some(hide) => {
                             let (so, si) = (warp_seen(hide.depth, wo), warp_seen(hide.depth, wi));
                             if so * si < 1.0 {
@@ -250,10 +264,11 @@ impl CloseUp<'_> {
                             }
                         }
                         None => own,
-                    }
+                    };
+                    thread * seen + (*fibre / PI) * *fibre_albedo
                 } else if wi.z < 0.0 {
                     let c = (-wi).dot(wo);
-                    *body_t / PI
+                    thread * *body_t / PI
                         * self.hg.eval(c)
                         * self.hg_norm
                         * (1.0 - e_o)

@@ -187,7 +187,7 @@ impl FibreMask {
                         let len = p.fibre_length_mm * (0.5 + byte(3));
                         let p0 = [(cx as f32 + byte(0)) * tile, (cy as f32 + byte(1)) * tile];
                         let angle = byte(2) * PI;
-                        let amp = 0.15 * len * (unit(hash(bits)) - 0.5);
+                        let amp = 0.3 * len * (unit(hash(bits)) - 0.5);
                         let (d, n) = ([angle.cos(), angle.sin()], [-angle.sin(), angle.cos()]);
                         let steps = ((len / (0.5 * px)).ceil() as usize).max(2);
                         for st in 0..=steps {
@@ -238,11 +238,27 @@ impl FibreMask {
 
     #[inline]
     fn covers(&self, side: Side, x: f32, y: f32) -> bool {
+        self.cover(side, x, y) >= 0.5
+    }
+
+    /// The share of `(x, y)` a fibre covers: the mask's cells interpolated bilinearly, so a
+    /// fibre's edge is soft over one cell (a few µm), and the mean over the layer is the mask's.
+    #[inline]
+    fn cover(&self, side: Side, x: f32, y: f32) -> f32 {
         let scale = self.res as f32 / self.period_mm;
-        let wrap = |v: f32| ((v * scale).floor() as i64).rem_euclid(self.res as i64) as usize;
-        let bit = wrap(y) * self.res + wrap(x);
         let mask = &self.bits[usize::from(side == Side::Back)];
-        mask[bit / 64] >> (bit % 64) & 1 != 0
+        let n = self.res as i64;
+        let (fx, fy) = (x * scale - 0.5, y * scale - 0.5);
+        let (x0, y0) = (fx.floor(), fy.floor());
+        let (tx, ty) = (fx - x0, fy - y0);
+        let bit = |ix: i64, iy: i64| {
+            let k = (iy.rem_euclid(n) * n + ix.rem_euclid(n)) as usize;
+            f32::from(u8::from(mask[k / 64] >> (k % 64) & 1 != 0))
+        };
+        let (ix, iy) = (x0 as i64, y0 as i64);
+        let lo = bit(ix, iy) * (1.0 - tx) + bit(ix + 1, iy) * tx;
+        let hi = bit(ix, iy + 1) * (1.0 - tx) + bit(ix + 1, iy + 1) * tx;
+        lo * (1.0 - ty) + hi * ty
     }
 }
 
@@ -465,12 +481,18 @@ impl ClothMaterial {
         }
     }
 
-    /// Whether a stray fibre covers `(x, y)` on `side`.
+    /// Whether a stray fibre covers `(x, y)` on `side` (at least half of it).
     #[inline]
     pub fn fibre_at(&self, side: Side, x: f32, y: f32) -> bool {
         (*self.fibres)
             .as_ref()
             .is_some_and(|m| m.covers(side, x, y))
+    }
+
+    /// The share of `(x, y)` on `side` a stray fibre covers, its edges soft.
+    #[inline]
+    pub fn fibre_cover_at(&self, side: Side, x: f32, y: f32) -> f32 {
+        (*self.fibres).as_ref().map_or(0.0, |m| m.cover(side, x, y))
     }
 
     /// The close-up model at fabric point `(x, y)` mm on `side`.
@@ -500,10 +522,12 @@ impl ClothMaterial {
             };
         };
         let color = Rgb::from(v.color).min(Rgb::ONE);
-        if self.fibre_at(side, x, y) {
+        let fibre_albedo = p.fibre_kr * color * (Rgb::ONE + color) * 0.5;
+        let fibre = self.fibre_cover_at(side, x, y);
+        if fibre >= 1.0 {
             return CloseUp {
                 surface: Surface::Fibre {
-                    albedo: p.fibre_kr * color * (Rgb::ONE + color) * 0.5,
+                    albedo: fibre_albedo,
                 },
                 ..base
             };
@@ -558,6 +582,8 @@ impl ClothMaterial {
                 body_t,
                 mask: pt.mask,
                 inv_rest: 1.0 / (1.0 - class.coupling_mean),
+                fibre,
+                fibre_albedo,
             },
             hiding,
             ..base
