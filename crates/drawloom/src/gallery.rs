@@ -1639,7 +1639,7 @@ fn still_wrong(name: &str) -> &'static str {
              float."
         }
         "colours" => {
-            "Under a uniform sky the stripes keep 76–89 % of their threads' chroma (56 % before \
+            "Under a uniform sky the stripes keep 80–92 % of their threads' chroma (56 % before \
              the sheen took the threads' colour and the stray fibres their thread's): short of \
              the 85 % goal for the darker ones. What still pales them is the white first \
              surface of the fibres, Fresnel at grazing, and the crossing threads of other \
