@@ -42,7 +42,7 @@ use std::f32::consts::PI;
 
 use glam::Vec3;
 
-use crate::distant::{ClassMix, warp_seen};
+use crate::distant::{FlatWeft, warp_seen};
 use crate::microfacet::{Population, TwoLobeHg, schlick};
 use crate::yarn::{lobe_bound, to_frame};
 use crate::{BsdfSample, Lobe, Rgb, luminance, pick, reflect, sample_cosine};
@@ -53,7 +53,7 @@ pub(crate) struct Hiding<'a> {
     /// `δ` of [`warp_seen`].
     pub depth: f32,
     /// The cell's pick as a flat weft.
-    pub weft: ClassMix<'a>,
+    pub weft: FlatWeft<'a>,
 }
 
 /// What a close-up point is.
@@ -256,9 +256,7 @@ impl CloseUp<'_> {
                             let (so, si) = (warp_seen(hide.depth, wo), warp_seen(hide.depth, wi));
                             if so * si < 1.0 {
                                 so * si * own
-                                    + (1.0 - so)
-                                        * (1.0 - si)
-                                        * hide.weft.reflect_flat_weft(wo, wi, back)
+                                    + (1.0 - so) * (1.0 - si) * hide.weft.reflect(wo, wi, back)
                             } else {
                                 own
                             }

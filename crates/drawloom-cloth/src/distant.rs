@@ -52,7 +52,9 @@ use drawloom_weave::{SEGMENTS, Segment, Side};
 use glam::Vec3;
 
 use crate::microfacet::{TwoLobeHg, schlick};
-use crate::yarn::{CLASSES, ClassTables, DIR_CHANNELS, GROUPS, SideTables, mean_facet_lobe};
+use crate::yarn::{
+    CLASSES, ClassTables, DIR_CHANNELS, GROUPS, SideTables, facet_lobe, mean_facet_lobe,
+};
 use crate::{BsdfSample, Lobe, Rgb, luminance, pick, reflect, sample_cosine};
 
 /// A local direction in the frame of population `p`'s class tables (the thread along `x`).
@@ -133,14 +135,8 @@ impl ClassMix<'_> {
                 let no = nx * wo.x + ny * wo.y + nz * wo.z;
                 let ni = nx * wi.x + ny * wi.y + nz * wi.z;
                 let nh = nx * h.x + ny * h.y + nz * h.z;
-                let g = (2.0 * nh * inv_oh * no.min(ni)).min(1.0);
                 let r = ao[GROUPS * CLASSES + k].min(ai[GROUPS * CLASSES + k]);
-                let lobe = dv[k] * g * r / (4.0 * no.max(wo.z) * ni.max(wi.z));
-                spec[k] = if no > 0.0 && ni > 0.0 && nh > 0.0 {
-                    lobe
-                } else {
-                    0.0
-                };
+                spec[k] = dv[k] * r * facet_lobe(no, ni, nh, inv_oh, wo.z, wi.z);
             }
         }
         let (mut body_c, mut body_x) = ([0.0f32; CLASSES], [0.0f32; CLASSES]);
@@ -202,31 +198,6 @@ impl ClassMix<'_> {
         out
     }
 
-    /// Reflection of the flat weft alone, in the colours of population 1 (what hides a warp
-    /// point of the close-up model), from that class's own tables: the same value
-    /// [`ClassMix::reflect_with`] gives a texel of that class alone, for a third of the lookups.
-    pub(crate) fn reflect_flat_weft(&self, wo: Vec3, wi: Vec3, back: f32) -> Rgb {
-        let t = &self.tables.classes[1][Segment::Flat as usize];
-        let [ot, it] = [wo, wi].map(|w| to_table(self.side, 1, w));
-        let h = (ot + it).normalize_or_zero();
-        let oh = ot.dot(h);
-        let (o, i) = (t.dir.at_dir(ot), t.dir.at_dir(it));
-        let mut spec = 0.0;
-        if oh > 0.0 {
-            let v = t.d.at_dir(h);
-            if v[0] > 0.0 {
-                spec = v[0] * mean_facet_lobe(&v, ot, it, h) * o[GROUPS].min(i[GROUPS]);
-            }
-        }
-        let (mut c, mut x) = (0.0, 0.0);
-        for (g, m) in t.x_mean.iter().enumerate() {
-            let coupling = (1.0 - o[g]) * (1.0 - i[g]) * t.inv_rest;
-            c += coupling * (m[0] + m[1] * back);
-            x += coupling * (m[2] + m[3] * back);
-        }
-        spec * schlick(self.f0[1], oh) + (c / PI) * self.colors[1] + (x / PI) * self.cross
-    }
-
     /// Light through the threads, per unit of the phase function and the slant's factor: what
     /// the yarn lets through, less what the lobes took on the way out.
     pub(crate) fn transmit_with(&self, ao: &Dir) -> Rgb {
@@ -263,6 +234,44 @@ impl ClassMix<'_> {
             }
         }
         (r, t)
+    }
+}
+
+/// A flat weft of one colour lying over the warp: what the close-up model sees at a warp
+/// point where the raised picks hide it. Its reflection comes from that class's own tables:
+/// the same value [`ClassMix`] gives a texel of that class alone, for a third of the lookups.
+#[derive(Clone, Debug)]
+pub(crate) struct FlatWeft<'a> {
+    pub tables: &'a ClassTables,
+    pub side: Side,
+    /// The pick's colour, its base reflectance, and the crossing colour `c_warp ⊙ c_weft`.
+    pub color: Rgb,
+    pub f0: Rgb,
+    pub cross: Rgb,
+}
+
+impl FlatWeft<'_> {
+    /// Reflection, with `back` the slant's turned-back factor.
+    pub(crate) fn reflect(&self, wo: Vec3, wi: Vec3, back: f32) -> Rgb {
+        let t = &self.tables.classes[1][Segment::Flat as usize];
+        let [ot, it] = [wo, wi].map(|w| to_table(self.side, 1, w));
+        let h = (ot + it).normalize_or_zero();
+        let oh = ot.dot(h);
+        let (o, i) = (t.dir.at_dir(ot), t.dir.at_dir(it));
+        let mut spec = 0.0;
+        if oh > 0.0 {
+            let v = t.d.at_dir(h);
+            if v[0] > 0.0 {
+                spec = v[0] * mean_facet_lobe(&v, ot, it, h) * o[GROUPS].min(i[GROUPS]);
+            }
+        }
+        let (mut c, mut x) = (0.0, 0.0);
+        for (g, m) in t.x_mean.iter().enumerate() {
+            let coupling = (1.0 - o[g]) * (1.0 - i[g]) * t.inv_rest;
+            c += coupling * (m[0] + m[1] * back);
+            x += coupling * (m[2] + m[3] * back);
+        }
+        spec * schlick(self.f0, oh) + (c / PI) * self.color + (x / PI) * self.cross
     }
 }
 

@@ -9,11 +9,11 @@ use std::f32::consts::PI;
 
 use std::sync::{Arc, OnceLock};
 
-use drawloom_weave::{Region, SEGMENTS, Segment, Side, Texel, ThreadKind, Weave, WeaveMaps};
+use drawloom_weave::{Region, Side, Texel, ThreadKind, Weave, WeaveMaps};
 use glam::Vec3;
 
 use crate::closeup::{CloseUp, GapProbe, Hiding, Surface};
-use crate::distant::{ClassMix, Distant};
+use crate::distant::{ClassMix, Distant, FlatWeft};
 use crate::microfacet::{Population, TwoLobeHg};
 use crate::params::{ClothParams, ParamError};
 use crate::yarn::{Cache, ClassTables, YarnShape, body_factors, shared};
@@ -556,20 +556,14 @@ impl ClothMaterial {
         let class = &self.tables.classes[pop][v.segment as usize];
         let hiding = (pop == 0 && self.warp_depth > 0.0).then(|| {
             let [cw, cf] = q.cell_colors.map(|c| Rgb::from(c).min(Rgb::ONE));
-            let mut w = [[0.0; SEGMENTS]; 2];
-            w[1][Segment::Flat as usize] = 1.0;
             Hiding {
                 depth: self.warp_depth,
-                weft: ClassMix {
+                weft: FlatWeft {
                     tables: &self.tables,
                     side,
-                    w,
-                    colors: [cw, cf],
+                    color: cf,
+                    f0: self.f0(cf),
                     cross: cw * cf,
-                    f0: [self.f0(cw), self.f0(cf)],
-                    hider: cf,
-                    hider_f0: self.f0(cf),
-                    warp_depth: 0.0,
                 },
             }
         });

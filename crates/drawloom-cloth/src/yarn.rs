@@ -283,7 +283,7 @@ fn lobe_albedo(
             if oh <= 0.0 {
                 continue;
             }
-            let li = 2.0 * oh * h - lo;
+            let li = crate::reflect(lo, h);
             if li.z <= 0.0 {
                 continue;
             }
@@ -324,13 +324,22 @@ fn lobe_draws(fibre: &Population) -> Vec<(Vec3, f32)> {
 #[inline(always)]
 pub(crate) fn mean_facet_lobe(v: &[f32; 4], wo: Vec3, wi: Vec3, h: Vec3) -> f32 {
     let n = Vec3::new(v[1], v[2], v[3]).normalize_or_zero();
-    let (no, ni, nh) = (n.dot(wo), n.dot(wi), n.dot(h));
-    if no <= 0.0 || ni <= 0.0 || nh <= 0.0 {
-        return 0.0;
+    let inv_oh = 1.0 / wo.dot(h).max(1e-6);
+    facet_lobe(n.dot(wo), n.dot(wi), n.dot(h), inv_oh, wo.z, wi.z)
+}
+
+/// [`mean_facet_lobe`] from the cosines of the normal `n` with `wo`, `wi` and `h`, and
+/// `1 / (wo·h)` (the same as `1 / (wi·h)`, `h` being their half vector): scalar, so that the
+/// distant model can run it over the eight classes side by side.
+#[inline(always)]
+pub(crate) fn facet_lobe(no: f32, ni: f32, nh: f32, inv_oh: f32, wo_z: f32, wi_z: f32) -> f32 {
+    let g = (2.0 * nh * inv_oh * no.min(ni)).min(1.0);
+    let lobe = g / (4.0 * no.max(wo_z) * ni.max(wi_z));
+    if no > 0.0 && ni > 0.0 && nh > 0.0 {
+        lobe
+    } else {
+        0.0
     }
-    let (oh, ih) = (wo.dot(h).max(1e-6), wi.dot(h).max(1e-6));
-    let g = (2.0 * nh * no / oh).min(2.0 * nh * ni / ih).min(1.0);
-    g / (4.0 * no.max(wo.z) * ni.max(wi.z))
 }
 
 /// A table over the upper hemisphere, `G × G` nodes over `[−1, 1]²` in Lambert's equal-area
@@ -572,20 +581,25 @@ pub(crate) struct SideTables {
     pub inv_rest: [f32; CLASSES],
 }
 
+/// The index, in population `p`'s class table on a `g × g` grid, of node `(i, j)` of `side`'s
+/// local grid: the quarter turn of [`crate::distant::to_table`], which maps the square grid's
+/// nodes onto nodes (the equal-area map turns with the directions).
+fn rotated_node(side: drawloom_weave::Side, p: usize, g: usize, i: usize, j: usize) -> usize {
+    use drawloom_weave::Side;
+    let (i2, j2) = match (p, side) {
+        (0, _) => (i, j),
+        (_, Side::Front) => (j, g - 1 - i),
+        (_, Side::Back) => (g - 1 - j, i),
+    };
+    j2 * g + i2
+}
+
 impl SideTables {
     fn new(classes: &[[ClassTable; SEGMENTS]; 2], side: drawloom_weave::Side) -> SideTables {
-        use drawloom_weave::Side;
         let g = classes[0][0].d.g;
         // Node (i, j) of the local map, in population p's table: a quarter turn of the
         // square grid, which maps nodes onto nodes.
-        let source = |p: usize, i: usize, j: usize| -> usize {
-            let (i2, j2) = match (p, side) {
-                (0, _) => (i, j),
-                (_, Side::Front) => (j, g - 1 - i),
-                (_, Side::Back) => (g - 1 - j, i),
-            };
-            j2 * g + i2
-        };
+        let source = |p: usize, i: usize, j: usize| rotated_node(side, p, g, i, j);
         let unrotate = |p: usize, v: Vec3| crate::distant::from_table(side, p, v);
         let mut d = DiskTable {
             g,
@@ -610,17 +624,9 @@ impl SideTables {
                         out[3 * CLASSES + k] = n.z;
                     }
                 }
-                let src = |i: usize, j: usize| {
-                    let (i2, j2) = match (p, side) {
-                        (0, _) => (i, j),
-                        (_, Side::Front) => (j, gd - 1 - i),
-                        (_, Side::Back) => (gd - 1 - j, i),
-                    };
-                    j2 * gd + i2
-                };
                 for j in 0..gd {
                     for i in 0..gd {
-                        let v = c.dir.v[src(i, j)];
+                        let v = c.dir.v[rotated_node(side, p, gd, i, j)];
                         for ch in 0..DIR_CHANNELS {
                             dir.v[j * gd + i][ch * CLASSES + k] = v[ch];
                         }
@@ -836,7 +842,7 @@ fn class_table(key: &TableKey, fibre: &Population, pop: usize, segment: Segment)
                 if oh <= 0.0 {
                     continue;
                 }
-                let wi = 2.0 * oh * h - wo;
+                let wi = crate::reflect(wo, h);
                 if wi.z <= 0.0 {
                     continue;
                 }

@@ -241,11 +241,7 @@ impl Gallery<'_> {
         // cells; the mean brightness must not jump where the models blend.
         // Along the line from the camera to where its central ray meets the cloth.
         let cam = shot.scene.camera;
-        let target = shot
-            .scene
-            .intersect(cam.position, cam.direction(0.0, 0.0), f32::INFINITY)
-            .map(|h| h.p)
-            .context("the lod scene's central ray meets no cloth")?;
+        let target = aim(&shot.scene).context("the lod scene's central ray meets no cloth")?;
         let axis = cam.position - target;
         let frames = 8;
         let mut means = Vec::new();
@@ -475,21 +471,7 @@ impl Gallery<'_> {
                 palette.push(t);
             }
         }
-        let mut sums = vec![(Rgb::ZERO, 0usize); palette.len()];
-        for (k, p) in fp.iter().enumerate() {
-            let Some(p) = p else { continue };
-            let Some(seen) = thread_at(weave, p.side, p.xy_mm) else {
-                continue;
-            };
-            if seen.off_centre > 0.3 {
-                continue;
-            }
-            let c = seen.color(weave);
-            if let Some(i) = palette.iter().position(|q| q.color == c) {
-                sums[i].0 += film.pixels[k];
-                sums[i].1 += 1;
-            }
-        }
+        let sums = stripe_sums(&film, &fp, weave, &palette);
         // CIE 1931 xy chromaticity of linear sRGB (D65).
         let chroma = |c: Rgb| {
             let x = 0.4124 * c.x + 0.3576 * c.y + 0.1805 * c.z;
@@ -574,7 +556,7 @@ impl Gallery<'_> {
             all && palette.len() == 8,
         );
         self.save(&mut r, &film, "colours.png", "eight colours", 0.0)?;
-        self.colours_under_sky(&mut r, &shot, &palette)?;
+        self.colours_under_sky(&mut r, &shot, &fp, &palette)?;
         Ok(r)
     }
 
@@ -586,28 +568,15 @@ impl Gallery<'_> {
         &self,
         r: &mut Report,
         shot: &Shot,
+        fp: &[Option<FabricPoint>],
         palette: &[&drawloom_weave::Thread],
     ) -> Result<()> {
         let mut sky = only_lights(&shot.scene, |_| false);
         sky.environment = Rgb::ONE;
         let film = sky.render(&shot.settings);
-        let fp = fabric(&sky, &shot.settings);
-        let weave = cloth(&sky, &fp)?.weave();
-        let mut sums = vec![(Rgb::ZERO, 0usize); palette.len()];
-        for (k, p) in fp.iter().enumerate() {
-            let Some(p) = p else { continue };
-            let Some(seen) = thread_at(weave, p.side, p.xy_mm) else {
-                continue;
-            };
-            if seen.off_centre > 0.3 {
-                continue;
-            }
-            let c = seen.color(weave);
-            if let Some(i) = palette.iter().position(|q| q.color == c) {
-                sums[i].0 += film.pixels[k];
-                sums[i].1 += 1;
-            }
-        }
+        // The same camera and cloth as the lit render: the same fabric points.
+        let weave = cloth(&sky, fp)?.weave();
+        let sums = stripe_sums(&film, fp, weave, palette);
         let (mut worst, mut all_nearest) = (f64::INFINITY, true);
         for (i, (sum, n)) in sums.iter().enumerate() {
             if *n == 0 {
@@ -773,10 +742,7 @@ impl Gallery<'_> {
         let fp = fabric(&near, &s);
         let cells = cells_per_pixel(&fp, s.width, s.height, cloth(&near, &fp)?);
         let cam = near.camera;
-        let target = near
-            .intersect(cam.position, cam.direction(0.0, 0.0), f32::INFINITY)
-            .map(|h| h.p)
-            .context("the self-design scene's central ray meets no cloth")?;
+        let target = aim(&near).context("the self-design scene's central ray meets no cloth")?;
         let want = 8.0;
         let away = |scene: &Scene| {
             let mut far = dress(scene);
@@ -1188,6 +1154,40 @@ fn cells_per_pixel(
         (Some(a), Some(b)) => (b.xy_mm - a.xy_mm).length() / cloth.maps().cell_mm(),
         _ => f32::NAN,
     }
+}
+
+/// Where the camera's central ray meets the scene: what a dolly moves towards.
+fn aim(scene: &Scene) -> Option<Vec3> {
+    let cam = scene.camera;
+    scene
+        .intersect(cam.position, cam.direction(0.0, 0.0), f32::INFINITY)
+        .map(|h| h.p)
+}
+
+/// The summed colour and count of the pixels that see, near its centre, a thread of each
+/// palette colour.
+fn stripe_sums(
+    film: &Film,
+    points: &[Option<FabricPoint>],
+    weave: &Weave,
+    palette: &[&drawloom_weave::Thread],
+) -> Vec<(Rgb, usize)> {
+    let mut sums = vec![(Rgb::ZERO, 0usize); palette.len()];
+    for (k, p) in points.iter().enumerate() {
+        let Some(p) = p else { continue };
+        let Some(seen) = thread_at(weave, p.side, p.xy_mm) else {
+            continue;
+        };
+        if seen.off_centre > 0.3 {
+            continue;
+        }
+        let c = seen.color(weave);
+        if let Some(i) = palette.iter().position(|q| q.color == c) {
+            sums[i].0 += film.pixels[k];
+            sums[i].1 += 1;
+        }
+    }
+    sums
 }
 
 /// The scene's camera at `reach` from the origin, `theta_deg` from the normal (`+z`) towards
