@@ -9,7 +9,47 @@ use std::f32::consts::PI;
 use std::path::Path;
 
 use drawloom_cloth::{Rgb, luminance};
+
+use crate::limits;
 use glam::Vec3;
+
+/// Why an environment map cannot be used.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum EnvMapError {
+    /// The file could not be read.
+    #[error(transparent)]
+    File(#[from] drawloom_wif::file::FileError),
+    /// The EXR reader refused the file.
+    #[error("not an OpenEXR image that can be read")]
+    Exr(#[source] exr::error::Error),
+    /// No layer has R, G and B channels.
+    #[error("no layer has R, G and B channels (channels found: {})", if .0.is_empty() { "none".to_string() } else { .0.join(", ") })]
+    NoRgb(Vec<String>),
+    /// More pixels than the cap.
+    #[error("the map is too large")]
+    TooLarge(#[source] limits::LimitError),
+    /// The pixel count does not match the size.
+    #[error("a map of {width}×{height} with {pixels} pixels")]
+    Size {
+        /// Width.
+        width: usize,
+        /// Height.
+        height: usize,
+        /// Pixels given.
+        pixels: usize,
+    },
+    /// A pixel that is not a usable radiance.
+    #[error("pixel ({x}, {y}) is {value:?}: every channel must be a finite radiance from 0 to {max:e}", max = limits::RADIANCE.max)]
+    BadPixel {
+        /// Column.
+        x: usize,
+        /// Row from the top.
+        y: usize,
+        /// Its value.
+        value: [f32; 3],
+    },
+}
 
 /// An environment map.
 #[derive(Clone, Debug)]
@@ -26,34 +66,84 @@ pub struct EnvMap {
 }
 
 impl EnvMap {
-    /// Read an EXR file's first RGB(A) layer.
-    pub fn load(path: &Path) -> Result<EnvMap, String> {
-        let image = exr::prelude::read_first_rgba_layer_from_file(
-            path,
-            |size, _| (size.0, vec![Rgb::ZERO; size.0 * size.1]),
-            |(w, px): &mut (usize, Vec<Rgb>), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
-                px[pos.1 * *w + pos.0] = Rgb::new(r, g, b);
-            },
-        )
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+    /// Read an EXR file's first layer with R, G and B channels: a regular file of at most
+    /// [`limits::MAP_FILE_BYTES`], whose header is read first so that a map larger than
+    /// [`limits::MAP_PIXELS`] is refused before its pixels are allocated.
+    pub fn load(path: &Path) -> Result<EnvMap, EnvMapError> {
+        let bytes = drawloom_wif::file::read_regular(path, limits::MAP_FILE_BYTES.value())?;
+        EnvMap::from_exr_bytes(&bytes)
+    }
+
+    /// Read an EXR held in memory (see [`EnvMap::load`]).
+    pub fn from_exr_bytes(bytes: &[u8]) -> Result<EnvMap, EnvMapError> {
+        let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false)
+            .map_err(EnvMapError::Exr)?;
+        let has = |h: &exr::meta::header::Header, name: &str| {
+            h.channels
+                .list
+                .iter()
+                .any(|c| c.name.to_string().eq_ignore_ascii_case(name))
+        };
+        let Some(header) = meta
+            .headers
+            .iter()
+            .find(|h| !h.deep && has(h, "R") && has(h, "G") && has(h, "B"))
+        else {
+            let found: Vec<String> = meta
+                .headers
+                .iter()
+                .flat_map(|h| h.channels.list.iter().map(|c| c.name.to_string()))
+                .take(16)
+                .collect();
+            return Err(EnvMapError::NoRgb(found));
+        };
+        let size = header.layer_size;
+        let pixels = (size.0 as u64).saturating_mul(size.1 as u64);
+        limits::MAP_PIXELS
+            .check(pixels)
+            .map_err(EnvMapError::TooLarge)?;
+        use exr::prelude::{ReadChannels, ReadLayers};
+        let image = exr::prelude::read()
+            .no_deep_data()
+            .largest_resolution_level()
+            .rgba_channels(
+                |size: exr::math::Vec2<usize>, _: &exr::image::RgbaChannels| {
+                    (size.0, vec![Rgb::ZERO; size.0 * size.1])
+                },
+                |(w, px): &mut (usize, Vec<Rgb>),
+                 pos: exr::math::Vec2<usize>,
+                 (r, g, b, _a): (f32, f32, f32, f32)| {
+                    px[pos.1 * *w + pos.0] = Rgb::new(r, g, b);
+                },
+            )
+            .first_valid_layer()
+            .all_attributes()
+            .from_buffered(std::io::Cursor::new(bytes))
+            .map_err(EnvMapError::Exr)?;
         let (w, pixels) = image.layer_data.channel_data.pixels;
         let h = pixels.len() / w.max(1);
         EnvMap::new(w, h, pixels)
     }
 
     /// A map from pixels (row by row from the top).
-    pub fn new(width: usize, height: usize, pixels: Vec<Rgb>) -> Result<EnvMap, String> {
+    pub fn new(width: usize, height: usize, pixels: Vec<Rgb>) -> Result<EnvMap, EnvMapError> {
         if width == 0 || height == 0 || pixels.len() != width * height {
-            return Err(format!(
-                "an environment map of {width}×{height} with {} pixels",
-                pixels.len()
-            ));
+            return Err(EnvMapError::Size {
+                width,
+                height,
+                pixels: pixels.len(),
+            });
         }
-        if pixels
-            .iter()
-            .any(|p| !p.is_finite() || p.min_element() < 0.0)
-        {
-            return Err("the environment map has a NaN, infinite or negative pixel".into());
+        if let Some(k) = pixels.iter().position(|p| {
+            !p.is_finite()
+                || p.min_element() < limits::RADIANCE.min as f32
+                || p.max_element() > limits::RADIANCE.max as f32
+        }) {
+            return Err(EnvMapError::BadPixel {
+                x: k % width,
+                y: k / width,
+                value: pixels[k].to_array(),
+            });
         }
         let mut conditional = Vec::with_capacity((width + 1) * height);
         let mut row_mass = Vec::with_capacity(height);

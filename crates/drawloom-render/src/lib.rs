@@ -13,12 +13,14 @@
 
 pub mod bvh;
 pub mod envmap;
+mod gltf_mesh;
 pub mod integrator;
+pub mod limits;
 pub mod mesh;
 pub mod scene;
 pub mod scene_file;
 
-pub use envmap::EnvMap;
+pub use envmap::{EnvMap, EnvMapError};
 pub use integrator::{Aovs, FabricPoint, Film, Filter, Settings};
 pub use mesh::{Mesh, MeshError};
 pub use scene::{Camera, Light, Material, Object, Scene};

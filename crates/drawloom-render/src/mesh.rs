@@ -21,45 +21,45 @@ pub struct Mesh {
     pub triangles: Vec<[u32; 3]>,
 }
 
-/// What a mesh cannot be.
-#[derive(Clone, Debug, PartialEq, Eq)]
+/// What a mesh cannot be, or why its file cannot be read.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum MeshError {
     /// The mesh has no UVs, so cloth cannot be laid on it.
+    #[error("the mesh has no UVs; cloth needs them to lay out the weave")]
     NoUvs,
     /// A triangle names a vertex the mesh does not have.
+    #[error("triangle {triangle} names a vertex the mesh does not have")]
     BadIndex {
         /// The triangle.
         triangle: usize,
     },
     /// Attribute arrays of different lengths.
+    #[error("positions, normals and UVs differ in number")]
     Mismatch,
     /// A position, normal or UV is NaN or infinite.
+    #[error("a position, normal or UV is not a finite number")]
     NotFinite,
-    /// The mesh file could not be read.
-    File(String),
+    /// The file could not be read (not a regular file, too large, or the OS refused).
+    #[error(transparent)]
+    File(#[from] drawloom_wif::file::FileError),
+    /// The OBJ reader refused the file.
+    #[error("not a Wavefront OBJ file that can be read")]
+    Obj(#[source] tobj::LoadError),
+    /// The OBJ file has no faces: empty, or not an OBJ file at all.
+    #[error("no faces: empty, or not a Wavefront OBJ file")]
+    NoFaces,
+    /// The glTF JSON or GLB container cannot be parsed.
+    #[error("not a glTF 2.0 or GLB file that can be read")]
+    GltfSyntax(#[source] gltf::Error),
+    /// The glTF file parses but its accessors, views, buffers or nodes are wrong; the message
+    /// names which.
+    #[error("{0}")]
+    Gltf(String),
+    /// The mesh has more triangles than the scene may still hold.
+    #[error("the mesh is too large")]
+    TooLarge(#[source] crate::limits::LimitError),
 }
-
-impl std::fmt::Display for MeshError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            MeshError::NoUvs => write!(
-                f,
-                "the mesh has no UVs; cloth needs them to lay out the weave"
-            ),
-            MeshError::BadIndex { triangle } => {
-                write!(
-                    f,
-                    "triangle {triangle} names a vertex the mesh does not have"
-                )
-            }
-            MeshError::Mismatch => write!(f, "positions, normals and UVs differ in number"),
-            MeshError::NotFinite => write!(f, "a position, normal or UV is not a finite number"),
-            MeshError::File(e) => write!(f, "{e}"),
-        }
-    }
-}
-
-impl std::error::Error for MeshError {}
 
 impl Mesh {
     /// Check the mesh; compute face normals where it has none.
@@ -102,11 +102,34 @@ impl Mesh {
     }
 
     /// Read a Wavefront OBJ file: every object in it, triangulated, with one index per
-    /// vertex (positions, UVs and normals unified). OBJ's `v = 0` is the bottom of a texture;
-    /// drawloom's `v` runs the same way, so the warp follows the file's `v`.
-    pub fn load_obj(path: &std::path::Path) -> Result<Mesh, MeshError> {
-        let (models, _) = tobj::load_obj(path, &tobj::GPU_LOAD_OPTIONS)
-            .map_err(|e| MeshError::File(format!("{}: {e}", path.display())))?;
+    /// vertex (positions, UVs and normals unified); at most `budget` triangles. OBJ's `v = 0`
+    /// is the bottom of a texture; drawloom's `v` runs the same way, so the warp follows the
+    /// file's `v`. `mtllib` is never followed: the materials are not used, and a mesh must not
+    /// make drawloom open other files.
+    pub fn load_obj(path: &std::path::Path, budget: u64) -> Result<Mesh, MeshError> {
+        let bytes = drawloom_wif::file::read_regular(path, crate::limits::MESH_FILE_BYTES.value())?;
+        Mesh::from_obj_bytes(&bytes, budget)
+    }
+
+    /// Read a Wavefront OBJ file held in memory (see [`Mesh::load_obj`]).
+    pub fn from_obj_bytes(bytes: &[u8], budget: u64) -> Result<Mesh, MeshError> {
+        let (models, _) = tobj::load_obj_buf(
+            &mut std::io::Cursor::new(bytes),
+            &tobj::GPU_LOAD_OPTIONS,
+            |_| Err(tobj::LoadError::OpenFileFailed),
+        )
+        .map_err(MeshError::Obj)?;
+        let triangles: u64 = models.iter().map(|m| m.mesh.indices.len() as u64 / 3).sum();
+        if triangles == 0 {
+            return Err(MeshError::NoFaces);
+        }
+        if triangles > budget {
+            return Err(MeshError::TooLarge(crate::limits::LimitError {
+                cap: crate::limits::TRIANGLES,
+                asked: triangles,
+                limit: budget,
+            }));
+        }
         let mut mesh = Mesh::default();
         let mut any_uvs = true;
         for m in &models {
@@ -148,123 +171,16 @@ impl Mesh {
         mesh.validated()
     }
 
-    /// Read a glTF 2.0 file (`.gltf` with its buffers as files or data URIs, or `.glb`): every
-    /// triangle primitive of the default scene, with its node transforms applied. glTF's UV
-    /// `v` runs down an image, so it is flipped to drawloom's (and OBJ's) upward `v`.
-    pub fn load_gltf(path: &std::path::Path) -> Result<Mesh, MeshError> {
-        let fail = |m: String| MeshError::File(format!("{}: {m}", path.display()));
-        let bytes = std::fs::read(path).map_err(|e| fail(e.to_string()))?;
-        let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| fail(e.to_string()))?;
-        let base = path.parent().unwrap_or(std::path::Path::new("."));
-        let mut buffers: Vec<Vec<u8>> = Vec::new();
-        for buffer in gltf.buffers() {
-            let data = match buffer.source() {
-                gltf::buffer::Source::Bin => gltf
-                    .blob
-                    .clone()
-                    .ok_or_else(|| fail("a buffer refers to a missing GLB binary chunk".into()))?,
-                gltf::buffer::Source::Uri(uri) => {
-                    if let Some(rest) = uri.strip_prefix("data:") {
-                        let b64 = rest
-                            .split_once(";base64,")
-                            .map(|(_, d)| d)
-                            .ok_or_else(|| fail("a data URI that is not base64".into()))?;
-                        decode_base64(b64)
-                            .ok_or_else(|| fail("a data URI with bad base64".into()))?
-                    } else {
-                        std::fs::read(base.join(uri)).map_err(|e| fail(format!("{uri}: {e}")))?
-                    }
-                }
-            };
-            if data.len() < buffer.length() {
-                return Err(fail(format!(
-                    "buffer {} is shorter than it says",
-                    buffer.index()
-                )));
-            }
-            buffers.push(data);
-        }
-        let mut mesh = Mesh::default();
-        let scene = gltf
-            .default_scene()
-            .or_else(|| gltf.scenes().next())
-            .ok_or_else(|| fail("no scene".into()))?;
-        let mut stack: Vec<(gltf::Node<'_>, glam::Mat4)> =
-            scene.nodes().map(|n| (n, glam::Mat4::IDENTITY)).collect();
-        let mut missing_uvs = false;
-        let mut guard = 0;
-        while let Some((node, parent)) = stack.pop() {
-            guard += 1;
-            if guard > 1_000_000 {
-                return Err(fail("too many nodes".into()));
-            }
-            let m = parent * glam::Mat4::from_cols_array_2d(&node.transform().matrix());
-            for child in node.children() {
-                stack.push((child, m));
-            }
-            let Some(gmesh) = node.mesh() else { continue };
-            let nm = glam::Mat3::from_mat4(m).inverse().transpose();
-            for prim in gmesh.primitives() {
-                if prim.mode() != gltf::mesh::Mode::Triangles {
-                    continue;
-                }
-                let reader = prim.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
-                let Some(positions) = reader.read_positions() else {
-                    continue;
-                };
-                let base_index = mesh.positions.len() as u32;
-                let positions: Vec<Vec3> = positions
-                    .map(|p| m.transform_point3(Vec3::from(p)))
-                    .collect();
-                let n = positions.len();
-                let uvs: Vec<Vec2> = match reader.read_tex_coords(0) {
-                    Some(t) => t.into_f32().map(|t| Vec2::new(t[0], 1.0 - t[1])).collect(),
-                    None => {
-                        missing_uvs = true;
-                        Vec::new()
-                    }
-                };
-                let normals: Vec<Vec3> = reader
-                    .read_normals()
-                    .map(|ns| {
-                        ns.map(|v| (nm * Vec3::from(v)).normalize_or(Vec3::Z))
-                            .collect()
-                    })
-                    .unwrap_or_default();
-                if uvs.len() != n || (!normals.is_empty() && normals.len() != n) {
-                    missing_uvs |= uvs.len() != n;
-                    if missing_uvs {
-                        continue;
-                    }
-                }
-                let indices: Vec<u32> = match reader.read_indices() {
-                    Some(i) => i.into_u32().collect(),
-                    None => (0..n as u32).collect(),
-                };
-                if indices.iter().any(|&i| i as usize >= n) {
-                    return Err(fail("an index past the vertices of its primitive".into()));
-                }
-                mesh.positions.extend(positions);
-                mesh.uvs.extend(uvs);
-                if normals.len() == n {
-                    mesh.normals.extend(normals);
-                }
-                for t in indices.chunks_exact(3) {
-                    mesh.triangles
-                        .push([base_index + t[0], base_index + t[1], base_index + t[2]]);
-                }
-            }
-        }
-        if missing_uvs && mesh.uvs.is_empty() {
-            return Err(MeshError::NoUvs);
-        }
-        if mesh.normals.len() != mesh.positions.len() {
-            mesh.normals.clear();
-        }
-        if mesh.triangles.is_empty() {
-            return Err(fail("no triangles with UVs".into()));
-        }
-        mesh.validated()
+    /// Read a glTF 2.0 file (`.gltf` with its buffers as files or data URIs, or `.glb`);
+    /// at most `budget` triangles, every instance counted. See `gltf_mesh.rs` for what is
+    /// read and checked.
+    pub fn load_gltf(path: &std::path::Path, budget: u64) -> Result<Mesh, MeshError> {
+        crate::gltf_mesh::load(path, budget)?.validated()
+    }
+
+    /// Read a glTF or GLB held in memory whose buffers are inside it.
+    pub fn from_gltf_bytes(bytes: &[u8], budget: u64) -> Result<Mesh, MeshError> {
+        crate::gltf_mesh::from_slice(bytes, budget)?.validated()
     }
 
     /// Apply a transform (positions by `m`, normals by its inverse transpose).
@@ -372,43 +288,6 @@ impl Mesh {
     }
 }
 
-/// Standard base64 (with or without padding); `None` on a character outside the alphabet.
-fn decode_base64(text: &str) -> Option<Vec<u8>> {
-    let value = |c: u8| -> Option<u32> {
-        Some(match c {
-            b'A'..=b'Z' => c - b'A',
-            b'a'..=b'z' => c - b'a' + 26,
-            b'0'..=b'9' => c - b'0' + 52,
-            b'+' => 62,
-            b'/' => 63,
-            _ => return None,
-        } as u32)
-    };
-    let bytes: Vec<u8> = text
-        .bytes()
-        .filter(|&c| c != b'=' && !c.is_ascii_whitespace())
-        .collect();
-    let mut out = Vec::with_capacity(bytes.len() * 3 / 4);
-    for chunk in bytes.chunks(4) {
-        let mut acc = 0u32;
-        for (k, &c) in chunk.iter().enumerate() {
-            acc |= value(c)? << (18 - 6 * k as u32);
-        }
-        let n = chunk.len();
-        if n < 2 {
-            return None;
-        }
-        out.push((acc >> 16) as u8);
-        if n > 2 {
-            out.push((acc >> 8) as u8);
-        }
-        if n > 3 {
-            out.push(acc as u8);
-        }
-    }
-    Some(out)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -453,15 +332,25 @@ mod tests {
              vn 0 0 1\nf 1/1/1 2/2/1 3/3/1 4/4/1\n",
         )
         .unwrap();
-        let m = Mesh::load_obj(&good).unwrap();
+        let m = Mesh::load_obj(&good, 100).unwrap();
         assert_eq!((m.positions.len(), m.triangles.len()), (4, 2));
         assert_eq!(m.uvs[2], Vec2::new(1.0, 1.0));
         let bare = dir.join("bare.obj");
         std::fs::write(&bare, "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n").unwrap();
-        assert_eq!(Mesh::load_obj(&bare).unwrap_err(), MeshError::NoUvs);
+        assert!(matches!(Mesh::load_obj(&bare, 100), Err(MeshError::NoUvs)));
         assert!(matches!(
-            Mesh::load_obj(&dir.join("none.obj")),
+            Mesh::load_obj(&dir.join("none.obj"), 100),
             Err(MeshError::File(_))
+        ));
+        assert!(matches!(
+            Mesh::load_obj(&good, 1),
+            Err(MeshError::TooLarge(_))
+        ));
+        let empty = dir.join("empty.obj");
+        std::fs::write(&empty, "").unwrap();
+        assert!(matches!(
+            Mesh::load_obj(&empty, 100),
+            Err(MeshError::NoFaces)
         ));
         std::fs::remove_dir_all(&dir).unwrap();
     }
@@ -470,19 +359,17 @@ mod tests {
     fn gltf_files_read_with_their_transforms() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("../../tests/fixtures/meshes/quad.gltf");
-        let m = Mesh::load_gltf(&path).unwrap();
+        let m = Mesh::load_gltf(&path, 100).unwrap();
         assert_eq!((m.positions.len(), m.triangles.len()), (4, 2));
         // The node moves it up by 1; glTF's v is flipped.
         assert!((m.positions[2] - Vec3::new(1.0, 2.0, 0.0)).length() < 1e-6);
         assert_eq!(m.uvs[2], Vec2::new(1.0, 0.0));
-        assert_eq!(decode_base64("aGVsbG8="), Some(b"hello".to_vec()));
-        assert_eq!(decode_base64("a$=="), None);
     }
 
     #[test]
     fn a_mesh_without_uvs_is_an_error() {
         let mut m = Mesh::plane(1.0, 1.0);
         m.uvs.clear();
-        assert_eq!(m.validated().unwrap_err(), MeshError::NoUvs);
+        assert!(matches!(m.validated(), Err(MeshError::NoUvs)));
     }
 }

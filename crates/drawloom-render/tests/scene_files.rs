@@ -90,12 +90,12 @@ fn each_mistake_names_its_key_and_line() {
     );
     let e = error(&t);
     assert!(e.message.contains("irradiance"), "{e}");
-    assert_eq!(e.line, line_of(&t, "[[light]]"));
+    assert_eq!(e.line, line_of(&t, "irradiance = [2.0, nan"));
     // A negative size.
     let t = base.replace("width = 1.0", "width = -1.0");
     let e = error(&t);
     assert!(e.message.contains("width"), "{e}");
-    assert_eq!(e.line, line_of(&t, "[[object]]"));
+    assert_eq!(e.line, line_of(&t, "width = -1.0"));
     // A missing file.
     let t = base.replace(
         &format!("draft = \"\"\"{DRAFT}\"\"\""),

@@ -7,6 +7,9 @@
 
 use std::fmt;
 use std::path::PathBuf;
+use std::sync::Arc;
+
+use crate::file::{FileError, FileErrorKind};
 
 /// What kind of quirk a [`Warning`] reports. The names are stable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -165,7 +168,7 @@ pub enum ErrorKind {
 }
 
 /// An error that stops the read, with the file and line it concerns.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub struct WifError {
     /// The file, when the read was of a file.
     pub path: Option<PathBuf>,
@@ -175,6 +178,8 @@ pub struct WifError {
     pub kind: ErrorKind,
     /// The problem, in words.
     pub message: String,
+    /// The file could not be read: why, with the operating system's error as its source.
+    pub file: Option<Arc<FileError>>,
 }
 
 impl WifError {
@@ -184,6 +189,22 @@ impl WifError {
             line,
             kind,
             message: message.into(),
+            file: None,
+        }
+    }
+
+    /// The file could not be read.
+    pub(crate) fn from_file(e: FileError) -> Self {
+        let kind = match e.kind {
+            FileErrorKind::TooLarge { .. } => ErrorKind::TooLarge,
+            _ => ErrorKind::Io(e.to_string()),
+        };
+        WifError {
+            path: Some(e.path.clone()),
+            line: 0,
+            kind,
+            message: e.to_string(),
+            file: Some(Arc::new(e)),
         }
     }
 
@@ -194,8 +215,18 @@ impl WifError {
     }
 }
 
+impl std::error::Error for WifError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        // The file error's own words are this error's; its cause is the next link.
+        self.file.as_deref().and_then(std::error::Error::source)
+    }
+}
+
 impl fmt::Display for WifError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if let Some(file) = &self.file {
+            return write!(f, "{file}");
+        }
         let path = self
             .path
             .as_ref()

@@ -41,6 +41,7 @@
 
 mod diag;
 mod draft;
+pub mod file;
 mod lex;
 mod parse;
 mod write;
@@ -119,25 +120,11 @@ pub fn read_str(text: &str, limits: &Limits) -> Result<ReadDraft, WifError> {
     read_bytes(text.as_bytes(), limits)
 }
 
-/// Read a WIF file from disk. Errors carry the path.
+/// Read a WIF file from disk: a regular file of at most `limits.max_file_bytes`. Errors carry
+/// the path.
 pub fn read_file(path: impl AsRef<Path>, limits: &Limits) -> Result<ReadDraft, WifError> {
     let path = path.as_ref();
-    let size = std::fs::metadata(path)
-        .map_err(|e| WifError::new(0, ErrorKind::Io(e.to_string()), e.to_string()).with_path(path))?
-        .len();
-    if size > limits.max_file_bytes as u64 {
-        return Err(WifError::new(
-            0,
-            ErrorKind::TooLarge,
-            format!(
-                "the file is {size} bytes, over the limit of {}",
-                limits.max_file_bytes
-            ),
-        )
-        .with_path(path));
-    }
-    let bytes = std::fs::read(path).map_err(|e| {
-        WifError::new(0, ErrorKind::Io(e.to_string()), e.to_string()).with_path(path)
-    })?;
+    let bytes =
+        file::read_regular(path, limits.max_file_bytes as u64).map_err(WifError::from_file)?;
     read_bytes(&bytes, limits).map_err(|e| e.with_path(path))
 }

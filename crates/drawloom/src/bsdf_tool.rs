@@ -10,7 +10,7 @@
 //!   transmission lobe, and polar slices of them all.
 
 use std::f32::consts::{FRAC_PI_2, PI};
-use std::io::BufRead;
+use std::io::{BufRead, Read};
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
@@ -49,6 +49,9 @@ fn other_face(w: Vec3) -> Vec3 {
 }
 
 /// `drawloom bsdf eval`.
+/// The longest line `eval` reads.
+const LINE_BYTES: usize = 4096;
+
 pub fn eval(
     material: &ClothMaterial,
     side: Side,
@@ -61,14 +64,18 @@ pub fn eval(
     let mut number = 0;
     loop {
         line.clear();
-        if input
+        // A line is at most LINE_BYTES: a stream without newlines must not fill memory.
+        let read = (&mut *input)
+            .take(LINE_BYTES as u64 + 1)
             .read_line(&mut line)
-            .with_context(|| format!("reading {name}"))?
-            == 0
-        {
+            .with_context(|| format!("reading {name}"))?;
+        if read == 0 {
             break;
         }
         number += 1;
+        if line.len() > LINE_BYTES {
+            anyhow::bail!("{name}:{number}: a line longer than {LINE_BYTES} bytes");
+        }
         let text = line.trim();
         if text.is_empty() || text.starts_with('#') {
             continue;
@@ -240,8 +247,7 @@ fn polar(curves: &[Curve<'_>], incident: f32, below: bool) -> Image {
 
 /// `drawloom bsdf plot`.
 pub fn plot(material: &ClothMaterial, theta_i: f32, dir_out: &Path) -> Result<Vec<String>> {
-    std::fs::create_dir_all(dir_out)
-        .with_context(|| format!("{}: cannot create", dir_out.display()))?;
+    crate::output::create_folder(dir_out)?;
     let (warp_t, weft_t) = regions(material);
     let warp = Bsdf::Distant(material.distant_from_texel(Side::Front, &warp_t));
     let weft = Bsdf::Distant(material.distant_from_texel(Side::Front, &weft_t));

@@ -35,8 +35,9 @@ pub fn auto_cell(cells_w: usize, cells_h: usize) -> usize {
     (1600 / longest).clamp(1, 16)
 }
 
-/// Draw `draft` (woven as `weave`).
-pub fn draw(draft: &Draft, weave: &Weave, style: &DraftStyle) -> Image {
+/// Draw `draft` (woven as `weave`). A drawing of more than
+/// [`drawloom_render::limits::DRAWING_PIXELS`] is refused before it is allocated.
+pub fn draw(draft: &Draft, weave: &Weave, style: &DraftStyle) -> anyhow::Result<Image> {
     let ends = weave.ends();
     let picks = weave.picks();
     let shafts = draft.shafts as usize;
@@ -47,6 +48,13 @@ pub fn draw(draft: &Draft, weave: &Weave, style: &DraftStyle) -> Image {
     let cols = ends + 1 + lifting_cols + 1 + 1;
     let rows = 1 + 1 + shafts + 1 + picks;
     let c = style.cell.unwrap_or_else(|| auto_cell(cols, rows)).max(1);
+    let (width, height) = (cols as u64 * c as u64, rows as u64 * c as u64);
+    if let Err(e) = drawloom_render::limits::DRAWING_PIXELS.check(width * height) {
+        return Err(anyhow::Error::new(e).context(format!(
+            "a drawing of {width} × {height} pixels ({cols} × {rows} cells of {c} px) is too large; \
+             give a smaller --cell"
+        )));
+    }
     let mut img = Image::new(cols * c, rows * c, PAPER);
     let grid = c >= 5;
     let back = style.side == Side::Back;
@@ -129,5 +137,5 @@ pub fn draw(draft: &Draft, weave: &Weave, style: &DraftStyle) -> Image {
             Some(weave.weft[j].rgb8.0),
         );
     }
-    img
+    Ok(img)
 }

@@ -153,6 +153,7 @@ impl Gallery<'_> {
         let LoadedScene {
             mut scene,
             mut settings,
+            ..
         } = drawloom_render::load_scene(&path)?;
         if self.opts.quick {
             settings.width = quick.0;

@@ -12,6 +12,7 @@
 mod bsdf_tool;
 mod demo;
 mod draft_image;
+mod flags;
 mod gallery;
 mod info;
 mod maps_image;
@@ -67,54 +68,7 @@ enum Command {
     },
     /// Render the demo scene (a draped cloth) with the built-in draft, FILE.wif's draft on the
     /// demo scene, or a SCENE.toml.
-    Render {
-        /// A WIF draft to put on the demo scene, or a TOML scene; the demo when left out.
-        file: Option<PathBuf>,
-        /// Output PNG.
-        #[arg(short, long, default_value = "drawloom-demo.png")]
-        output: PathBuf,
-        /// Image width (the scene's, else 720).
-        #[arg(long)]
-        width: Option<usize>,
-        /// Image height (the scene's, else 576).
-        #[arg(long)]
-        height: Option<usize>,
-        /// Samples per pixel (the scene's, else 16).
-        #[arg(long)]
-        spp: Option<usize>,
-        /// Longest path in segments, as Mitsuba's max_depth (the scene's, else 3).
-        #[arg(long)]
-        depth: Option<usize>,
-        /// Seed (the scene's, else 0).
-        #[arg(long)]
-        seed: Option<u64>,
-        /// Exposure in stops.
-        #[arg(long, default_value_t = 0.0)]
-        exposure: f32,
-        /// Worker threads (all cores when left out).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Print the render time, samples per second and BVH build time.
-        #[arg(long)]
-        stats: bool,
-        /// `path` (the full path tracer) or `direct` (direct light and transmission only, the
-        /// paper's ray tracer; the same as `--depth 2`).
-        #[arg(long, value_enum, default_value = "path")]
-        mode: ModeArg,
-        /// Pixel filter (the scene's, else box); `gaussian` has a standard deviation of 0.5 px.
-        #[arg(long, value_enum)]
-        filter: Option<FilterArg>,
-        /// Level of detail from ray footprints (the scene's, else on); `off` shades every hit
-        /// as one point of one thread, which aliases from afar.
-        #[arg(long, value_enum)]
-        lod: Option<OnOff>,
-        /// Extra images beside the output: any of `albedo`, `normal`, `level`, comma-separated.
-        #[arg(long, value_delimiter = ',')]
-        aov: Vec<AovArg>,
-        /// A cloth parameter, `NAME=VALUE` (repeatable).
-        #[arg(long = "param", value_name = "NAME=VALUE")]
-        params: Vec<String>,
-    },
+    Render(RenderArgs),
     /// The cloth BSDF of a draft, for material work and debugging.
     Bsdf {
         #[command(subcommand)]
@@ -142,8 +96,8 @@ enum Command {
         /// Print each capability's report as one line of JSON.
         #[arg(long)]
         json: bool,
-        /// Worker threads (all cores when left out).
-        #[arg(long)]
+        /// Worker threads, 1 to 1024 (all cores when left out).
+        #[arg(long, value_parser = flags::threads)]
         threads: Option<usize>,
     },
     /// Write the weave maps (front and back colour, grammar, gaps) for every mip level, and a
@@ -155,6 +109,57 @@ enum Command {
         #[arg(short, long, default_value = "drawloom-maps")]
         output: PathBuf,
     },
+}
+
+/// What `render` takes.
+#[derive(clap::Args)]
+struct RenderArgs {
+    /// A WIF draft to put on the demo scene, or a TOML scene; the demo when left out.
+    file: Option<PathBuf>,
+    /// Output image: `.png` (8-bit sRGB) or `.exr` (float, linear).
+    #[arg(short, long, default_value = "drawloom-demo.png")]
+    output: PathBuf,
+    /// Image width, 1 to 16384 (the scene's, else 720).
+    #[arg(long, value_parser = flags::image_side)]
+    width: Option<usize>,
+    /// Image height, 1 to 16384 (the scene's, else 576).
+    #[arg(long, value_parser = flags::image_side)]
+    height: Option<usize>,
+    /// Samples per pixel, 1 to 65536 (the scene's, else 16).
+    #[arg(long, value_parser = flags::spp)]
+    spp: Option<usize>,
+    /// Longest path in segments, 1 to 64, as Mitsuba's max_depth (the scene's, else 3).
+    #[arg(long, value_parser = flags::depth)]
+    depth: Option<usize>,
+    /// Seed (the scene's, else 0).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Exposure in stops, -64 to 64.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true, value_parser = flags::exposure)]
+    exposure: f32,
+    /// Worker threads, 1 to 1024 (all cores when left out).
+    #[arg(long, value_parser = flags::threads)]
+    threads: Option<usize>,
+    /// Print the render time, samples per second and BVH build time.
+    #[arg(long)]
+    stats: bool,
+    /// `path` (the full path tracer) or `direct` (direct light and transmission only, the
+    /// paper's ray tracer; the same as `--depth 2`).
+    #[arg(long, value_enum, default_value = "path")]
+    mode: ModeArg,
+    /// Pixel filter (the scene's, else box); `gaussian` has a standard deviation of 0.5 px.
+    #[arg(long, value_enum)]
+    filter: Option<FilterArg>,
+    /// Level of detail from ray footprints (the scene's, else on); `off` shades every hit
+    /// as one point of one thread, which aliases from afar.
+    #[arg(long, value_enum)]
+    lod: Option<OnOff>,
+    /// Extra images beside the output: any of `albedo`, `normal`, `level`, comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    aov: Vec<AovArg>,
+    /// A cloth parameter, `NAME=VALUE` (repeatable).
+    #[arg(long = "param", value_name = "NAME=VALUE")]
+    params: Vec<String>,
 }
 
 /// What both `bsdf` actions take: the draft and the material.
@@ -192,6 +197,16 @@ enum AovArg {
     Level,
 }
 
+impl AovArg {
+    fn name(self) -> &'static str {
+        match self {
+            AovArg::Albedo => "albedo",
+            AovArg::Normal => "normal",
+            AovArg::Level => "level",
+        }
+    }
+}
+
 #[derive(Clone, Copy, clap::ValueEnum)]
 enum SideArg {
     Front,
@@ -205,8 +220,9 @@ enum BsdfAction {
     Eval {
         #[command(flatten)]
         material: MaterialArgs,
-        /// Footprint radius in millimetres (it picks close-up, distant or the blend).
-        #[arg(long, default_value_t = 0.01)]
+        /// Footprint radius in millimetres, 1e-6 to 1e6 (it picks close-up, distant or the
+        /// blend).
+        #[arg(long, default_value_t = 0.01, value_parser = flags::footprint)]
         footprint: f32,
         /// The face the angles refer to.
         #[arg(long, value_enum, default_value = "front")]
@@ -222,8 +238,8 @@ enum BsdfAction {
         /// Output folder.
         #[arg(short, long, default_value = "drawloom-bsdf")]
         output: PathBuf,
-        /// Angle of the light from the normal, degrees.
-        #[arg(long, default_value_t = 45.0)]
+        /// Angle of the light from the normal, degrees, 0 to 89.9.
+        #[arg(long, default_value_t = 45.0, value_parser = flags::theta_degrees)]
         theta_i: f32,
     },
 }
@@ -246,245 +262,365 @@ fn load(file: Option<&Path>) -> Result<ReadDraft> {
     }
 }
 
-fn run(cli: Cli) -> Result<()> {
-    match cli.command {
-        Command::Info { file, json } => {
-            let read = load(Some(&file))?;
-            let weave = Weave::from_draft(&read.draft, &WeaveOptions::default());
-            if json {
-                println!("{}", info::json(&read, &weave)?);
-            } else {
-                print!("{}", info::text(&read, &weave));
+/// [`load`], printing the reader's warnings to stderr.
+fn load_warning(file: Option<&Path>) -> Result<ReadDraft> {
+    let read = load(file)?;
+    let name = file.map_or("<built-in example>".into(), |p| p.display().to_string());
+    for w in &read.warnings {
+        output::note(&format!("{name}: warning: {w}"));
+    }
+    Ok(read)
+}
+
+/// A worker pool of `threads` threads (all cores when `None`).
+fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .context("starting the worker threads")
+}
+
+/// `drawloom info`.
+fn info_command(file: &Path, json: bool) -> Result<()> {
+    let read = load(Some(file))?;
+    let weave = Weave::from_draft(&read.draft, &WeaveOptions::default());
+    if json {
+        output::stdout(&format!("{}\n", info::json(&read, &weave)?))
+    } else {
+        output::stdout(&info::text(&read, &weave))
+    }
+}
+
+/// `drawloom draft`.
+fn draft_command(file: Option<&Path>, out: &Path, back: bool, cell: Option<u16>) -> Result<()> {
+    output::format_of(out, &[output::Format::Png])?;
+    let read = load_warning(file)?;
+    let weave = Weave::from_draft(&read.draft, &WeaveOptions::default());
+    let style = draft_image::DraftStyle {
+        cell: cell.map(usize::from),
+        side: if back { Side::Back } else { Side::Front },
+    };
+    let image = draft_image::draw(&read.draft, &weave, &style)?;
+    image.save_png(out)?;
+    output::note(&format!(
+        "wrote {} ({}×{} px)",
+        out.display(),
+        image.width,
+        image.height
+    ));
+    Ok(())
+}
+
+/// What `render` was given to render.
+enum RenderInput<'a> {
+    /// The built-in draft on the demo scene.
+    Demo,
+    /// A WIF draft on the demo scene.
+    Draft(&'a Path),
+    /// A TOML scene.
+    Scene(&'a Path),
+}
+
+/// Which input `file` is, by its extension: a scene named `.txt` must not be read as a draft.
+fn render_input(file: Option<&Path>) -> Result<RenderInput<'_>> {
+    let Some(file) = file else {
+        return Ok(RenderInput::Demo);
+    };
+    let ext = file
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    match ext.as_deref() {
+        Some("toml") => Ok(RenderInput::Scene(file)),
+        Some("wif") => Ok(RenderInput::Draft(file)),
+        _ => anyhow::bail!("{}: expected a .wif draft or a .toml scene", file.display()),
+    }
+}
+
+/// `drawloom render`.
+fn render_command(args: RenderArgs) -> Result<()> {
+    let formats = [output::Format::Png, output::Format::Exr];
+    let format = output::format_of(&args.output, &formats)?;
+    let load = std::time::Instant::now();
+    let (mut scene, mut settings) = match render_input(args.file.as_deref())? {
+        RenderInput::Scene(path) => {
+            if !args.params.is_empty() {
+                anyhow::bail!("--param is for the demo; a scene file sets its materials' params");
+            }
+            let loaded = drawloom_render::load_scene(path)?;
+            for w in &loaded.warnings {
+                output::note(w);
+            }
+            (loaded.scene, loaded.settings)
+        }
+        RenderInput::Draft(path) => {
+            let read = load_warning(Some(path))?;
+            let params = bsdf_tool::params(&args.params)?;
+            (
+                demo::scene(&read.draft, params, 1.0)?,
+                drawloom_render::Settings::default(),
+            )
+        }
+        RenderInput::Demo => {
+            let read = load_warning(None)?;
+            let params = bsdf_tool::params(&args.params)?;
+            (
+                demo::scene(&read.draft, params, 1.0)?,
+                drawloom_render::Settings::default(),
+            )
+        }
+    };
+    let load_s = load.elapsed().as_secs_f64();
+    settings.width = args.width.unwrap_or(settings.width);
+    settings.height = args.height.unwrap_or(settings.height);
+    settings.spp = args.spp.unwrap_or(settings.spp);
+    settings.max_depth = args.depth.unwrap_or(settings.max_depth);
+    if args.mode == ModeArg::Direct {
+        if args.depth.is_some_and(|d| d != 2) {
+            anyhow::bail!("--mode direct is --depth 2; give one or the other");
+        }
+        settings.max_depth = 2;
+    }
+    settings.seed = args.seed.unwrap_or(settings.seed);
+    if let Some(lod) = args.lod {
+        settings.lod = lod == OnOff::On;
+    }
+    match args.filter {
+        Some(FilterArg::Box) => settings.filter = drawloom_render::Filter::Box,
+        Some(FilterArg::Gaussian) => {
+            settings.filter = drawloom_render::Filter::Gaussian { sigma: 0.5 }
+        }
+        None => {}
+    }
+    let (width, height, spp) = (settings.width, settings.height, settings.spp);
+    drawloom_render::limits::IMAGE_PIXELS
+        .check((width * height) as u64)
+        .with_context(|| {
+            format!(
+                "an image of {width} × {height} (from --width/--height or the scene) is too large"
+            )
+        })?;
+    // Every output is checked before the render, not after an hour of it.
+    let stem = args
+        .output
+        .file_stem()
+        .map_or("render".into(), |s| s.to_string_lossy().into_owned());
+    let ext = if format == output::Format::Exr {
+        "exr"
+    } else {
+        "png"
+    };
+    let aov_path = |name: &str| args.output.with_file_name(format!("{stem}-{name}.{ext}"));
+    output::check_writable(&args.output)?;
+    for kind in &args.aov {
+        output::check_writable(&aov_path(kind.name()))?;
+    }
+    scene.camera = scene.camera.with_aspect(width as f32 / height as f32);
+    let pool = pool(args.threads)?;
+    use std::io::IsTerminal;
+    let bar = if std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::new(height as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let start = std::time::Instant::now();
+    let film = pool.install(|| scene.render_with_progress(&settings, &|| bar.inc(1)));
+    let render_s = start.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    let save = |path: &Path, px: Vec<[f32; 3]>, scale: f32| -> Result<()> {
+        match format {
+            output::Format::Exr => output::save_exr(path, width, height, &px),
+            output::Format::Png => {
+                output::Image::from_linear(width, height, &px, scale).save_png(path)
             }
         }
+    };
+    let scale = 2f32.powf(args.exposure);
+    save(
+        &args.output,
+        film.pixels.iter().map(|p| p.to_array()).collect(),
+        scale,
+    )?;
+    if !args.aov.is_empty() {
+        let a = pool.install(|| scene.aovs(width, height));
+        for kind in &args.aov {
+            let px: Vec<[f32; 3]> = match kind {
+                AovArg::Albedo => a.albedo.iter().map(|c| c.to_array()).collect(),
+                // Normals map [−1, 1] to [0, 1]; as data, not as a colour.
+                AovArg::Normal => a
+                    .normal
+                    .iter()
+                    .map(|n| (*n * 0.5 + 0.5).to_array())
+                    .collect(),
+                AovArg::Level => a.level.iter().map(|l| [*l; 3]).collect(),
+            };
+            // Data AOVs go out as their values, not as colours to be encoded.
+            let data_scale = if *kind == AovArg::Albedo { scale } else { 1.0 };
+            let px = if format == output::Format::Exr || *kind == AovArg::Albedo {
+                px
+            } else {
+                // Undo the sRGB encoding so PNG stores the value itself.
+                px.iter()
+                    .map(|p| p.map(drawloom_weave::color::srgb_to_linear))
+                    .collect()
+            };
+            save(&aov_path(kind.name()), px, data_scale)?;
+        }
+    }
+    if args.stats {
+        output::note(&format!(
+            "render {render_s:.3} s ({:.2} M samples/s), scene {load_s:.3} s, BVH {:.1} ms for {} triangles",
+            (width * height * spp) as f64 / render_s / 1e6,
+            scene.bvh_seconds * 1e3,
+            scene.triangles()
+        ));
+    }
+    output::note(&format!(
+        "wrote {} ({width}×{height}, {spp} spp)",
+        args.output.display()
+    ));
+    Ok(())
+}
+
+/// `drawloom bsdf eval|plot`.
+fn bsdf_command(action: BsdfAction) -> Result<()> {
+    match action {
+        BsdfAction::Eval {
+            material: args,
+            footprint,
+            side,
+            input,
+        } => {
+            let m = material(&args)?;
+            let side = match side {
+                SideArg::Front => Side::Front,
+                SideArg::Back => Side::Back,
+            };
+            let stdout = std::io::stdout();
+            let mut out = std::io::BufWriter::new(stdout.lock());
+            match input {
+                Some(path) => {
+                    let bytes = drawloom_wif::file::read_regular(&path, 1 << 30)?;
+                    let name = path.display().to_string();
+                    bsdf_tool::eval(
+                        &m,
+                        side,
+                        footprint,
+                        &mut std::io::Cursor::new(bytes),
+                        &name,
+                        &mut out,
+                    )?;
+                }
+                None => {
+                    let stdin = std::io::stdin();
+                    bsdf_tool::eval(&m, side, footprint, &mut stdin.lock(), "<stdin>", &mut out)?;
+                }
+            }
+            std::io::Write::flush(&mut out).context("writing to standard output")?;
+        }
+        BsdfAction::Plot {
+            material: args,
+            output: dir,
+            theta_i,
+        } => {
+            let m = material(&args)?;
+            let written = bsdf_tool::plot(&m, theta_i.to_radians(), &dir)?;
+            output::note(&format!(
+                "wrote {} plots to {}",
+                written.len(),
+                dir.display()
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// `drawloom gallery`.
+fn gallery_command(
+    only: Vec<String>,
+    quick: bool,
+    scenes: PathBuf,
+    images: PathBuf,
+    doc: Option<PathBuf>,
+    json: bool,
+    threads: Option<usize>,
+) -> Result<()> {
+    let names: Vec<String> = if only.is_empty() {
+        gallery::NAMES.iter().map(|s| s.to_string()).collect()
+    } else {
+        only
+    };
+    output::create_folder(&images)?;
+    let opts = gallery::Options {
+        scenes,
+        images: images.clone(),
+        quick,
+    };
+    let pool = pool(threads)?;
+    let mut reports = Vec::new();
+    for name in &names {
+        let report = pool.install(|| gallery::run(name, &opts))?;
+        if json {
+            output::stdout(&format!("{}\n", serde_json::to_string(&report)?))?;
+        } else {
+            let mut text = format!("{} ({:.1} s)\n", report.title, report.seconds);
+            for c in &report.checks {
+                text += &format!("  {} {}\n", if c.pass { "pass" } else { "FAIL" }, c.what);
+            }
+            output::stdout(&text)?;
+        }
+        reports.push(report);
+    }
+    let doc = doc.or_else(|| (!quick).then(|| PathBuf::from("docs/gallery.md")));
+    if let Some(doc) = doc {
+        let command = if names.len() == gallery::NAMES.len() {
+            "cargo run --release -- gallery".to_string()
+        } else {
+            format!(
+                "cargo run --release -- gallery --only {}",
+                names.join(" --only ")
+            )
+        };
+        gallery::write_doc(&doc, &images, &reports, &command)?;
+        output::note(&format!("wrote {}", doc.display()));
+    }
+    let failed: Vec<&str> = reports
+        .iter()
+        .filter(|r| !r.passed())
+        .map(|r| r.name.as_str())
+        .collect();
+    if !failed.is_empty() {
+        anyhow::bail!("checks failed: {}", failed.join(", "));
+    }
+    Ok(())
+}
+
+/// `drawloom maps`.
+fn maps_command(file: Option<&Path>, dir: &Path) -> Result<()> {
+    let read = load_warning(file)?;
+    let weave = Weave::from_draft(&read.draft, &WeaveOptions::default());
+    let maps = drawloom_weave::WeaveMaps::new(&weave);
+    let written = maps_image::write_all(&maps, dir, weave.ends().max(weave.picks()))
+        .with_context(|| format!("writing maps to {}", dir.display()))?;
+    output::note(&format!(
+        "wrote {} images ({} levels) to {}",
+        written.len(),
+        maps.levels().len(),
+        dir.display()
+    ));
+    Ok(())
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Info { file, json } => info_command(&file, json),
         Command::Draft {
             file,
             output,
             back,
             cell,
-        } => {
-            let read = load_warning(file.as_deref())?;
-            let weave = Weave::from_draft(&read.draft, &WeaveOptions::default());
-            let style = draft_image::DraftStyle {
-                cell: cell.map(usize::from),
-                side: if back { Side::Back } else { Side::Front },
-            };
-            let image = draft_image::draw(&read.draft, &weave, &style);
-            image
-                .save_png(&output)
-                .with_context(|| format!("writing {}", output.display()))?;
-            eprintln!(
-                "wrote {} ({}×{} px)",
-                output.display(),
-                image.width,
-                image.height
-            );
-        }
-        Command::Render {
-            file,
-            output,
-            width,
-            height,
-            spp,
-            depth,
-            seed,
-            exposure,
-            threads,
-            stats,
-            mode,
-            filter,
-            lod,
-            aov,
-            params,
-        } => {
-            let is_scene = file.as_ref().is_some_and(|f| {
-                f.extension()
-                    .is_some_and(|e| e.eq_ignore_ascii_case("toml"))
-            });
-            let load = std::time::Instant::now();
-            let defaults = drawloom_render::Settings::default();
-            let (mut scene, mut settings) = if is_scene {
-                if !params.is_empty() {
-                    anyhow::bail!(
-                        "--param is for the demo; a scene file sets its materials' params"
-                    );
-                }
-                let loaded = drawloom_render::load_scene(file.as_deref().expect("a scene file"))?;
-                (loaded.scene, loaded.settings)
-            } else {
-                let read = load_warning(file.as_deref())?;
-                let params = bsdf_tool::params(&params)?;
-                (demo::scene(&read.draft, params, 1.0)?, defaults)
-            };
-            let load_s = load.elapsed().as_secs_f64();
-            settings.width = width.unwrap_or(settings.width);
-            settings.height = height.unwrap_or(settings.height);
-            settings.spp = spp.unwrap_or(settings.spp);
-            settings.max_depth = depth.unwrap_or(settings.max_depth);
-            if mode == ModeArg::Direct {
-                if depth.is_some_and(|d| d != 2) {
-                    anyhow::bail!("--mode direct is --depth 2; give one or the other");
-                }
-                settings.max_depth = 2;
-            }
-            settings.seed = seed.unwrap_or(settings.seed);
-            if let Some(lod) = lod {
-                settings.lod = lod == OnOff::On;
-            }
-            match filter {
-                Some(FilterArg::Box) => settings.filter = drawloom_render::Filter::Box,
-                Some(FilterArg::Gaussian) => {
-                    settings.filter = drawloom_render::Filter::Gaussian { sigma: 0.5 }
-                }
-                None => {}
-            }
-            let (width, height, spp) = (settings.width, settings.height, settings.spp);
-            if !(1..=16384).contains(&width)
-                || !(1..=16384).contains(&height)
-                || spp == 0
-                || settings.max_depth == 0
-            {
-                anyhow::bail!("--width/--height must be 1..16384, --spp and --depth at least 1");
-            }
-            scene.camera = scene.camera.with_aspect(width as f32 / height as f32);
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads.unwrap_or(0))
-                .build()
-                .context("starting the worker threads")?;
-            use std::io::IsTerminal;
-            let bar = if std::io::stderr().is_terminal() {
-                indicatif::ProgressBar::new(height as u64)
-            } else {
-                indicatif::ProgressBar::hidden()
-            };
-            let start = std::time::Instant::now();
-            let film = pool.install(|| scene.render_with_progress(&settings, &|| bar.inc(1)));
-            let render_s = start.elapsed().as_secs_f64();
-            bar.finish_and_clear();
-            let exr = output
-                .extension()
-                .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
-            let save =
-                |path: &Path, w: usize, h: usize, px: Vec<[f32; 3]>, scale: f32| -> Result<()> {
-                    if exr {
-                        output::save_exr(path, w, h, &px)
-                    } else {
-                        output::Image::from_linear(w, h, &px, scale).save_png(path)
-                    }
-                    .with_context(|| format!("writing {}", path.display()))
-                };
-            let scale = 2f32.powf(exposure);
-            save(
-                &output,
-                film.width,
-                film.height,
-                film.pixels.iter().map(|p| p.to_array()).collect(),
-                scale,
-            )?;
-            if !aov.is_empty() {
-                let a = pool.install(|| scene.aovs(width, height));
-                let stem = output
-                    .file_stem()
-                    .map_or("render".into(), |s| s.to_string_lossy().into_owned());
-                let ext = if exr { "exr" } else { "png" };
-                for kind in &aov {
-                    let (name, px): (&str, Vec<[f32; 3]>) = match kind {
-                        AovArg::Albedo => {
-                            ("albedo", a.albedo.iter().map(|c| c.to_array()).collect())
-                        }
-                        // Normals map [−1, 1] to [0, 1]; as data, not as a colour.
-                        AovArg::Normal => (
-                            "normal",
-                            a.normal
-                                .iter()
-                                .map(|n| (*n * 0.5 + 0.5).to_array())
-                                .collect(),
-                        ),
-                        AovArg::Level => ("level", a.level.iter().map(|l| [*l; 3]).collect()),
-                    };
-                    let path = output.with_file_name(format!("{stem}-{name}.{ext}"));
-                    // Data AOVs go out as their values, not as colours to be encoded.
-                    let data_scale = if *kind == AovArg::Albedo { scale } else { 1.0 };
-                    let px = if exr || *kind == AovArg::Albedo {
-                        px
-                    } else {
-                        // Undo the sRGB encoding so PNG stores the value itself.
-                        px.iter()
-                            .map(|p| p.map(drawloom_weave::color::srgb_to_linear))
-                            .collect()
-                    };
-                    save(&path, width, height, px, data_scale)?;
-                }
-            }
-            if stats {
-                eprintln!(
-                    "render {render_s:.3} s ({:.2} M samples/s), scene {load_s:.3} s, BVH {:.1} ms for {} triangles",
-                    (width * height * spp) as f64 / render_s / 1e6,
-                    scene.bvh_seconds * 1e3,
-                    scene.triangles()
-                );
-            }
-            eprintln!("wrote {} ({width}×{height}, {spp} spp)", output.display());
-        }
-        Command::Bsdf { action } => match action {
-            BsdfAction::Eval {
-                material: args,
-                footprint,
-                side,
-                input,
-            } => {
-                if !(footprint.is_finite() && footprint > 0.0) {
-                    anyhow::bail!(
-                        "--footprint {footprint}: expected a positive number of millimetres"
-                    );
-                }
-                let m = material(&args)?;
-                let side = match side {
-                    SideArg::Front => Side::Front,
-                    SideArg::Back => Side::Back,
-                };
-                let stdout = std::io::stdout();
-                let mut out = std::io::BufWriter::new(stdout.lock());
-                match input {
-                    Some(path) => {
-                        let f = std::fs::File::open(&path)
-                            .with_context(|| format!("{}: cannot open", path.display()))?;
-                        let name = path.display().to_string();
-                        bsdf_tool::eval(
-                            &m,
-                            side,
-                            footprint,
-                            &mut std::io::BufReader::new(f),
-                            &name,
-                            &mut out,
-                        )?;
-                    }
-                    None => {
-                        let stdin = std::io::stdin();
-                        bsdf_tool::eval(
-                            &m,
-                            side,
-                            footprint,
-                            &mut stdin.lock(),
-                            "<stdin>",
-                            &mut out,
-                        )?;
-                    }
-                }
-            }
-            BsdfAction::Plot {
-                material: args,
-                output,
-                theta_i,
-            } => {
-                if !(0.0..90.0).contains(&theta_i) {
-                    anyhow::bail!("--theta-i {theta_i}: expected degrees in [0, 90)");
-                }
-                let m = material(&args)?;
-                let written = bsdf_tool::plot(&m, theta_i.to_radians(), &output)?;
-                eprintln!("wrote {} plots to {}", written.len(), output.display());
-            }
-        },
+        } => draft_command(file.as_deref(), &output, back, cell),
+        Command::Render(args) => render_command(args),
+        Command::Bsdf { action } => bsdf_command(action),
         Command::Gallery {
             only,
             quick,
@@ -493,90 +629,28 @@ fn run(cli: Cli) -> Result<()> {
             doc,
             json,
             threads,
-        } => {
-            let names: Vec<String> = if only.is_empty() {
-                gallery::NAMES.iter().map(|s| s.to_string()).collect()
-            } else {
-                only
-            };
-            std::fs::create_dir_all(&output)
-                .with_context(|| format!("{}: cannot create", output.display()))?;
-            let opts = gallery::Options {
-                scenes,
-                images: output.clone(),
-                quick,
-            };
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads.unwrap_or(0))
-                .build()
-                .context("starting the worker threads")?;
-            let mut reports = Vec::new();
-            for name in &names {
-                let report = pool.install(|| gallery::run(name, &opts))?;
-                if json {
-                    println!("{}", serde_json::to_string(&report)?);
-                } else {
-                    println!("{} ({:.1} s)", report.title, report.seconds);
-                    for c in &report.checks {
-                        println!("  {} {}", if c.pass { "pass" } else { "FAIL" }, c.what);
-                    }
-                }
-                reports.push(report);
-            }
-            let doc = doc.or_else(|| (!quick).then(|| PathBuf::from("docs/gallery.md")));
-            if let Some(doc) = doc {
-                let command = if names.len() == gallery::NAMES.len() {
-                    "cargo run --release -- gallery".to_string()
-                } else {
-                    format!(
-                        "cargo run --release -- gallery --only {}",
-                        names.join(" --only ")
-                    )
-                };
-                gallery::write_doc(&doc, &output, &reports, &command)?;
-                eprintln!("wrote {}", doc.display());
-            }
-            let failed: Vec<&str> = reports
-                .iter()
-                .filter(|r| !r.passed())
-                .map(|r| r.name.as_str())
-                .collect();
-            if !failed.is_empty() {
-                anyhow::bail!("checks failed: {}", failed.join(", "));
-            }
-        }
-        Command::Maps { file, output } => {
-            let read = load_warning(file.as_deref())?;
-            let weave = Weave::from_draft(&read.draft, &WeaveOptions::default());
-            let maps = drawloom_weave::WeaveMaps::new(&weave);
-            let written = maps_image::write_all(&maps, &output, weave.ends().max(weave.picks()))
-                .with_context(|| format!("writing maps to {}", output.display()))?;
-            eprintln!(
-                "wrote {} images ({} levels) to {}",
-                written.len(),
-                maps.levels().len(),
-                output.display()
-            );
-        }
+        } => gallery_command(only, quick, scenes, output, doc, json, threads),
+        Command::Maps { file, output } => maps_command(file.as_deref(), &output),
     }
-    Ok(())
-}
-
-/// [`load`], printing the reader's warnings to stderr.
-fn load_warning(file: Option<&Path>) -> Result<ReadDraft> {
-    let read = load(file)?;
-    let name = file.map_or("<built-in example>".into(), |p| p.display().to_string());
-    for w in &read.warnings {
-        eprintln!("{name}: warning: {w}");
-    }
-    Ok(read)
 }
 
 fn main() -> ExitCode {
-    match run(Cli::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
+    // First, before any thread starts: the signal mask is inherited.
+    output::install_signal_cleanup();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
         Err(e) => {
-            eprintln!("drawloom: error: {e:#}");
+            // Help and version go to stdout; a closed stdout or stderr is not a panic.
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
+        }
+    };
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        // A reader that stopped reading (`| head`) ends the program quietly, as Unix tools do.
+        Err(e) if output::is_broken_pipe(&e) => ExitCode::SUCCESS,
+        Err(e) => {
+            output::note(&format!("drawloom: error: {e:#}"));
             ExitCode::FAILURE
         }
     }

@@ -13,7 +13,7 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use drawloom_weave::color::linear_to_srgb8;
 use drawloom_weave::{Side, Texel, WeaveMaps};
 
@@ -62,7 +62,7 @@ fn fit(w: f32, h: f32, longest: usize) -> (usize, usize) {
 
 /// Write every level's four maps and the contact sheet into `dir`; returns the files written.
 pub fn write_all(maps: &WeaveMaps, dir: &Path, threads: usize) -> Result<Vec<String>> {
-    std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+    crate::output::create_folder(dir)?;
     let (w, h) = (maps.width_mm(), maps.height_mm());
     let longest = (8 * threads).clamp(256, 1024);
     let (iw, ih) = fit(w, h, longest);

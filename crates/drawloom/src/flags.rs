@@ -1,0 +1,90 @@
+//! Parsers for the command line's numbers, over the same ranges as the scene file's keys
+//! ([`drawloom_render::limits`]): a flag outside its range is refused by clap with the value
+//! and the range, before any work starts.
+
+use drawloom_render::limits::{self, Range};
+
+/// A whole number in `range`.
+fn whole(text: &str, range: Range) -> Result<usize, String> {
+    let v: u64 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("expected a whole number from {}", range.describe()))?;
+    if range.contains(v as f64) {
+        Ok(v as usize)
+    } else {
+        Err(format!("expected a whole number from {}", range.describe()))
+    }
+}
+
+/// A finite number in `range`.
+fn real(text: &str, range: Range) -> Result<f32, String> {
+    let v: f64 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("expected a number from {}", range.describe()))?;
+    if range.contains(v) {
+        Ok(v as f32)
+    } else {
+        Err(format!("expected a number from {}", range.describe()))
+    }
+}
+
+pub fn image_side(text: &str) -> Result<usize, String> {
+    whole(text, limits::IMAGE_SIDE)
+}
+
+pub fn spp(text: &str) -> Result<usize, String> {
+    whole(text, limits::SPP)
+}
+
+pub fn depth(text: &str) -> Result<usize, String> {
+    whole(text, limits::MAX_DEPTH)
+}
+
+pub fn threads(text: &str) -> Result<usize, String> {
+    whole(text, limits::THREADS)
+}
+
+pub fn exposure(text: &str) -> Result<f32, String> {
+    real(text, limits::EXPOSURE)
+}
+
+pub fn footprint(text: &str) -> Result<f32, String> {
+    real(
+        text,
+        Range {
+            min: 1e-6,
+            max: 1e6,
+        },
+    )
+}
+
+pub fn theta_degrees(text: &str) -> Result<f32, String> {
+    real(
+        text,
+        Range {
+            min: 0.0,
+            max: 89.9,
+        },
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flags_take_their_range_and_refuse_the_rest() {
+        assert_eq!(spp("16"), Ok(16));
+        for bad in ["0", "65537", "1e12", "-1", "x", ""] {
+            assert!(spp(bad).is_err(), "{bad}");
+        }
+        assert_eq!(exposure("-2"), Ok(-2.0));
+        for bad in ["NaN", "inf", "-inf", "65"] {
+            assert!(exposure(bad).is_err(), "{bad}");
+        }
+        assert!(threads("100000").is_err());
+        assert!(image_side("16385").is_err());
+    }
+}
