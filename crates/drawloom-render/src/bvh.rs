@@ -158,6 +158,29 @@ pub struct Bvh {
     tris: Vec<Tri>,
 }
 
+/// Put `items` in the order `order` gives (`items[i]` becomes the old `items[order[i]]`),
+/// without a second copy; `order` is used up.
+fn permute_in_place<T: Copy>(items: &mut [T], order: &mut [u32]) {
+    const DONE: u32 = u32::MAX;
+    for start in 0..items.len() {
+        if order[start] == DONE {
+            continue;
+        }
+        let first = items[start];
+        let mut j = start;
+        loop {
+            let k = order[j] as usize;
+            order[j] = DONE;
+            if k == start {
+                items[j] = first;
+                break;
+            }
+            items[j] = items[k];
+            j = k;
+        }
+    }
+}
+
 const BINS: usize = 12;
 const LEAF: usize = 4;
 
@@ -176,8 +199,11 @@ impl Bvh {
         let centroids: Vec<Vec3A> = bounds.iter().map(|b| 0.5 * (b.min + b.max)).collect();
         let mut order: Vec<u32> = (0..tris.len() as u32).collect();
         build(&mut nodes, &mut order, 0, &bounds, &centroids);
-        let sorted: Vec<Tri> = order.iter().map(|&k| tris[k as usize]).collect();
-        tris = sorted;
+        // Memory matters at the triangle cap: the build's arrays go before the triangles are
+        // put in leaf order, in place, one permutation cycle at a time (no second copy).
+        drop(bounds);
+        drop(centroids);
+        permute_in_place(&mut tris, &mut order);
         let mut wide = Vec::with_capacity(nodes.len() / 2 + 1);
         let (_, depth) = collapse(&nodes, 0, &mut wide);
         Bvh {
@@ -619,6 +645,16 @@ mod tests {
                 )
             })
             .collect()
+    }
+
+    #[test]
+    fn permuting_in_place_matches_a_copy() {
+        let items: Vec<u32> = (0..1000).map(|k| k * 7 + 3).collect();
+        let order: Vec<u32> = (0..1000u32).map(|k| (k * 389) % 1000).collect();
+        let copy: Vec<u32> = order.iter().map(|&k| items[k as usize]).collect();
+        let mut moved = items.clone();
+        permute_in_place(&mut moved, &mut order.clone());
+        assert_eq!(moved, copy);
     }
 
     #[test]

@@ -38,19 +38,91 @@ fn bad(message: String) -> MeshError {
 pub(crate) fn load(path: &Path, budget: u64) -> Result<Mesh, MeshError> {
     let cap = limits::MESH_FILE_BYTES.value();
     let bytes = drawloom_wif::file::read_regular(path, cap)?;
-    let gltf = gltf::Gltf::from_slice_without_validation(&bytes).map_err(MeshError::GltfSyntax)?;
+    let (json, blob) = container(&bytes)?;
+    let gltf = gltf::Gltf::from_slice_without_validation(json).map_err(MeshError::GltfSyntax)?;
     let base = path.parent().unwrap_or(Path::new("."));
     let root = gltf.document.as_json();
-    let buffers = load_buffers(root, gltf.blob.as_deref(), base, cap)?;
+    let buffers = load_buffers(root, blob, base, cap)?;
     read_root(root, &buffers, budget)
 }
 
 /// Read a glTF or GLB held in memory, whose buffers are all inside it (GLB or data URIs).
 pub fn from_slice(bytes: &[u8], budget: u64) -> Result<Mesh, MeshError> {
-    let gltf = gltf::Gltf::from_slice_without_validation(bytes).map_err(MeshError::GltfSyntax)?;
+    let (json, blob) = container(bytes)?;
+    let gltf = gltf::Gltf::from_slice_without_validation(json).map_err(MeshError::GltfSyntax)?;
     let root = gltf.document.as_json();
-    let buffers = load_buffers(root, gltf.blob.as_deref(), Path::new(""), 0)?;
+    let buffers = load_buffers(root, blob, Path::new(""), 0)?;
     read_root(root, &buffers, budget)
+}
+
+const GLB_JSON: u32 = 0x4E4F_534A;
+const GLB_BIN: u32 = 0x004E_4942;
+
+/// The JSON and the binary chunk of a GLB, or the bytes themselves when they are glTF JSON.
+/// Read here with checked arithmetic: the `gltf` crate's container reader overflows on a
+/// chunk length past the file (found by fuzzing).
+fn container(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), MeshError> {
+    if !bytes.starts_with(b"glTF") {
+        return Ok((bytes, None));
+    }
+    let word = |at: usize| -> Option<u32> {
+        bytes
+            .get(at..at.checked_add(4)?)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+    };
+    let (Some(version), Some(length)) = (word(4), word(8)) else {
+        return Err(bad("GLB: shorter than its 12-byte header".into()));
+    };
+    if version != 2 {
+        return Err(bad(format!(
+            "GLB version {version}: only version 2 is read"
+        )));
+    }
+    let length = length as usize;
+    if length > bytes.len() {
+        return Err(bad(format!(
+            "GLB: the header says {length} bytes but the file holds {}",
+            bytes.len()
+        )));
+    }
+    let bytes = &bytes[..length];
+    let mut at = 12usize;
+    let mut json = None;
+    let mut bin = None;
+    while at < bytes.len() {
+        let (Some(chunk_length), Some(kind)) = (word(at), word(at + 4)) else {
+            return Err(bad(format!("GLB: a chunk header cut off at byte {at}")));
+        };
+        let start = at + 8;
+        let end = start
+            .checked_add(chunk_length as usize)
+            .filter(|&e| e <= bytes.len())
+            .ok_or_else(|| {
+                bad(format!(
+                    "GLB: a chunk of {chunk_length} bytes at byte {at} runs past the file's {}",
+                    bytes.len()
+                ))
+            })?;
+        let data = &bytes[start..end];
+        match kind {
+            GLB_JSON if json.is_none() => json = Some(data),
+            GLB_BIN if json.is_some() && bin.is_none() => bin = Some(data),
+            GLB_JSON | GLB_BIN => {
+                return Err(bad(format!(
+                    "GLB: a JSON or BIN chunk out of place at byte {at}"
+                )));
+            }
+            // Chunks of other kinds are to be ignored (glTF 2.0, GLB section).
+            _ => {}
+        }
+        at = end;
+    }
+    let json = json.ok_or_else(|| bad("GLB: no JSON chunk".into()))?;
+    // A JSON chunk that is itself a GLB would be read as one by the gltf crate.
+    if json.starts_with(b"glTF") {
+        return Err(bad("GLB: the JSON chunk is not JSON".into()));
+    }
+    Ok((json, bin))
 }
 
 /// Every buffer's bytes, cut to its declared length. External files are read only from
@@ -579,9 +651,7 @@ fn check_mesh<'a>(
             }));
         }
         for (name, other) in [("TEXCOORD_0", Some(&uvs)), ("NORMAL", normals.as_ref())] {
-            if let Some(o) = other
-                && o.count != vertices
-            {
+            if let Some(o) = other.filter(|o| o.count != vertices) {
                 return Err(bad(format!(
                     "{what}: {name} has {} elements but POSITION has {vertices}",
                     o.count

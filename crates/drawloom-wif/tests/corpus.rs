@@ -73,11 +73,11 @@ fn every_corpus_file_loads_or_fails_clearly() {
     );
 }
 
-/// Inputs the fuzzer once broke the reader with (`tests/fixtures/fuzz`): each reads or fails
+/// Inputs the fuzzer once broke the reader with (`tests/fixtures/fuzz/read_wif`): each reads or fails
 /// cleanly under the fuzzer's tight limits, and what reads writes back and reads again.
 #[test]
 fn fuzz_regressions() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/fuzz");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/fuzz/read_wif");
     let limits = Limits {
         max_threads: 2_000,
         max_cells: 1 << 20,

@@ -102,7 +102,8 @@ pub fn eval(
         let f = bsdf.eval(wo, wi);
         let pdf = bsdf.pdf(wo, wi);
         let pass = bsdf.pass_through(wo).x;
-        writeln!(out, "{} {} {} {} {}", f.x, f.y, f.z, pdf, pass)?;
+        writeln!(out, "{} {} {} {} {}", f.x, f.y, f.z, pdf, pass)
+            .context("writing to standard output")?;
     }
     Ok(())
 }

@@ -30,6 +30,12 @@ fn real(text: &str, range: Range) -> Result<f32, String> {
     }
 }
 
+pub fn seed(text: &str) -> Result<u64, String> {
+    text.trim()
+        .parse()
+        .map_err(|_| format!("expected a whole number from 0 to {}", u64::MAX))
+}
+
 pub fn image_side(text: &str) -> Result<usize, String> {
     whole(text, limits::IMAGE_SIDE)
 }

@@ -132,7 +132,7 @@ struct RenderArgs {
     #[arg(long, value_parser = flags::depth)]
     depth: Option<usize>,
     /// Seed (the scene's, else 0).
-    #[arg(long)]
+    #[arg(long, value_parser = flags::seed)]
     seed: Option<u64>,
     /// Exposure in stops, -64 to 64.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true, value_parser = flags::exposure)]
@@ -440,6 +440,8 @@ fn render_command(args: RenderArgs) -> Result<()> {
         film.pixels.iter().map(|p| p.to_array()).collect(),
         scale,
     )?;
+    // At the pixel cap every copy counts: the film goes before the AOVs are made.
+    drop(film);
     if !args.aov.is_empty() {
         let a = pool.install(|| scene.aovs(width, height));
         for kind in &args.aov {
@@ -645,7 +647,27 @@ fn main() -> ExitCode {
             return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
         }
     };
-    match run(cli) {
+    // The last net: a panic anywhere (ours or a dependency's) becomes one line that says it
+    // is a bug, and exit status 70 (EX_SOFTWARE). The hostile suite checks it is never needed.
+    std::panic::set_hook(Box::new(|info| {
+        let location = info
+            .location()
+            .map_or(String::new(), |l| format!(" at {}:{}", l.file(), l.line()));
+        let message = info
+            .payload()
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| info.payload().downcast_ref::<String>().cloned())
+            .unwrap_or_default();
+        output::note(&format!(
+            "drawloom: internal error: {message}{location}; this is a bug, please report it"
+        ));
+    }));
+    let result = match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run(cli))) {
+        Ok(result) => result,
+        Err(_) => return ExitCode::from(70),
+    };
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         // A reader that stopped reading (`| head`) ends the program quietly, as Unix tools do.
         Err(e) if output::is_broken_pipe(&e) => ExitCode::SUCCESS,

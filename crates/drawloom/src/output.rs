@@ -203,10 +203,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 /// Create the folder `dir` (and its parents) for outputs, refusing a path that is something
 /// other than a folder.
 pub fn create_folder(dir: &Path) -> Result<()> {
-    if let Ok(m) = std::fs::symlink_metadata(dir)
-        && !m.is_dir()
-        && !(m.file_type().is_symlink() && dir.is_dir())
-    {
+    // Something is there, and it is not a folder (nor a link to one).
+    let exists_as_other = std::fs::symlink_metadata(dir).is_ok() && !dir.is_dir();
+    if exists_as_other {
         bail!("{}: exists and is not a folder", dir.display());
     }
     std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))

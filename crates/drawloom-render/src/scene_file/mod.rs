@@ -108,8 +108,26 @@ pub fn load_scene(path: &Path) -> Result<LoadedScene, SceneError> {
 pub fn parse_scene(text: &str, path: &Path) -> Result<LoadedScene, SceneError> {
     let src = Source { path, text };
     let doc = DeTable::parse(text).map_err(|e| {
-        let line = e.span().map_or(0, |s| src.line_of(s.start));
-        SceneError::new(path, line, clip_message(e.message()))
+        let Some(span) = e.span() else {
+            return SceneError::new(path, 0, clip_message(e.message()));
+        };
+        // The reader's words with the text they concern: "duplicate key" alone does not say
+        // which.
+        let line_start = text[..span.start.min(text.len())]
+            .rfind('\n')
+            .map_or(0, |k| k + 1);
+        let line_end = text[line_start..]
+            .find('\n')
+            .map_or(text.len(), |k| line_start + k);
+        SceneError::new(
+            path,
+            src.line_of(span.start),
+            format!(
+                "{} (in `{}`)",
+                clip_message(e.message()),
+                clip(&text[line_start..line_end])
+            ),
+        )
     })?;
     let root = Table::new(&src, "", doc.get_ref(), doc.span());
     let base = path.parent().unwrap_or(Path::new("."));
@@ -428,7 +446,7 @@ fn build_cloth(
         }
         (None, Some(text)) => {
             let read = drawloom_wif::read_str(&text, &limits)
-                .map_err(|e| t.err("draft: the WIF text cannot be read").caused_by(e))?;
+                .map_err(|e| t.err("draft").caused_by(e.with_path("the WIF text")))?;
             (
                 read,
                 format!(
@@ -619,7 +637,7 @@ fn build_object(
         .find(|p| !(p.is_finite() && p.abs().max_element() <= reach))
     {
         return Err(err(format!(
-            "a vertex lands at [{}, {}, {}] m, past the ±{reach:e} m every coordinate must lie in",
+            "a vertex lands at [{:e}, {:e}, {:e}] m, past the ±{reach:e} m every coordinate must lie in",
             p.x, p.y, p.z
         )));
     }
