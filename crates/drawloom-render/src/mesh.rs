@@ -46,6 +46,18 @@ pub enum MeshError {
     /// The OBJ reader refused the file.
     #[error("not a Wavefront OBJ file that can be read")]
     Obj(#[source] tobj::LoadError),
+    /// An OBJ face names a position, UV or normal the file does not have (by then).
+    #[error("line {line}: a face names {what} {index}, but the file has {count} by then")]
+    ObjIndex {
+        /// 1-based line.
+        line: usize,
+        /// `position`, `UV` or `normal`.
+        what: &'static str,
+        /// The index as written.
+        index: i64,
+        /// How many the file had declared.
+        count: u64,
+    },
     /// The OBJ file has no faces: empty, or not an OBJ file at all.
     #[error("no faces: empty, or not a Wavefront OBJ file")]
     NoFaces,
@@ -113,6 +125,7 @@ impl Mesh {
 
     /// Read a Wavefront OBJ file held in memory (see [`Mesh::load_obj`]).
     pub fn from_obj_bytes(bytes: &[u8], budget: u64) -> Result<Mesh, MeshError> {
+        check_obj_faces(bytes)?;
         let (models, _) = tobj::load_obj_buf(
             &mut std::io::Cursor::new(bytes),
             &tobj::GPU_LOAD_OPTIONS,
@@ -286,6 +299,57 @@ impl Mesh {
         }
         m
     }
+}
+
+/// Check every face index of an OBJ against the positions, UVs and normals declared before
+/// it, with the line, before the OBJ reader sees the file: its own checks multiply the index
+/// first (which overflows on an index of 0 or near `usize::MAX`, found by fuzzing) and name no
+/// line.
+fn check_obj_faces(bytes: &[u8]) -> Result<(), MeshError> {
+    let mut counts = [0u64; 3]; // v, vt, vn
+    for (k, raw) in bytes.split(|&b| b == b'\n').enumerate() {
+        let line = raw.trim_ascii();
+        let mut words = line
+            .split(|b| b.is_ascii_whitespace())
+            .filter(|w| !w.is_empty());
+        match words.next() {
+            Some(b"v") => counts[0] += 1,
+            Some(b"vt") => counts[1] += 1,
+            Some(b"vn") => counts[2] += 1,
+            Some(b"f") | Some(b"l") | Some(b"p") => {
+                for vertex in words {
+                    for (slot, part) in vertex.split(|&b| b == b'/').enumerate().take(3) {
+                        if part.is_empty() {
+                            continue;
+                        }
+                        // What is not a number is the OBJ reader's to refuse.
+                        let Some(index) = std::str::from_utf8(part)
+                            .ok()
+                            .and_then(|t| t.parse::<i64>().ok())
+                        else {
+                            continue;
+                        };
+                        let count = counts[slot];
+                        let fits = match index {
+                            0 => false,
+                            i if i > 0 => (i as u64) <= count,
+                            i => i.unsigned_abs() <= count,
+                        };
+                        if !fits {
+                            return Err(MeshError::ObjIndex {
+                                line: k + 1,
+                                what: ["position", "UV", "normal"][slot],
+                                index,
+                                count,
+                            });
+                        }
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
