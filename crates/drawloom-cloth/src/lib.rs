@@ -51,7 +51,7 @@ pub use closeup::CloseUp;
 pub use distant::Distant;
 pub use drawloom_weave::Side;
 pub use material::{Blend, ClothMaterial, Footprint};
-pub use params::{ClothParams, ParamError, Twist};
+pub use params::{ClothParams, ParamError, Twist, Yarn};
 
 /// Linear RGB.
 pub type Rgb = Vec3;

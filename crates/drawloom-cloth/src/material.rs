@@ -105,7 +105,8 @@ pub struct ClothMaterial {
     shape: YarnShape,
     /// The class tables of the distant model (shared between materials of the same yarn).
     tables: Arc<ClassTables>,
-    fibre_pop: Arc<Population>,
+    /// Each yarn's fibre facets, `[warp, weft]`.
+    fibre_pops: [Arc<Population>; 2],
     hg: TwoLobeHg,
     hg_norm: f32,
     /// Thread transmittance averaged over the cross-section and the twist.
@@ -285,19 +286,26 @@ impl ClothMaterial {
         let thickness_pop = [thick(&weave.warp), thick(&weave.weft)];
         let shape = YarnShape::new(&params, half_cell, thickness_pop);
         static FIBRE_FACETS: Cache<u32, Population> = OnceLock::new();
-        let fibre_pop = shared(&FIBRE_FACETS, params.fibre_sigma.to_bits(), |_| {
-            Population::new(params.fibre_sigma)
+        let fibre_pops = [0, 1].map(|p| {
+            let sigma = params.yarn(p).fibre_sigma;
+            shared(&FIBRE_FACETS, sigma.to_bits(), |_| Population::new(sigma))
         });
         // What lies under the warp is the weft, and the other way round.
         let covers = [cover(&weave.weft), cover(&weave.warp)];
-        let tables = ClassTables::shared(shape, &fibre_pop, params.specular, covers);
+        let tables = ClassTables::shared(
+            shape,
+            [&*fibre_pops[0], &*fibre_pops[1]],
+            [params.warp.specular, params.weft.specular],
+            covers,
+        );
         let hg = TwoLobeHg {
             g1: params.hg_g1,
             g2: params.hg_g2,
             w: params.hg_w,
         };
         let hg_norm = hg.hemisphere_normalisation();
-        let t_mean = shape.mean_transmittance();
+        // The slant stops light alike in both models: by the two yarns' mean transmittance.
+        let t_mean = 0.5 * (shape.mean_transmittance(0) + shape.mean_transmittance(1));
         let thickness: f32 = weave
             .warp
             .iter()
@@ -336,7 +344,7 @@ impl ClothMaterial {
             params,
             weave: weave.clone(),
             maps,
-            fibre_pop,
+            fibre_pops,
             hg,
             hg_norm,
             t_mean,
@@ -429,10 +437,11 @@ impl ClothMaterial {
         self.distant_from_texel(side, &t)
     }
 
-    /// The base reflectance of a thread of colour `c`.
+    /// The base reflectance of a thread of colour `c` spun from yarn `pop`.
     #[inline]
-    fn f0(&self, c: Rgb) -> Rgb {
-        self.params.specular * Rgb::ONE.lerp(c, self.params.specular_tint)
+    fn f0(&self, c: Rgb, pop: usize) -> Rgb {
+        let y = self.params.yarn(pop);
+        y.specular * Rgb::ONE.lerp(c, y.specular_tint)
     }
 
     /// The distant model for a texel of the maps.
@@ -466,9 +475,9 @@ impl ClothMaterial {
                 w,
                 colors,
                 cross,
-                f0: colors.map(|c| self.f0(c)),
+                f0: [self.f0(colors[0], 0), self.f0(colors[1], 1)],
                 hider,
-                hider_f0: self.f0(hider),
+                hider_f0: self.f0(hider, 1),
                 warp_depth: self.warp_depth,
             },
             fibre_cover: self.fibre_cover[s],
@@ -501,7 +510,7 @@ impl ClothMaterial {
         let q = self.maps.query(side, x, y);
         let base = CloseUp {
             surface: Surface::Gap,
-            fibre_pop: &self.fibre_pop,
+            fibre_pop: &self.fibre_pops[0],
             hg: self.hg,
             hg_norm: self.hg_norm,
             slant: self.slant,
@@ -562,7 +571,7 @@ impl ClothMaterial {
                     tables: &self.tables,
                     side,
                     color: cf,
-                    f0: self.f0(cf),
+                    f0: self.f0(cf, 1),
                     cross: cw * cf,
                 },
             }
@@ -570,8 +579,8 @@ impl ClothMaterial {
         CloseUp {
             surface: Surface::Thread {
                 frame: pt.frame,
-                f0: self.f0(color),
-                f0_bound: p.specular,
+                f0: self.f0(color, pop),
+                f0_bound: p.yarn(pop).specular,
                 body_r,
                 body_t,
                 mask: pt.mask,
@@ -579,6 +588,7 @@ impl ClothMaterial {
                 fibre,
                 fibre_albedo,
             },
+            fibre_pop: &self.fibre_pops[pop],
             hiding,
             ..base
         }

@@ -137,15 +137,16 @@ pub(crate) struct YarnPoint {
 /// The yarn parameters that shape its points.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct YarnShape {
-    flatness: f32,
+    /// Each yarn's own, `[warp, weft]`.
+    flatness: [f32; 2],
     crimp: f32,
     shadow: f32,
-    cos_psi: f32,
-    lean_sin_psi: f32,
+    cos_psi: [f32; 2],
+    lean_sin_psi: [f32; 2],
     /// Turns of the helix per half cell, `[warp, weft]`.
     turns: [f32; 2],
-    tau: f32,
-    density: f32,
+    tau: [f32; 2],
+    density: [f32; 2],
 }
 
 impl YarnShape {
@@ -156,33 +157,40 @@ impl YarnShape {
         half_cell_mm: [f32; 2],
         thickness_mm: [f32; 2],
     ) -> Self {
-        let psi = params.twist_angle_deg.to_radians();
-        let lean = if params.twist == Twist::Z { 1.0 } else { -1.0 };
+        let psi = [0, 1].map(|p| params.yarn(p).twist_angle_deg.to_radians());
+        let lean = [0, 1].map(|p| {
+            if params.yarn(p).twist == Twist::Z {
+                1.0
+            } else {
+                -1.0
+            }
+        });
         // One turn of a fibre at angle ψ round a yarn of diameter d advances π d / tan ψ.
         let turns = [0, 1].map(|p| {
-            let pitch = PI * thickness_mm[p].max(1e-3) / psi.tan().max(1e-4);
+            let pitch = PI * thickness_mm[p].max(1e-3) / psi[p].tan().max(1e-4);
             (half_cell_mm[p] / pitch).min(64.0)
         });
         YarnShape {
-            flatness: params.flatness,
+            flatness: [0, 1].map(|p| params.yarn(p).flatness),
             crimp: params.crimp_deg.to_radians(),
             shadow: params.shadow,
-            cos_psi: psi.cos(),
-            lean_sin_psi: lean * psi.sin(),
+            cos_psi: psi.map(f32::cos),
+            lean_sin_psi: [0, 1].map(|p| lean[p] * psi[p].sin()),
             turns,
-            tau: params.tau,
-            density: params.density,
+            tau: [0, 1].map(|p| params.yarn(p).tau),
+            density: [0, 1].map(|p| params.yarn(p).density),
         }
     }
 
-    /// The yarn's transmittance averaged over its cross-section and the helix.
-    pub(crate) fn mean_transmittance(&self) -> f32 {
+    /// The transmittance of yarn `pop` averaged over its cross-section and the helix.
+    pub(crate) fn mean_transmittance(&self, pop: usize) -> f32 {
         let n = 64;
         let mut sum = 0.0;
         for a in 0..n {
             let u = -1.0 + 2.0 * (a as f32 + 0.5) / n as f32;
             for b in 0..16 {
-                sum += (-self.tau * fibre_density(self.density, u, b as f32 / 16.0)).exp();
+                sum +=
+                    (-self.tau[pop] * fibre_density(self.density[pop], u, b as f32 / 16.0)).exp();
             }
         }
         sum / (n * 16) as f32
@@ -205,7 +213,7 @@ impl YarnShape {
         let u = u.clamp(-1.0, 1.0);
         let c = c.clamp(-1.0, 1.0);
         let e = c.abs();
-        let alpha = self.flatness * u.asin();
+        let alpha = self.flatness[pop] * u.asin();
         let beta = match segment {
             Segment::Rise | Segment::Dive => self.crimp * c,
             Segment::Flat => 0.0,
@@ -216,7 +224,7 @@ impl YarnShape {
         let n_t = (Vec3::Z * (ca * cb) + across * sa + axis * (ca * sb)).normalize();
         let a_t = (axis - axis.dot(n_t) * n_t).normalize();
         let right = a_t.cross(n_t);
-        let fibre = (a_t * self.cos_psi + right * self.lean_sin_psi).normalize();
+        let fibre = (a_t * self.cos_psi[pop] + right * self.lean_sin_psi[pop]).normalize();
         let frame = [fibre, n_t.cross(fibre), n_t];
         let ends = match segment {
             Segment::Rise | Segment::Dive => 1.0 - self.shadow * (1.0 - smoothstep(1.0 - e)),
@@ -230,7 +238,7 @@ impl YarnShape {
         YarnPoint {
             frame,
             mask: (ends * beside_gap * edges).clamp(0.0, 1.0),
-            t: (-self.tau * fibre_density(self.density, u, phase)).exp(),
+            t: (-self.tau[pop] * fibre_density(self.density[pop], u, phase)).exp(),
         }
     }
 }
@@ -660,8 +668,9 @@ impl SideTables {
 #[derive(Clone, Debug, PartialEq)]
 struct TableKey {
     shape: YarnShape,
-    fibre_sigma: f32,
-    specular: f32,
+    /// Each yarn's, `[warp, weft]`.
+    fibre_sigma: [f32; 2],
+    specular: [f32; 2],
     covers: [f32; 2],
 }
 
@@ -696,25 +705,26 @@ pub(crate) fn shared<K: PartialEq, V>(
 }
 
 impl ClassTables {
-    /// The tables for a yarn, its specular reflectance and the covers of the crossing threads
-    /// `[under the warp, under the weft]`, built once per distinct set and shared.
+    /// The tables for the two yarns' shape, fibre facets and specular reflectances (`[warp,
+    /// weft]`) and the covers of the crossing threads `[under the warp, under the weft]`,
+    /// built once per distinct set and shared.
     pub(crate) fn shared(
         shape: YarnShape,
-        fibre: &Population,
-        specular: f32,
+        fibres: [&Population; 2],
+        specular: [f32; 2],
         covers: [f32; 2],
     ) -> Arc<ClassTables> {
         static CACHE: Cache<TableKey, ClassTables> = OnceLock::new();
         let key = TableKey {
             shape,
-            fibre_sigma: fibre.sigma,
+            fibre_sigma: fibres.map(|f| f.sigma),
             specular,
             covers: covers.map(|c| (c * 512.0).round() / 512.0),
         };
-        shared(&CACHE, key, |key| Self::build(key, fibre))
+        shared(&CACHE, key, |key| Self::build(key, fibres))
     }
 
-    fn build(key: &TableKey, fibre: &Population) -> ClassTables {
+    fn build(key: &TableKey, fibres: [&Population; 2]) -> ClassTables {
         let jobs: Vec<(usize, Segment)> = (0..2)
             .flat_map(|p| {
                 [Segment::Rise, Segment::Flat, Segment::Dive, Segment::Dip].map(|s| (p, s))
@@ -729,7 +739,7 @@ impl ClassTables {
                 .map(|(out, jobs)| {
                     scope.spawn(move || {
                         for (slot, &(p, s)) in out.iter_mut().zip(jobs) {
-                            *slot = Some(class_table(key, fibre, p, s));
+                            *slot = Some(class_table(key, fibres[p], p, s));
                         }
                     })
                 })
@@ -797,7 +807,7 @@ fn class_table(key: &TableKey, fibre: &Population, pop: usize, segment: Segment)
         out[0] *= inv_mc / n;
         out
     });
-    let f0 = key.specular;
+    let f0 = key.specular[pop];
     let group = |u: f32| {
         let g = ((u + 1.0) * 0.5 * GROUPS as f32) as usize;
         if g >= GROUPS { GROUPS - 1 } else { g }

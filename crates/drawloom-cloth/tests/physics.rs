@@ -45,7 +45,14 @@ fn materials() -> Vec<(&'static str, ClothMaterial)> {
                 &weave(&["#.", ".#"], [40, 40, 40], [230, 200, 90], 0.5),
                 ClothParams {
                     crimp_deg: 45.0,
-                    twist: drawloom_cloth::Twist::S,
+                    warp: drawloom_cloth::Yarn {
+                        twist: drawloom_cloth::Twist::S,
+                        ..Default::default()
+                    },
+                    weft: drawloom_cloth::Yarn {
+                        twist: drawloom_cloth::Twist::S,
+                        ..Default::default()
+                    },
                     ..Default::default()
                 },
             )
@@ -250,9 +257,14 @@ fn back_is_front_with_warp_and_weft_swapped() {
     // both faces (it lies higher on both), so it is off here. So are the twist (a mirror turns
     // Z into S) and the stray fibres (hashed per face): the distant model's lobe calibration
     // averages the close-up model, which carries both.
+    let untwisted = drawloom_cloth::Yarn {
+        twist_angle_deg: 0.0,
+        ..Default::default()
+    };
     let params = ClothParams {
         warp_depth: 0.0,
-        twist_angle_deg: 0.0,
+        warp: untwisted,
+        weft: untwisted,
         fibre_density: 0.0,
         ..Default::default()
     };
@@ -296,12 +308,78 @@ fn back_is_front_with_warp_and_weft_swapped() {
 /// the BSDF over a grid of 324 direction pairs from 5° to 75°, within 10 % RMS of the
 /// difference over the RMS of the close-up mean. The stray fibres are off: they are a hashed
 /// layer whose cover in one cell is not its mean, so only a whole repeat can agree on them.
+/// The worst albedo difference and BSDF RMS, over four cells of `pattern` on both faces,
+/// between the close-up model averaged over 32 × 32 points of the cell and distant level 0;
+/// each must be within `[albedo, rms]`.
+fn compare_cells(name: &str, m: &ClothMaterial, pattern: &[&str], bound: [f32; 2]) -> (f32, f32) {
+    let cell = 0.5f32;
+    let (mut worst_albedo, mut worst_rms) = (0f32, 0f32);
+    for side in [Side::Front, Side::Back] {
+        for (i, j) in [(0usize, 0usize), (1, 0), (1, 1), (2, 3)] {
+            let (i, j) = (i % pattern[0].len(), j % pattern.len());
+            let (cx, cy) = ((i as f32 + 0.5) * cell, (j as f32 + 0.5) * cell);
+            let far = Bsdf::Distant(m.distant(side, cx, cy, Footprint::round(1e-4)));
+            let n = 32;
+            let near: Vec<Bsdf<'_>> = (0..n * n)
+                .map(|k| {
+                    let (a, b) = ((k % n) as f32 + 0.5, (k / n) as f32 + 0.5);
+                    let x = i as f32 * cell + a / n as f32 * cell;
+                    let y = j as f32 * cell + b / n as f32 * cell;
+                    Bsdf::CloseUp(m.close_up(side, x, y))
+                })
+                .collect();
+            for theta in [0.0f32, 45.0, 75.0] {
+                let wo = dir(theta.to_radians(), 0.3);
+                let (fr, ft) = albedo(&far, wo, 32);
+                let far_albedo = luminance(fr + ft);
+                let near_albedo = near
+                    .iter()
+                    .map(|b| {
+                        let (r, t) = albedo(b, wo, 32);
+                        luminance(r + t)
+                    })
+                    .sum::<f32>()
+                    / near.len() as f32;
+                let rel = (far_albedo - near_albedo).abs() / near_albedo;
+                worst_albedo = worst_albedo.max(rel);
+                assert!(
+                    rel <= bound[0],
+                    "{name} {side:?} cell ({i}, {j}) θo={theta}: close-up {near_albedo:.3} vs distant {far_albedo:.3}"
+                );
+            }
+            let (mut err, mut norm) = (0f64, 0f64);
+            for theta_o in [10f32, 35.0, 60.0] {
+                for phi_o in [0f32, 1.0, 2.5] {
+                    let wo = dir(theta_o.to_radians(), phi_o);
+                    for theta_i in [5f32, 20.0, 35.0, 50.0, 65.0, 75.0] {
+                        for k in 0..8 {
+                            let wi = dir(theta_i.to_radians(), k as f32 * 0.785 + 0.2);
+                            let f = luminance(far.eval(wo, wi));
+                            let c = near.iter().map(|b| luminance(b.eval(wo, wi))).sum::<f32>()
+                                / near.len() as f32;
+                            err += f64::from((f - c) * (f - c));
+                            norm += f64::from(c * c);
+                        }
+                    }
+                }
+            }
+            let rms = (err / norm).sqrt() as f32;
+            worst_rms = worst_rms.max(rms);
+            assert!(
+                rms <= bound[1],
+                "{name} {side:?} cell ({i}, {j}): RMS {rms:.3}"
+            );
+        }
+    }
+    (worst_albedo, worst_rms)
+}
+
+const SATIN8: [&str; 8] = [
+    "#.......", "...#....", "......#.", "..#.....", ".......#", "....#...", ".#......", ".....#..",
+];
+
 #[test]
 fn close_up_averages_to_the_distant_model() {
-    const SATIN8: [&str; 8] = [
-        "#.......", "...#....", "......#.", "..#.....", ".......#", "....#...", ".#......",
-        ".....#..",
-    ];
     let params = ClothParams {
         fibre_density: 0.0,
         ..Default::default()
@@ -311,7 +389,6 @@ fn close_up_averages_to_the_distant_model() {
         ("twill", &TWILL, 0.85),
         ("satin", &SATIN8, 1.0),
     ];
-    let cell = 0.5f32;
     let (mut worst_albedo, mut worst_rms) = (0f32, 0f32);
     for (name, pattern, cover) in cases {
         let m = ClothMaterial::new(
@@ -319,62 +396,52 @@ fn close_up_averages_to_the_distant_model() {
             params.clone(),
         )
         .unwrap();
-        for side in [Side::Front, Side::Back] {
-            for (i, j) in [(0usize, 0usize), (1, 0), (1, 1), (2, 3)] {
-                let (i, j) = (i % pattern[0].len(), j % pattern.len());
-                let (cx, cy) = ((i as f32 + 0.5) * cell, (j as f32 + 0.5) * cell);
-                let far = Bsdf::Distant(m.distant(side, cx, cy, Footprint::round(1e-4)));
-                let n = 32;
-                let near: Vec<Bsdf<'_>> = (0..n * n)
-                    .map(|k| {
-                        let (a, b) = ((k % n) as f32 + 0.5, (k / n) as f32 + 0.5);
-                        let x = i as f32 * cell + a / n as f32 * cell;
-                        let y = j as f32 * cell + b / n as f32 * cell;
-                        Bsdf::CloseUp(m.close_up(side, x, y))
-                    })
-                    .collect();
-                for theta in [0.0f32, 45.0, 75.0] {
-                    let wo = dir(theta.to_radians(), 0.3);
-                    let (fr, ft) = albedo(&far, wo, 32);
-                    let far_albedo = luminance(fr + ft);
-                    let near_albedo = near
-                        .iter()
-                        .map(|b| {
-                            let (r, t) = albedo(b, wo, 32);
-                            luminance(r + t)
-                        })
-                        .sum::<f32>()
-                        / near.len() as f32;
-                    let rel = (far_albedo - near_albedo).abs() / near_albedo;
-                    worst_albedo = worst_albedo.max(rel);
-                    assert!(
-                        rel <= 0.03,
-                        "{name} {side:?} cell ({i}, {j}) θo={theta}: close-up {near_albedo:.3} vs distant {far_albedo:.3}"
-                    );
-                }
-                let (mut err, mut norm) = (0f64, 0f64);
-                for theta_o in [10f32, 35.0, 60.0] {
-                    for phi_o in [0f32, 1.0, 2.5] {
-                        let wo = dir(theta_o.to_radians(), phi_o);
-                        for theta_i in [5f32, 20.0, 35.0, 50.0, 65.0, 75.0] {
-                            for k in 0..8 {
-                                let wi = dir(theta_i.to_radians(), k as f32 * 0.785 + 0.2);
-                                let f = luminance(far.eval(wo, wi));
-                                let c = near.iter().map(|b| luminance(b.eval(wo, wi))).sum::<f32>()
-                                    / near.len() as f32;
-                                err += f64::from((f - c) * (f - c));
-                                norm += f64::from(c * c);
-                            }
-                        }
-                    }
-                }
-                let rms = (err / norm).sqrt() as f32;
-                worst_rms = worst_rms.max(rms);
-                assert!(rms <= 0.10, "{name} {side:?} cell ({i}, {j}): RMS {rms:.3}");
-            }
-        }
+        let (a, r) = compare_cells(name, &m, pattern, [0.03, 0.10]);
+        worst_albedo = worst_albedo.max(a);
+        worst_rms = worst_rms.max(r);
     }
     println!("per cell: worst albedo difference {worst_albedo:.3}, worst BSDF RMS {worst_rms:.3}");
+}
+
+/// Warp and weft of different fibres: each yarn's parameters reach both models, which still
+/// agree cell by cell, and the yarns look as their fibres do.
+#[test]
+fn each_yarn_keeps_its_own_fibre_in_both_models() {
+    let preset = |n| drawloom_cloth::Yarn::preset(n).unwrap();
+    let mixed = ClothParams {
+        warp: preset("silk"),
+        weft: preset("wool"),
+        fibre_density: 0.0,
+        ..Default::default()
+    };
+    let m =
+        ClothMaterial::new(&weave(&TWILL, [220, 200, 180], [60, 90, 200], 0.85), mixed).unwrap();
+    // Untwisted filament (silk's ψ = 0) is the distant model's weakest case: its class
+    // tables hold a yarn whose fibres all run one way, and the coupling's class mean drifts
+    // from the points' own at grazing views (4 % of albedo at 75°). Twisted yarns keep 3 %.
+    let (a, r) = compare_cells("silk warp, wool weft twill", &m, &TWILL, [0.05, 0.10]);
+    println!("silk/wool twill per cell: worst albedo difference {a:.3}, worst BSDF RMS {r:.3}");
+    // A warp-faced satin of silk has a sharper highlight than the same satin of wool: the
+    // mirror peak over the albedo, seen from afar, on a dark satin (so that the sheen, not
+    // the body, is what is seen).
+    let dark = [30, 30, 30];
+    let sharpness = |yarn: &str| {
+        let mut p = ClothParams {
+            fibre_density: 0.0,
+            ..Default::default()
+        };
+        p.set("yarn", yarn).unwrap();
+        let m = ClothMaterial::new(&weave(&SATIN8, dark, dark, 1.0), p).unwrap();
+        let far = Bsdf::Distant(m.distant(Side::Front, 0.25, 0.25, Footprint::round(2.0)));
+        // Light and view mirrored about the normal, across the warp floats.
+        let wo = dir(40f32.to_radians(), 0.0);
+        let wi = dir(40f32.to_radians(), std::f32::consts::PI);
+        let (fr, _) = albedo(&far, wo, 32);
+        luminance(far.eval(wo, wi)) / luminance(fr).max(1e-6)
+    };
+    let (silk, wool) = (sharpness("silk"), sharpness("wool"));
+    println!("mirror peak over albedo: silk {silk:.2}, wool {wool:.2}");
+    assert!(silk > 1.5 * wool, "silk {silk:.2} vs wool {wool:.2}");
 }
 
 #[test]

@@ -548,6 +548,30 @@ fn scene_value_cases(cases: &mut Vec<Case>) {
             "spacing_mm",
         ),
         (
+            &format!(
+                "type = \"cloth\"\nname = \"c\"\ndraft = \"\"\"{DRAFT}\"\"\"\nparams = {{ warp = \"mohair\" }}"
+            ),
+            "mohair",
+        ),
+        (
+            &format!(
+                "type = \"cloth\"\nname = \"c\"\ndraft = \"\"\"{DRAFT}\"\"\"\nparams = {{ weft = {{ seed = 1 }} }}"
+            ),
+            "weft.seed",
+        ),
+        (
+            &format!(
+                "type = \"cloth\"\nname = \"c\"\ndraft = \"\"\"{DRAFT}\"\"\"\nparams = {{ warp.tau = -1 }}"
+            ),
+            "warp.tau",
+        ),
+        (
+            &format!(
+                "type = \"cloth\"\nname = \"c\"\ndraft = \"\"\"{DRAFT}\"\"\"\nparams = {{ yarn = 3 }}"
+            ),
+            "yarn",
+        ),
+        (
             &format!("type = \"cloth\"\nname = \"c\"\ndraft = \"\"\"{DRAFT}\"\"\"\nparams = 3"),
             "params",
         ),
@@ -1525,6 +1549,35 @@ fn flag_cases(cases: &mut Vec<Case>) {
         "flags: --param NaN",
         &["render", "-o", "out.png", "--param", "tau=nan"],
         err(&["tau"]),
+    ));
+    cases.push(Case::new(
+        "flags: --param of an unknown yarn",
+        &["render", "-o", "out.png", "--param", "warp=velvet"],
+        err(&["velvet"]),
+    ));
+    cases.push(Case::new(
+        "flags: --param of a yarn's unknown key",
+        &["render", "-o", "out.png", "--param", "weft.seed=1"],
+        err(&["weft.seed"]),
+    ));
+    cases.push(Case::new(
+        "flags: --param of yarn presets renders",
+        &[
+            "render",
+            "-o",
+            "out.png",
+            "--param",
+            "warp=silk",
+            "--param",
+            "weft.tau=2",
+            "--width",
+            "8",
+            "--height",
+            "6",
+            "--spp",
+            "1",
+        ],
+        image("out.png", 8, 6),
     ));
     cases.push(Case::new(
         "flags: an unknown flag",

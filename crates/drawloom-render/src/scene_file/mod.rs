@@ -470,20 +470,7 @@ fn build_cloth(
     let weave = Weave::from_draft(&read.draft, &options);
     let mut p = ClothParams::default();
     if let Some(params) = &params {
-        for (key, value) in params.entries() {
-            let Some(text) = reader::scalar_text(value.get_ref()) else {
-                return Err(params.bad(
-                    key,
-                    value,
-                    &format!(
-                        "expected a number or a string, found {}",
-                        reader::kind_of(value.get_ref())
-                    ),
-                ));
-            };
-            p.set(key, &text)
-                .map_err(|e| params.bad(key, value, &e.to_string()))?;
-        }
+        set_params(&mut p, params)?;
     }
     p.validate().map_err(|e| t.err(format!("params: {e}")))?;
     let scale = match (mm_per_uv, repeats_per_uv) {
@@ -500,6 +487,88 @@ fn build_cloth(
         cloth: Arc::new(cloth),
         mm_per_uv: scale,
     })
+}
+
+/// A cloth material's `params` table into `p`. A yarn's keys may be a table of its own
+/// (`warp = { preset = "silk", tau = 2 }`, or TOML's dotted `warp.tau = 2`), and `yarn`,
+/// `warp` and `weft` may name a preset. Presets go first, whatever the order in the file
+/// (TOML tables have none), so that the keys beside them refine them.
+fn set_params(p: &mut ClothParams, params: &Table<'_, '_>) -> Result<(), SceneError> {
+    let yarn_keys = ["yarn", "warp", "weft"];
+    let set = |p: &mut ClothParams,
+               key: &str,
+               shown: &str,
+               value: &toml::Spanned<toml::de::DeValue<'_>>|
+     -> Result<(), SceneError> {
+        let Some(text) = reader::scalar_text(value.get_ref()) else {
+            return Err(params.bad(
+                shown,
+                value,
+                &format!(
+                    "expected a number or a string, found {}",
+                    reader::kind_of(value.get_ref())
+                ),
+            ));
+        };
+        p.set(key, &text)
+            .map_err(|e| params.bad(shown, value, &e.to_string()))
+    };
+    // Presets first: the whole-cloth one, then each yarn's.
+    for wanted in yarn_keys {
+        for (key, value) in params.entries() {
+            if key != wanted {
+                continue;
+            }
+            match value.get_ref() {
+                toml::de::DeValue::Table(t) => {
+                    if let Some(preset) = t.get("preset") {
+                        set(p, key, &format!("{key}.preset"), preset)?;
+                    }
+                }
+                _ => set(p, key, key, value)?,
+            }
+        }
+    }
+    // Then the keys for both yarns, then `yarn`'s table, then each yarn's own: the more
+    // particular key wins.
+    for (key, value) in params.entries() {
+        if !yarn_keys.contains(&key) {
+            set(p, key, key, value)?;
+        }
+    }
+    for wanted in yarn_keys {
+        for (key, value) in params.entries() {
+            let toml::de::DeValue::Table(t) = value.get_ref() else {
+                continue;
+            };
+            if key != wanted {
+                continue;
+            }
+            for (k, v) in t.iter() {
+                let k: &str = k.get_ref();
+                if k == "preset" {
+                    continue;
+                }
+                if !drawloom_cloth::Yarn::NAMES.contains(&k) {
+                    return Err(params.bad(
+                        &format!("{key}.{k}"),
+                        v,
+                        &format!(
+                            "not a yarn parameter (those are {})",
+                            drawloom_cloth::Yarn::NAMES.join(", ")
+                        ),
+                    ));
+                }
+                let name = if key == "yarn" {
+                    k.to_string()
+                } else {
+                    format!("{key}.{k}")
+                };
+                set(p, &name, &format!("{key}.{k}"), v)?;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// One `[[object]]`: a shape, its material and its placement. `triangles` counts the scene's
