@@ -135,6 +135,39 @@ impl Default for ClothParams {
     }
 }
 
+/// `value` as a finite number for parameter `name`.
+fn parse_number(name: &str, value: &str) -> Result<f32, ParamError> {
+    value
+        .trim()
+        .parse::<f32>()
+        .ok()
+        .filter(|x| x.is_finite())
+        .ok_or_else(|| ParamError::BadValue {
+            name: name.to_string(),
+            value: value.to_string(),
+            expected: "a number",
+        })
+}
+
+/// Refuse `value` of parameter `name` outside `[lo, hi]` (`range` in words).
+fn in_range(
+    name: &str,
+    value: f32,
+    lo: f32,
+    hi: f32,
+    range: &'static str,
+) -> Result<(), ParamError> {
+    if value.is_finite() && value >= lo && value <= hi {
+        Ok(())
+    } else {
+        Err(ParamError::OutOfRange {
+            name: name.to_string(),
+            value,
+            range,
+        })
+    }
+}
+
 /// A parameter that cannot be used.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ParamError {
@@ -193,17 +226,7 @@ impl ClothParams {
     pub fn validate(&self) -> Result<(), ParamError> {
         self.warp.validate("warp.")?;
         self.weft.validate("weft.")?;
-        let check = |name: &str, value: f32, lo: f32, hi: f32, range| {
-            if value.is_finite() && value >= lo && value <= hi {
-                Ok(())
-            } else {
-                Err(ParamError::OutOfRange {
-                    name: name.to_string(),
-                    value,
-                    range,
-                })
-            }
-        };
+        let check = |name: &str, value, lo, hi, range| in_range(name, value, lo, hi, range);
         check("crimp_deg", self.crimp_deg, 0.0, 70.0, "[0, 70] degrees")?;
         check("warp_depth", self.warp_depth, 0.0, 2.0, "[0, 2]")?;
         check("shadow", self.shadow, 0.0, 1.0, "[0, 1]")?;
@@ -340,16 +363,7 @@ impl ClothParams {
             self.warp = both;
             return Ok(());
         }
-        let number = || -> Result<f32, ParamError> {
-            v.parse::<f32>()
-                .ok()
-                .filter(|x| x.is_finite())
-                .ok_or_else(|| ParamError::BadValue {
-                    name: name.to_string(),
-                    value: value.to_string(),
-                    expected: "a number",
-                })
-        };
+        let number = || parse_number(name, value);
         match name {
             "crimp_deg" => self.crimp_deg = number()?,
             "warp_depth" => self.warp_depth = number()?,
@@ -471,16 +485,7 @@ impl Yarn {
     /// Set one yarn parameter; `Ok(false)` when `name` is not a yarn parameter.
     pub fn set(&mut self, name: &str, value: &str) -> Result<bool, ParamError> {
         let v = value.trim();
-        let number = || -> Result<f32, ParamError> {
-            v.parse::<f32>()
-                .ok()
-                .filter(|x| x.is_finite())
-                .ok_or_else(|| ParamError::BadValue {
-                    name: name.to_string(),
-                    value: value.to_string(),
-                    expected: "a number",
-                })
-        };
+        let number = || parse_number(name, value);
         match name {
             "specular" => self.specular = number()?,
             "specular_tint" => self.specular_tint = number()?,
@@ -509,16 +514,8 @@ impl Yarn {
 
     /// Check every yarn parameter's range; `prefix` names the yarn in the error.
     pub fn validate(&self, prefix: &str) -> Result<(), ParamError> {
-        let check = |name: &str, value: f32, lo: f32, hi: f32, range| {
-            if value.is_finite() && value >= lo && value <= hi {
-                Ok(())
-            } else {
-                Err(ParamError::OutOfRange {
-                    name: format!("{prefix}{name}"),
-                    value,
-                    range,
-                })
-            }
+        let check = |name: &str, value, lo, hi, range| {
+            in_range(&format!("{prefix}{name}"), value, lo, hi, range)
         };
         check("specular", self.specular, 0.0, 1.0, "[0, 1]")?;
         check("specular_tint", self.specular_tint, 0.0, 1.0, "[0, 1]")?;

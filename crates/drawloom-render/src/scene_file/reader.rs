@@ -326,45 +326,36 @@ impl<'a, 'i> Table<'a, 'i> {
 
     /// A colour or a radiance: one number for grey or three for RGB, each in `range`.
     pub fn color(&self, key: &'static str, range: Range) -> Result<Option<Rgb>, SceneError> {
-        let Some(v) = self.table.get(key) else {
-            self.used.borrow_mut().push(key);
-            return Ok(None);
-        };
-        if matches!(v.get_ref(), DeValue::Array(_)) {
-            return Ok(self.numbers::<3>(key, range)?.map(Rgb::from));
-        }
-        match self.number(key, range) {
-            Ok(x) => Ok(x.map(|g| Rgb::splat(g as f32))),
-            Err(_) if as_number(v.get_ref()).is_none() => Err(self.bad(
-                key,
-                v,
-                &format!(
-                    "expected a number (grey) or an array of 3 (RGB), found {}",
-                    kind(v.get_ref())
-                ),
-            )),
-            Err(e) => Err(e),
-        }
+        Ok(self
+            .one_or_many::<3>(key, range, "a number (grey) or an array of 3 (RGB)")?
+            .map(Rgb::from))
     }
 
     /// One number for both, or two: `[u, v]`, each in `range`.
     pub fn pair(&self, key: &'static str, range: Range) -> Result<Option<[f32; 2]>, SceneError> {
+        self.one_or_many::<2>(key, range, "a number or an array of 2")
+    }
+
+    /// One number for all `N`, or `N` of them, each in `range`; `expected` says so.
+    fn one_or_many<const N: usize>(
+        &self,
+        key: &'static str,
+        range: Range,
+        expected: &str,
+    ) -> Result<Option<[f32; N]>, SceneError> {
         let Some(v) = self.table.get(key) else {
             self.used.borrow_mut().push(key);
             return Ok(None);
         };
         if matches!(v.get_ref(), DeValue::Array(_)) {
-            return self.numbers::<2>(key, range);
+            return self.numbers::<N>(key, range);
         }
         match self.number(key, range) {
-            Ok(x) => Ok(x.map(|s| [s as f32; 2])),
+            Ok(x) => Ok(x.map(|s| [s as f32; N])),
             Err(_) if as_number(v.get_ref()).is_none() => Err(self.bad(
                 key,
                 v,
-                &format!(
-                    "expected a number or an array of 2, found {}",
-                    kind(v.get_ref())
-                ),
+                &format!("expected {expected}, found {}", kind(v.get_ref())),
             )),
             Err(e) => Err(e),
         }
