@@ -11,7 +11,7 @@
 //! |---|---|---|---|
 //! | `crimp_deg` | 30 | the angle at which a float dives under the crossing thread, at the cell's edge; the yarn bends from flat to it over the half cell at each end of a float. So long floats are mostly flat (sharp highlights) and plain weave all bend (broad ones): the spread of normals the paper's `σ_x` stands for comes from here | §4.2, `σ_x` of eq. 3 |
 //! | `specular` (*yarn*) | 0.2 | normal-incidence specular reflectance of a yarn (several fibre layers, more than one interface's 0.04); Schlick to 1 at grazing | eq. 1, 5: `F` |
-//! | `specular_tint` (*yarn*) | 0.8 | how much the base reflectance takes the thread colour (0 white, 1 the colour): of a yarn's 0.2, one fibre surface's 0.04 is white and the rest has passed through dyed fibre; at 0.5 the sheen kept colours at 56 % of their chroma under a uniform sky, at 0.8 76–89 % (quick gallery). At 1.0, as the published fits of dyed cloth have it (Sadeghi et al. 2013, Table 2, fit a coloured specular albedo to every fabric), they keep 89–95 %, but the distant model's small excess at open weft-faced cells (about 0.004 of albedo, from the gaps) then passes 3 % of those darker cells' albedo: the default waits for that to be fixed | eq. 1: `F(·, λ)` |
+//! | `specular_tint` (*yarn*) | 1.0 | how much the base reflectance takes the thread colour (0 white, 1 the colour). The published fits of dyed cloth all have a coloured specular albedo (Sadeghi et al. 2013, Table 2: linen (0.2, 0.8, 1)·0.3, silk (1, 0.95, 0.05)·0.12, polyester (1, 0.37, 0.3)·0.035): the sheen of dyed yarn is light that has been through dyed fibre, and white is left to Schlick's rise towards grazing. Under a uniform sky the gallery's stripes keep 56 % of their chroma at 0.5, 76–89 % at 0.8, 89–95 % at 1.0 | eq. 1: `F(·, λ)` |
 //! | `warp_depth` | 0.25 | how far the warp lies below the weft, in mean thread thicknesses: seen at a slant across the wefts, the raised wefts hide that much of it (shot colour), in both models alike | §4.2, after eq. 2 |
 //! | `twist_angle_deg` (*yarn*) | 25 | angle of the fibres to the yarn axis | §4.2, close-up |
 //! | `twist` (*yarn*) | Z | twist direction, S or Z | §4.2, close-up |
@@ -63,7 +63,7 @@ impl Default for Yarn {
     fn default() -> Self {
         Yarn {
             specular: 0.2,
-            specular_tint: 0.8,
+            specular_tint: 1.0,
             twist_angle_deg: 25.0,
             twist: Twist::Z,
             fibre_sigma: 0.15,

@@ -319,10 +319,21 @@ fn compare_cells(name: &str, m: &ClothMaterial, pattern: &[&str], bound: [f32; 2
             let (i, j) = (i % pattern[0].len(), j % pattern.len());
             let (cx, cy) = ((i as f32 + 0.5) * cell, (j as f32 + 0.5) * cell);
             let far = Bsdf::Distant(m.distant(side, cx, cy, Footprint::round(1e-4)));
+            // 32 × 32 strata, one point jittered in each: a regular grid would not be an
+            // unbiased estimate of the cell's areas (at cover 0.85 its points miss a fifth of
+            // the margin beside the gaps, which made the close-up 2 % darker than the
+            // distant model in the weft-faced cells of the open twill).
             let n = 32;
+            let jitter = |k: usize, axis: u32| {
+                let h = (k as u32 ^ axis.wrapping_mul(0x85eb_ca6b))
+                    .wrapping_mul(0x9e37_79b9)
+                    .rotate_left(15)
+                    .wrapping_mul(0xc2b2_ae35);
+                (h >> 8) as f32 / (1u32 << 24) as f32
+            };
             let near: Vec<Bsdf<'_>> = (0..n * n)
                 .map(|k| {
-                    let (a, b) = ((k % n) as f32 + 0.5, (k / n) as f32 + 0.5);
+                    let (a, b) = ((k % n) as f32 + jitter(k, 1), (k / n) as f32 + jitter(k, 2));
                     let x = i as f32 * cell + a / n as f32 * cell;
                     let y = j as f32 * cell + b / n as f32 * cell;
                     Bsdf::CloseUp(m.close_up(side, x, y))
@@ -418,29 +429,30 @@ fn each_yarn_keeps_its_own_fibre_in_both_models() {
         ClothMaterial::new(&weave(&TWILL, [220, 200, 180], [60, 90, 200], 0.85), mixed).unwrap();
     // Untwisted filament (silk's ψ = 0) is the distant model's weakest case: its class
     // tables hold a yarn whose fibres all run one way, and the coupling's class mean drifts
-    // from the points' own at grazing views (4 % of albedo at 75°). Twisted yarns keep 3 %.
+    // from the points' own at grazing views (about 4 % of albedo at 75°). Twisted yarns keep
+    // 3 %.
     let (a, r) = compare_cells("silk warp, wool weft twill", &m, &TWILL, [0.05, 0.10]);
     println!("silk/wool twill per cell: worst albedo difference {a:.3}, worst BSDF RMS {r:.3}");
-    // A warp-faced satin of silk has a sharper highlight than the same satin of wool: the
-    // mirror peak over the albedo, seen from afar, on a dark satin (so that the sheen, not
-    // the body, is what is seen).
-    let dark = [30, 30, 30];
+    // A warp-faced satin of silk has a sharper highlight than the same satin of wool: how
+    // much the mirror direction stands above the same angles turned a quarter round, seen
+    // from afar, on a grey satin.
+    let grey = [150, 150, 150];
     let sharpness = |yarn: &str| {
         let mut p = ClothParams {
             fibre_density: 0.0,
             ..Default::default()
         };
         p.set("yarn", yarn).unwrap();
-        let m = ClothMaterial::new(&weave(&SATIN8, dark, dark, 1.0), p).unwrap();
+        let m = ClothMaterial::new(&weave(&SATIN8, grey, grey, 1.0), p).unwrap();
         let far = Bsdf::Distant(m.distant(Side::Front, 0.25, 0.25, Footprint::round(2.0)));
-        // Light and view mirrored about the normal, across the warp floats.
+        // Light and view mirrored about the normal, across the warp floats, and turned.
         let wo = dir(40f32.to_radians(), 0.0);
-        let wi = dir(40f32.to_radians(), std::f32::consts::PI);
-        let (fr, _) = albedo(&far, wo, 32);
-        luminance(far.eval(wo, wi)) / luminance(fr).max(1e-6)
+        let mirror = dir(40f32.to_radians(), std::f32::consts::PI);
+        let turned = dir(40f32.to_radians(), std::f32::consts::FRAC_PI_2);
+        luminance(far.eval(wo, mirror)) / luminance(far.eval(wo, turned)).max(1e-6) - 1.0
     };
     let (silk, wool) = (sharpness("silk"), sharpness("wool"));
-    println!("mirror peak over albedo: silk {silk:.2}, wool {wool:.2}");
+    println!("mirror over turned, less one: silk {silk:.2}, wool {wool:.2}");
     assert!(silk > 1.5 * wool, "silk {silk:.2} vs wool {wool:.2}");
 }
 

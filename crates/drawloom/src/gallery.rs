@@ -562,7 +562,7 @@ impl Gallery<'_> {
     }
 
     /// The eight colours under a uniform white sky (no lights): how much of the chroma its
-    /// threads predict each stripe keeps (the goal is [`CHROMA_KEPT`]) (CIELAB `C*`, the thread's colour scaled to the
+    /// threads predict each stripe keeps (at least [`CHROMA_KEPT`]) (CIELAB `C*`, the thread's colour scaled to the
     /// stripe's luminance, so that darkening is not counted as paling), and whether each is
     /// nearest its own thread by `a*b*` alone.
     fn colours_under_sky(
@@ -614,12 +614,15 @@ impl Gallery<'_> {
         r.figure(
             "chroma_kept_worst",
             worst,
-            format!(
-                "the least C* any stripe keeps of its thread's, under a uniform sky (goal \
-                 {CHROMA_KEPT}, not yet met)"
-            ),
+            "the least C* any stripe keeps of its thread's, under a uniform sky",
         );
-        // The goal (CHROMA_KEPT) is not met yet: reported, not checked (see `still_wrong`).
+        r.check(
+            format!(
+                "under a uniform sky every stripe keeps at least {CHROMA_KEPT} of its thread's \
+                 chroma (worst {worst:.3})"
+            ),
+            worst >= CHROMA_KEPT,
+        );
         r.check(
             "under a uniform sky each stripe is nearest its own thread by a*b* alone",
             all_nearest,
@@ -1640,12 +1643,11 @@ fn still_wrong(name: &str) -> &'static str {
              float."
         }
         "colours" => {
-            "Under a uniform sky the stripes keep 80–92 % of their threads' chroma (56 % before \
-             the sheen took the threads' colour and the stray fibres their thread's): short of \
-             the 85 % goal for the darker ones. What still pales them is the white first \
-             surface of the fibres, Fresnel at grazing, and the crossing threads of other \
-             colours that the light meets inside the cloth. By a*b* alone every stripe is \
-             nearest its own thread."
+            "Under a uniform sky the stripes keep most of their threads' chroma (56 % while half \
+             the sheen was white, 76–89 % at a fifth; now the sheen is the dye's, as the \
+             published fits of dyed cloth have it). What still pales them is Fresnel's white \
+             rise at grazing and the crossing threads of other colours that the light meets \
+             inside the cloth; the darkest stripes pale most."
         }
         "self-design" => {
             "Clear close up, where the blocks' floats catch the raking light, and from afar as \

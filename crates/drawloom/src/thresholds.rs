@@ -21,8 +21,7 @@ pub const PATTERN_CORRELATION: f64 = 0.9;
 /// Eight colours: how far (degrees of hue) a stripe may lie from its own thread's hue.
 pub const HUE_OFF_DEG: f64 = 22.5;
 /// Eight colours under a uniform sky: the share of its thread's chroma (CIELAB `C*` at the
-/// stripe's luminance) every stripe should keep. A goal not yet met (0.80 at full size today),
-/// so the gallery reports it beside this number and does not fail on it.
+/// stripe's luminance) every stripe keeps, at least.
 pub const CHROMA_KEPT: f64 = 0.85;
 /// Self-design: the contrast of warp-faced against weft-faced blocks, at least.
 pub const SELF_DESIGN_CONTRAST: f64 = 0.1;
