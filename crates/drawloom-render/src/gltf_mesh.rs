@@ -302,7 +302,7 @@ fn component(bytes: &[u8], at: usize, c: ComponentType, normalized: bool) -> f64
 }
 
 /// A checked accessor: where its elements lie and how to read them.
-struct Checked1<'a> {
+struct CheckedAccessor<'a> {
     index: usize,
     accessor: &'a Accessor,
     count: u64,
@@ -319,7 +319,7 @@ fn check_accessor<'a>(
     what: &str,
     allowed: &[ComponentType],
     want: Type,
-) -> Result<Checked1<'a>, MeshError> {
+) -> Result<CheckedAccessor<'a>, MeshError> {
     let accessor = root.accessors.get(index).ok_or_else(|| {
         bad(format!(
             "{what} names accessor {index}, but the file has {} accessors",
@@ -429,7 +429,7 @@ fn check_accessor<'a>(
             }
         }
     }
-    Ok(Checked1 {
+    Ok(CheckedAccessor {
         index,
         accessor,
         count,
@@ -489,7 +489,7 @@ fn view_span(
 fn decode<const N: usize>(
     root: &Root,
     buffers: &[Vec<u8>],
-    a: &Checked1<'_>,
+    a: &CheckedAccessor<'_>,
     what: &str,
 ) -> Result<Vec<[f32; N]>, MeshError> {
     debug_assert_eq!(a.n as usize, N);
@@ -545,7 +545,7 @@ fn decode<const N: usize>(
 fn decode_indices(
     root: &Root,
     buffers: &[Vec<u8>],
-    a: &Checked1<'_>,
+    a: &CheckedAccessor<'_>,
 ) -> Result<Vec<u64>, MeshError> {
     if a.accessor.sparse.is_some() || a.accessor.buffer_view.is_none() {
         return Err(bad(format!(
@@ -567,10 +567,10 @@ fn decode_indices(
 /// One triangle primitive, checked: its accessors and how many triangles it makes.
 struct Prim<'a> {
     what: String,
-    positions: Checked1<'a>,
-    uvs: Checked1<'a>,
-    normals: Option<Checked1<'a>>,
-    indices: Option<Checked1<'a>>,
+    positions: CheckedAccessor<'a>,
+    uvs: CheckedAccessor<'a>,
+    normals: Option<CheckedAccessor<'a>>,
+    indices: Option<CheckedAccessor<'a>>,
     mode: Mode,
     triangles: u64,
 }

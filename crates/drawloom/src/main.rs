@@ -313,10 +313,8 @@ fn draft_command(file: Option<&Path>, out: &Path, back: bool, cell: Option<u16>)
 
 /// What `render` was given to render.
 enum RenderInput<'a> {
-    /// The built-in draft on the demo scene.
-    Demo,
-    /// A WIF draft on the demo scene.
-    Draft(&'a Path),
+    /// A WIF draft on the demo scene; the built-in one when `None`.
+    Draft(Option<&'a Path>),
     /// A TOML scene.
     Scene(&'a Path),
 }
@@ -324,14 +322,14 @@ enum RenderInput<'a> {
 /// Which input `file` is, by its extension: a scene named `.txt` must not be read as a draft.
 fn render_input(file: Option<&Path>) -> Result<RenderInput<'_>> {
     let Some(file) = file else {
-        return Ok(RenderInput::Demo);
+        return Ok(RenderInput::Draft(None));
     };
     let ext = file
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase());
     match ext.as_deref() {
         Some("toml") => Ok(RenderInput::Scene(file)),
-        Some("wif") => Ok(RenderInput::Draft(file)),
+        Some("wif") => Ok(RenderInput::Draft(Some(file))),
         _ => anyhow::bail!("{}: expected a .wif draft or a .toml scene", file.display()),
     }
 }
@@ -353,15 +351,7 @@ fn render_command(args: RenderArgs) -> Result<()> {
             (loaded.scene, loaded.settings)
         }
         RenderInput::Draft(path) => {
-            let read = load_warning(Some(path))?;
-            let params = bsdf_tool::params(&args.params)?;
-            (
-                demo::scene(&read.draft, params, 1.0)?,
-                drawloom_render::Settings::default(),
-            )
-        }
-        RenderInput::Demo => {
-            let read = load_warning(None)?;
+            let read = load_warning(path)?;
             let params = bsdf_tool::params(&args.params)?;
             (
                 demo::scene(&read.draft, params, 1.0)?,

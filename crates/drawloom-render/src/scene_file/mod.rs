@@ -109,7 +109,7 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<LoadedScene, SceneError> {
     let src = Source { path, text };
     let doc = DeTable::parse(text).map_err(|e| {
         let Some(span) = e.span() else {
-            return SceneError::new(path, 0, clip_message(e.message()));
+            return SceneError::new(path, 0, reader::clip_to(e.message(), 160));
         };
         // The reader's words with the text they concern: "duplicate key" alone does not say
         // which.
@@ -124,7 +124,7 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<LoadedScene, SceneError> {
             src.line_of(span.start),
             format!(
                 "{} (in `{}`)",
-                clip_message(e.message()),
+                reader::clip_to(e.message(), 160),
                 clip(&text[line_start..line_end])
             ),
         )
@@ -184,18 +184,6 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<LoadedScene, SceneError> {
         settings,
         warnings,
     })
-}
-
-/// The TOML reader's message, cut to its first line and a readable length.
-fn clip_message(message: &str) -> String {
-    let first = message.trim().lines().next().unwrap_or("").to_string();
-    if first.chars().count() > 160 {
-        let mut s: String = first.chars().take(160).collect();
-        s.push('…');
-        s
-    } else {
-        first
-    }
 }
 
 /// `[render]`: image size, samples, depth, seed, filter, level of detail.

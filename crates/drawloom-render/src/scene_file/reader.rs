@@ -21,11 +21,16 @@ use crate::limits::Range;
 /// The longest piece of a value or a key quoted in a message.
 const QUOTE_CHARS: usize = 48;
 
-/// Cut `text` to a length fit for a message.
+/// Cut `text` to a length fit for quoting in a message.
 pub(crate) fn clip(text: &str) -> String {
+    clip_to(text, QUOTE_CHARS)
+}
+
+/// `text`'s first line, cut to `max` characters, with `…` where anything was cut.
+pub(crate) fn clip_to(text: &str, max: usize) -> String {
     let text = text.trim();
     let one_line = text.lines().next().unwrap_or("");
-    let mut out: String = one_line.chars().take(QUOTE_CHARS).collect();
+    let mut out: String = one_line.chars().take(max).collect();
     if out.len() < text.len() {
         out.push('…');
     }
