@@ -49,12 +49,10 @@
 use std::f32::consts::PI;
 
 use drawloom_weave::{SEGMENTS, Segment, Side};
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 
 use crate::microfacet::{TwoLobeHg, schlick};
-use crate::yarn::{
-    CLASSES, ClassTables, DIR_CHANNELS, GROUPS, SideTables, facet_lobe, mean_facet_lobe,
-};
+use crate::yarn::{CLASSES, ClassTables, DIR_CHANNELS, GROUPS, SideTables, mean_facet_lobe};
 use crate::{BsdfSample, Lobe, Rgb, luminance, pick, reflect, sample_cosine};
 
 /// A local direction in the frame of population `p`'s class tables (the thread along `x`).
@@ -120,32 +118,46 @@ impl ClassMix<'_> {
     }
 
     /// Every class's (lobe, body per unit colour, body per unit crossing colour), unweighted,
-    /// for a pair of directions, and `wo·h`: the classes side by side, as one vector.
+    /// for a pair of directions, and `wo·h`: the classes side by side, four to a SIMD vector
+    /// (`[warp, weft]` halves), as the tables lay them out.
     #[inline(always)]
     fn responses(&self, wo: Vec3, wi: Vec3, back: f32, ao: &Dir, ai: &Dir) -> Responses {
         let t = self.side_tables();
         let h = (wo + wi).normalize_or_zero();
         let oh = wo.dot(h);
-        let inv_oh = 1.0 / oh.max(1e-6);
+        let inv_oh = Vec4::splat(1.0 / oh.max(1e-6));
         let dv = t.d.at_dir(h);
-        let mut spec = [0.0f32; CLASSES];
+        let mut spec = [Vec4::ZERO; 2];
+        let (wo_z, wi_z) = (Vec4::splat(wo.z), Vec4::splat(wi.z));
         if oh > 0.0 {
-            for k in 0..CLASSES {
-                let (nx, ny, nz) = (dv[CLASSES + k], dv[2 * CLASSES + k], dv[3 * CLASSES + k]);
+            for (half, out) in spec.iter_mut().enumerate() {
+                let k = 4 * half;
+                let (nx, ny, nz) = (
+                    quad(&dv, CLASSES + k),
+                    quad(&dv, 2 * CLASSES + k),
+                    quad(&dv, 3 * CLASSES + k),
+                );
                 let no = nx * wo.x + ny * wo.y + nz * wo.z;
                 let ni = nx * wi.x + ny * wi.y + nz * wi.z;
                 let nh = nx * h.x + ny * h.y + nz * h.z;
-                let r = ao[GROUPS * CLASSES + k].min(ai[GROUPS * CLASSES + k]);
-                spec[k] = dv[k] * r * facet_lobe(no, ni, nh, inv_oh, wo.z, wi.z);
+                let r = quad(ao, GROUPS * CLASSES + k).min(quad(ai, GROUPS * CLASSES + k));
+                // `facet_lobe`, four classes at once.
+                let g = (2.0 * nh * inv_oh * no.min(ni)).min(Vec4::ONE);
+                let lobe = g / (4.0 * no.max(wo_z) * ni.max(wi_z));
+                let faces = no.cmpgt(Vec4::ZERO) & ni.cmpgt(Vec4::ZERO) & nh.cmpgt(Vec4::ZERO);
+                *out = Vec4::select(faces, quad(&dv, k) * r * lobe, Vec4::ZERO);
             }
         }
-        let (mut body_c, mut body_x) = ([0.0f32; CLASSES], [0.0f32; CLASSES]);
-        for g in 0..GROUPS {
-            for k in 0..CLASSES {
+        let (mut body_c, mut body_x) = ([Vec4::ZERO; 2], [Vec4::ZERO; 2]);
+        for half in 0..2 {
+            let k = 4 * half;
+            for g in 0..GROUPS {
+                let j = g * CLASSES + k;
                 let coupling =
-                    (1.0 - ao[g * CLASSES + k]) * (1.0 - ai[g * CLASSES + k]) * t.inv_rest[k];
-                body_c[k] += coupling * (t.x_mean[0][g][k] + t.x_mean[1][g][k] * back);
-                body_x[k] += coupling * (t.x_mean[2][g][k] + t.x_mean[3][g][k] * back);
+                    (Vec4::ONE - quad(ao, j)) * (Vec4::ONE - quad(ai, j)) * quad(&t.inv_rest, k);
+                let m = |jx: usize| quad(&t.x_mean[jx][g], k);
+                body_c[half] += coupling * (m(0) + m(1) * back);
+                body_x[half] += coupling * (m(2) + m(3) * back);
             }
         }
         Responses {
@@ -169,31 +181,26 @@ impl ClassMix<'_> {
             warp_seen(self.warp_depth, wi),
         );
         let (seen, hide) = (seen_o * seen_i, (1.0 - seen_o) * (1.0 - seen_i));
+        let weight = [Vec4::from_array(self.w[0]), Vec4::from_array(self.w[1])];
+        // The warp is seen where the raised picks leave it; what they hide is lost, or seen as
+        // flat weft below.
+        let hidden = weight[0].element_sum() * hide;
+        let weight = [weight[0] * seen, weight[1]];
         let mut out = Rgb::ZERO;
-        let mut hidden = 0.0;
         for p in 0..2 {
-            let (mut sp, mut bc, mut bx) = (0.0f32, 0.0f32, 0.0f32);
-            for s in 0..SEGMENTS {
-                let mut w = self.w[p][s];
-                if p == 0 {
-                    hidden += w * hide;
-                    w *= seen;
-                }
-                let k = SEGMENTS * p + s;
-                sp += w * spec[k];
-                bc += w * body_c[k];
-                bx += w * body_x[k];
-            }
+            let sp = weight[p].dot(spec[p]);
+            let bc = weight[p].dot(body_c[p]);
+            let bx = weight[p].dot(body_x[p]);
             out +=
                 sp * schlick(self.f0[p], oh) + (bc / PI) * self.colors[p] + (bx / PI) * self.cross;
         }
         if hidden > 0.0 {
             // The hidden warp is seen as flat weft in the colour of the picks that hide it.
-            let k = SEGMENTS + Segment::Flat as usize;
+            let s = Segment::Flat as usize;
             out += hidden
-                * (spec[k] * schlick(self.hider_f0, oh)
-                    + (body_c[k] / PI) * self.hider
-                    + (body_x[k] / PI) * self.cross);
+                * (spec[1][s] * schlick(self.hider_f0, oh)
+                    + (body_c[1][s] / PI) * self.hider
+                    + (body_x[1][s] / PI) * self.cross);
         }
         out
     }
@@ -275,12 +282,22 @@ impl FlatWeft<'_> {
     }
 }
 
-/// Every class's response to a pair of directions (see [`ClassMix::responses`]).
+/// Every class's response to a pair of directions (see [`ClassMix::responses`]), `[warp,
+/// weft]` halves of four segments.
 struct Responses {
-    spec: [f32; CLASSES],
-    body_c: [f32; CLASSES],
-    body_x: [f32; CLASSES],
+    spec: [Vec4; 2],
+    body_c: [Vec4; 2],
+    body_x: [Vec4; 2],
     oh: f32,
+}
+
+// The classes go four to a vector: a population's segments.
+const _: () = assert!(SEGMENTS == 4);
+
+/// Four classes' values from `v`, from index `k`.
+#[inline(always)]
+fn quad(v: &[f32], k: usize) -> Vec4 {
+    Vec4::from_slice(&v[k..k + 4])
 }
 
 /// Everything the distant model needs at one footprint, by value.

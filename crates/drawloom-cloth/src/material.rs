@@ -173,9 +173,9 @@ impl FibreMask {
         let words = (res * res).div_ceil(64);
         let per_tile = p.fibre_density * tile * tile;
         let half_w = 0.5 * p.fibre_width_mm;
-        let reach = (half_w / px).ceil() as i64 + 1;
         let mut bits = [vec![0u64; words], vec![0u64; words]];
-        for (k_side, mask) in bits.iter_mut().enumerate() {
+        // The two sides are drawn side by side, one thread each.
+        let draw_side = |k_side: usize, mask: &mut [u64]| {
             let seed = p.seed ^ if k_side == 0 { 0 } else { 0x9e37_79b9 };
             for cy in 0..tiles {
                 for cx in 0..tiles {
@@ -190,38 +190,31 @@ impl FibreMask {
                         let angle = byte(2) * PI;
                         let amp = 0.3 * len * (unit(hash(bits)) - 0.5);
                         let (d, n) = ([angle.cos(), angle.sin()], [-angle.sin(), angle.cos()]);
-                        let steps = ((len / (0.5 * px)).ceil() as usize).max(2);
-                        for st in 0..=steps {
-                            let sv = len * st as f32 / steps as f32;
+                        // The bent strand as a polyline of chords four cells long (the bend,
+                        // at most 0.15 of a length of at least 0.4 mm, makes a chord stray from
+                        // the curve by under a tenth of a cell), and every cell whose centre
+                        // lies within half a width of a chord set.
+                        let chords = ((len / (4.0 * px)).ceil() as usize).max(2);
+                        let at = |st: usize| {
+                            let sv = len * st as f32 / chords as f32;
                             let bend = amp * (PI * sv / len).sin();
-                            let c = [
+                            [
                                 p0[0] + sv * d[0] + bend * n[0],
                                 p0[1] + sv * d[1] + bend * n[1],
-                            ];
-                            let (ix, iy) = ((c[0] / px).floor() as i64, (c[1] / px).floor() as i64);
-                            for oy in -reach..=reach {
-                                for ox in -reach..=reach {
-                                    let (qx, qy) = (ix + ox, iy + oy);
-                                    let (dx, dy) = (
-                                        (qx as f32 + 0.5) * px - c[0],
-                                        (qy as f32 + 0.5) * px - c[1],
-                                    );
-                                    if dx * dx + dy * dy > half_w * half_w {
-                                        continue;
-                                    }
-                                    let (wx, wy) = (
-                                        qx.rem_euclid(res as i64) as usize,
-                                        qy.rem_euclid(res as i64) as usize,
-                                    );
-                                    let bit = wy * res + wx;
-                                    mask[bit / 64] |= 1 << (bit % 64);
-                                }
-                            }
+                            ]
+                        };
+                        let mut a = at(0);
+                        for st in 1..=chords {
+                            let b = at(st);
+                            stamp_chord(mask, res, px, half_w, a, b);
+                            a = b;
                         }
                     }
                 }
             }
-        }
+        };
+        let [front, back] = &mut bits;
+        crate::yarn::both(|| draw_side(0, front), || draw_side(1, back));
         Some(FibreMask {
             period_mm,
             res,
@@ -260,6 +253,80 @@ impl FibreMask {
         let lo = bit(ix, iy) * (1.0 - tx) + bit(ix + 1, iy) * tx;
         let hi = bit(ix, iy + 1) * (1.0 - tx) + bit(ix + 1, iy + 1) * tx;
         lo * (1.0 - ty) + hi * ty
+    }
+}
+
+/// Set, in the periodic `res × res` bit mask of cells `px` wide, every cell whose centre lies
+/// within `half_w` of the chord from `a` to `b` (mm). Row by row: the capsule round the chord
+/// is convex, so each row of centres meets it in one run, the union of what the row meets of
+/// the two end discs and of the band between them.
+fn stamp_chord(mask: &mut [u64], res: usize, px: f32, half_w: f32, a: [f32; 2], b: [f32; 2]) {
+    let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+    let len = (ex * ex + ey * ey).sqrt();
+    let r2 = half_w * half_w;
+    let n = res as i64;
+    // A strand starts within one period and is shorter than one, so one step of wrapping
+    // brings a cell back; `rem_euclid` (a division) is only for what lies further.
+    let wrap = |q: i64| {
+        if q < 0 {
+            if q >= -n { q + n } else { q.rem_euclid(n) }
+        } else if q >= n {
+            if q < 2 * n { q - n } else { q.rem_euclid(n) }
+        } else {
+            q
+        }
+    };
+    // `lo ≤ k x + m ≤ hi` as an interval of `x`.
+    let solve = |k: f32, m: f32, lo: f32, hi: f32| -> Option<(f32, f32)> {
+        if k.abs() < 1e-12 {
+            return (lo <= m && m <= hi).then_some((f32::NEG_INFINITY, f32::INFINITY));
+        }
+        let (x0, x1) = ((lo - m) / k, (hi - m) / k);
+        Some((x0.min(x1), x0.max(x1)))
+    };
+    // Floor and ceiling by conversion: without SSE 4.1 `f32::floor` is a call.
+    let floor = |x: f32| {
+        let i = x as i64;
+        if (i as f32) > x { i - 1 } else { i }
+    };
+    let ceil = |x: f32| -floor(-x);
+    let y_lo = ceil((a[1].min(b[1]) - half_w) / px - 0.5);
+    let y_hi = floor((a[1].max(b[1]) + half_w) / px - 0.5);
+    for qy in y_lo..=y_hi {
+        let cy = (qy as f32 + 0.5) * px;
+        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        let mut take = |run: Option<(f32, f32)>| {
+            if let Some((l, h)) = run.filter(|(l, h)| l <= h) {
+                lo = lo.min(l);
+                hi = hi.max(h);
+            }
+        };
+        for end in [a, b] {
+            let dy = cy - end[1];
+            if dy * dy <= r2 {
+                let s = (r2 - dy * dy).sqrt();
+                take(Some((end[0] - s, end[0] + s)));
+            }
+        }
+        if len > 1e-9 {
+            // Along the chord, t ∈ [0, len²]; across it, within `half_w · len`.
+            let dy = cy - a[1];
+            let along = solve(ex, dy * ey - a[0] * ex, 0.0, len * len);
+            let across = solve(ey, -dy * ex - a[0] * ey, -half_w * len, half_w * len);
+            if let (Some(p), Some(q)) = (along, across) {
+                take(Some((p.0.max(q.0), p.1.min(q.1))));
+            }
+        }
+        if lo > hi {
+            continue;
+        }
+        let wy = wrap(qy) as usize * res;
+        let x_lo = ceil(lo / px - 0.5);
+        let x_hi = floor(hi / px - 0.5);
+        for qx in x_lo..=x_hi {
+            let bit = wy + wrap(qx) as usize;
+            mask[bit / 64] |= 1 << (bit % 64);
+        }
     }
 }
 
@@ -303,7 +370,9 @@ impl ClothMaterial {
             g2: params.hg_g2,
             w: params.hg_w,
         };
-        let hg_norm = hg.hemisphere_normalisation();
+        static HG_NORMS: Cache<[u32; 3], f32> = OnceLock::new();
+        let hg_key = [hg.g1, hg.g2, hg.w].map(f32::to_bits);
+        let hg_norm = *shared(&HG_NORMS, hg_key, |_| hg.hemisphere_normalisation());
         // The slant stops light alike in both models: by the two yarns' mean transmittance.
         let t_mean = 0.5 * (shape.mean_transmittance(0) + shape.mean_transmittance(1));
         let thickness: f32 = weave
@@ -591,6 +660,63 @@ impl ClothMaterial {
             fibre_pop: &self.fibre_pops[pop],
             hiding,
             ..base
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::Pcg;
+
+    /// Row by row, a chord sets the cells whose centres lie within half a width of it, and
+    /// only those, wrapped round the period, as checking every cell's distance does.
+    #[test]
+    fn a_chord_sets_the_cells_within_its_reach() {
+        let (res, px) = (64usize, 0.01f32);
+        let period = res as f32 * px;
+        let mut rng = Pcg::new(11);
+        for _ in 0..300 {
+            let a = [rng.unit() * period, rng.unit() * period];
+            let angle = rng.unit() * 2.0 * PI;
+            let l = rng.unit() * 0.05;
+            let b = [a[0] + l * angle.cos(), a[1] + l * angle.sin()];
+            let half_w = 0.002 + rng.unit() * 0.02;
+            let mut mask = vec![0u64; (res * res).div_ceil(64)];
+            stamp_chord(&mut mask, res, px, half_w, a, b);
+            let distance = |c: [f32; 2]| {
+                let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+                let t = (((c[0] - a[0]) * ex + (c[1] - a[1]) * ey)
+                    / (ex * ex + ey * ey).max(1e-12))
+                .clamp(0.0, 1.0);
+                ((c[0] - a[0] - t * ex).powi(2) + (c[1] - a[1] - t * ey).powi(2)).sqrt()
+            };
+            for qy in -(res as i64)..2 * res as i64 {
+                for qx in -(res as i64)..2 * res as i64 {
+                    let c = [(qx as f32 + 0.5) * px, (qy as f32 + 0.5) * px];
+                    let d = distance(c);
+                    if (d - half_w).abs() < 1e-5 {
+                        continue;
+                    }
+                    let k = qy.rem_euclid(res as i64) as usize * res
+                        + qx.rem_euclid(res as i64) as usize;
+                    let set = mask[k / 64] >> (k % 64) & 1 == 1;
+                    if d < half_w {
+                        assert!(set, "cell ({qx}, {qy}) at {d} within {half_w} left clear");
+                    } else if set {
+                        // Set by an image of the cell one period over, perhaps.
+                        let near = (-1..=1).any(|oy| {
+                            (-1..=1).any(|ox| {
+                                let base = [c[0].rem_euclid(period), c[1].rem_euclid(period)];
+                                let q =
+                                    [base[0] + ox as f32 * period, base[1] + oy as f32 * period];
+                                distance(q) <= half_w + 1e-5
+                            })
+                        });
+                        assert!(near, "cell ({qx}, {qy}) at {d} beyond {half_w} set");
+                    }
+                }
+            }
         }
     }
 }

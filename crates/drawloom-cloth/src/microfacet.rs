@@ -168,7 +168,7 @@ pub struct Population {
     /// `⟨h·n⟩`.
     pub mean_cos: f32,
     /// `D` over `|h·axis|`, for lookups without `asin` and `exp`.
-    d_table: Vec<f32>,
+    d_table: Box<[f32; D_TABLE + 1]>,
     /// The Cook–Torrance lobe's albedo for `F = 1` and `F = (1 − cos)⁵`.
     ct: HemiTable<2>,
     ct_mean: (f32, f32),
@@ -213,36 +213,41 @@ impl Population {
             sigma,
             k,
             mean_cos,
-            d_table: Vec::new(),
+            d_table: Box::new([0.0; D_TABLE + 1]),
             ct: HemiTable { v: Vec::new() },
             ct_mean: (0.0, 0.0),
             cdf,
         };
-        pop.d_table = (0..=D_TABLE)
-            .map(|k| {
-                let b = (k as f32 / D_TABLE as f32).asin();
-                k_value(pop.k, b, sigma)
-            })
+        for (k, d) in pop.d_table.iter_mut().enumerate() {
+            let b = (k as f32 / D_TABLE as f32).asin();
+            *d = k_value(pop.k, b, sigma);
+        }
+        // The quadrature's half vectors with `D' dω` folded into their weights (`D` is the
+        // same for every direction), the zeros left out.
+        let grid: Vec<(Vec3, f32)> = pop
+            .quadrature()
+            .into_iter()
+            .map(|(h, dw)| (h, pop.d(h) / pop.mean_cos * dw))
+            .filter(|&(_, w)| w > 0.0)
             .collect();
-        let grid = pop.quadrature();
-        // Albedos, integrated over half vectors: dωi = 4 |wo·h| dωh.
-        let albedo = |wo: Vec3, fresnel5: bool| -> f32 {
-            grid.iter()
-                .map(|&(h, dw)| {
-                    let oh = wo.dot(h);
-                    if oh <= 0.0 {
-                        return 0.0;
-                    }
-                    let wi = 2.0 * oh * h - wo;
-                    if wi.z <= 0.0 {
-                        return 0.0;
-                    }
-                    let f = if fresnel5 { schlick_weight(oh) } else { 1.0 };
-                    pop.cook_torrance(wo, wi, h) * f * wi.z * 4.0 * oh * dw
-                })
-                .sum()
+        // Both albedos at once, integrated over half vectors: dωi = 4 |wo·h| dωh, with the
+        // Cook–Torrance lobe `D' G / (4 cos θi cos θo)` times `cos θi`.
+        let albedos = |wo: Vec3| -> [f32; 2] {
+            let (mut e1, mut e5) = (0.0f32, 0.0f32);
+            for &(h, w) in &grid {
+                let oh = wo.dot(h);
+                let wi = 2.0 * oh * h - wo;
+                if oh <= 0.0 || wi.z <= 0.0 || wo.z <= 0.0 {
+                    continue;
+                }
+                let g = (2.0 * h.z * wo.z.min(wi.z) / oh.max(1e-6)).min(1.0);
+                let v = w * g * oh / wo.z;
+                e1 += v;
+                e5 += v * schlick_weight(oh);
+            }
+            [e1, e5]
         };
-        let ct = HemiTable::<2>::build(|wo| [albedo(wo, false), albedo(wo, true)]);
+        let ct = HemiTable::<2>::build(albedos);
         pop.ct = ct;
         pop.ct_mean = (pop.ct.cosine_mean(0), pop.ct.cosine_mean(1));
         pop
@@ -283,7 +288,14 @@ impl Population {
         if h.z <= 0.0 {
             return 0.0;
         }
-        let x = h.x.abs().min(1.0) * D_TABLE as f32;
+        self.d_along(h.x)
+    }
+
+    /// `D` for a half vector above the facets' plane, from `h·axis` alone.
+    #[inline(always)]
+    pub(crate) fn d_along(&self, h_axis: f32) -> f32 {
+        // `x` in [0, D_TABLE), so `i + 1` is always within the fixed-size table.
+        let x = h_axis.abs().min(1.0 - 1e-7) * D_TABLE as f32;
         let i = (x as usize).min(D_TABLE - 1);
         let f = x - i as f32;
         self.d_table[i] * (1.0 - f) + self.d_table[i + 1] * f
@@ -359,7 +371,11 @@ impl TwoLobeHg {
     /// The value at scattering cosine `c` (1 is straight on).
     #[inline]
     pub fn eval(&self, c: f32) -> f32 {
-        let hg = |g: f32| (1.0 - g * g) / (1.0 + g * g - 2.0 * g * c).max(1e-6).powf(1.5);
+        // `x^1.5` as `x √x`: a square root where `powf` would take a log and an exp.
+        let hg = |g: f32| {
+            let x = (1.0 + g * g - 2.0 * g * c).max(1e-6);
+            (1.0 - g * g) / (x * x.sqrt())
+        };
         self.w * hg(self.g1) + (1.0 - self.w) * hg(self.g2)
     }
 
@@ -398,6 +414,10 @@ impl TwoLobeHg {
     /// light it is given, whatever the exit direction.
     pub fn hemisphere_normalisation(&self) -> f32 {
         let n = 64;
+        let azimuths: Vec<(f32, f32)> = (0..n)
+            .map(|j| ((j as f32 + 0.5) / n as f32 * 2.0 * PI).sin_cos())
+            .map(|(s, c)| (c, s))
+            .collect();
         let mut worst = 0.0f32;
         for k in 0..16 {
             let theta_o = k as f32 / 15.0 * 1.55;
@@ -406,9 +426,8 @@ impl TwoLobeHg {
             for i in 0..n {
                 let mu = (i as f32 + 0.5) / n as f32; // |cos θi|
                 let s = (1.0 - mu * mu).sqrt();
-                for j in 0..n {
-                    let phi = (j as f32 + 0.5) / n as f32 * 2.0 * PI;
-                    let wi = Vec3::new(s * phi.cos(), s * phi.sin(), -mu);
+                for &(cos_phi, sin_phi) in &azimuths {
+                    let wi = Vec3::new(s * cos_phi, s * sin_phi, -mu);
                     sum += self.eval((-wi).dot(wo)) * mu;
                 }
             }

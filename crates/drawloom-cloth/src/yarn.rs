@@ -182,6 +182,22 @@ impl YarnShape {
         }
     }
 
+    /// This shape with yarn `pop`'s own values in both slots: what that yarn's class tables
+    /// depend on, whichever population it is.
+    pub(crate) fn of_yarn(&self, pop: usize) -> YarnShape {
+        let both = |v: [f32; 2]| [v[pop]; 2];
+        YarnShape {
+            flatness: both(self.flatness),
+            crimp: self.crimp,
+            shadow: self.shadow,
+            cos_psi: both(self.cos_psi),
+            lean_sin_psi: both(self.lean_sin_psi),
+            turns: both(self.turns),
+            tau: both(self.tau),
+            density: both(self.density),
+        }
+    }
+
     /// The transmittance of yarn `pop` averaged over its cross-section and the helix.
     pub(crate) fn mean_transmittance(&self, pop: usize) -> f32 {
         let n = 64;
@@ -265,62 +281,84 @@ pub(crate) fn to_frame(frame: &[Vec3; 3], w: Vec3) -> Vec3 {
 const POINT_STEP: usize = 3;
 const SIDE: usize = 5;
 
-/// The mean over a class's points (every third) of the albedo of their own lobes towards `wo`
+/// The mean over a class's points (every third, `sampled`) of the albedo of their own lobes towards `wo`
 /// for the white base reflectance `f0`, `mask m(wo) ∫ f_ct F min(wi.z, li.z) dωi`, by 25 half
 /// vectors per point drawn from the fibre facets on a stratified 5 × 5 grid (fixed, so the
 /// tables are the same on every build). With 4 draws it was biased by 5–10 %; per cell, this
 /// brings the distant model within 2 % of the close-up's albedo.
+///
+/// The draws lie in the fibre's own frame, the same for every point, so what depends on the
+/// draw alone (`D(h) / (⟨h·n⟩ pdf(h))`) is taken once in [`LobeDraws`]; what is left is a few
+/// products per draw, over arrays the compiler runs side by side.
 fn lobe_albedo(
-    fibre: &Population,
-    draws: &[(Vec3, f32)],
+    draws: &LobeDraws,
     yarn: &[(YarnPoint, [f32; 4])],
+    sampled: &[bool],
     wo: Vec3,
     f0: f32,
 ) -> f32 {
     let (mut sum, mut count) = (0.0f32, 0usize);
-    for (pt, _) in yarn.iter().step_by(POINT_STEP) {
+    let n = draws.weight.len();
+    for ((pt, _), _) in yarn.iter().zip(sampled).filter(|(_, s)| **s) {
         count += 1;
         let lo = to_frame(&pt.frame, wo);
         if lo.z <= 0.0 || wo.z <= 0.0 {
             continue;
         }
         let m_o = (lo.z / wo.z).min(1.0);
+        let up = Vec3::new(pt.frame[0].z, pt.frame[1].z, pt.frame[2].z);
         let mut e = 0.0;
-        for &(h, pdf_h) in draws {
+        for k in 0..n {
+            let h = Vec3::new(draws.x[k], draws.y[k], draws.z[k]);
             let oh = lo.dot(h);
-            if oh <= 0.0 {
-                continue;
-            }
-            let li = crate::reflect(lo, h);
-            if li.z <= 0.0 {
-                continue;
-            }
-            let wi_z = pt.frame[0].z * li.x + pt.frame[1].z * li.y + pt.frame[2].z * li.z;
-            if wi_z <= 0.0 {
-                continue;
-            }
+            let li = 2.0 * oh * h - lo;
+            let wi_z = up.dot(li);
+            // Cook–Torrance with D' / pdf folded into the weight (`i·h = o·h`).
+            let g = (2.0 * h.z * lo.z.min(li.z) / oh.max(1e-6)).min(1.0);
             let fresnel = f0 + (1.0 - f0) * crate::microfacet::schlick_weight(oh);
-            e += fibre.cook_torrance(lo, li, h) * fresnel * wi_z.min(li.z) * 4.0 * oh / pdf_h;
+            let v = draws.weight[k] * g * fresnel * wi_z.min(li.z) * oh / (li.z * lo.z);
+            if oh > 0.0 && li.z > 0.0 && wi_z > 0.0 {
+                e += v;
+            }
         }
-        sum += pt.mask * m_o * e / draws.len() as f32;
+        sum += pt.mask * m_o * e / n.max(1) as f32;
     }
     sum / count.max(1) as f32
 }
 
-/// The half vectors [`lobe_albedo`] draws, with their densities: the same for every point and
-/// direction, so drawn once.
-fn lobe_draws(fibre: &Population) -> Vec<(Vec3, f32)> {
-    (0..SIDE * SIDE)
-        .filter_map(|k| {
+/// The half vectors [`lobe_albedo`] draws, the same for every point and direction, so drawn
+/// once: each one's direction, and its weight `D(h) / (⟨h·n⟩ pdf(h))`, side by side.
+struct LobeDraws {
+    x: Vec<f32>,
+    y: Vec<f32>,
+    z: Vec<f32>,
+    weight: Vec<f32>,
+}
+
+impl LobeDraws {
+    fn new(fibre: &Population) -> LobeDraws {
+        let mut draws = LobeDraws {
+            x: Vec::new(),
+            y: Vec::new(),
+            z: Vec::new(),
+            weight: Vec::new(),
+        };
+        for k in 0..SIDE * SIDE {
             let u = [
                 ((k % SIDE) as f32 + 0.5) / SIDE as f32,
                 ((k / SIDE) as f32 + 0.5) / SIDE as f32,
             ];
             let h = fibre.sample_h(u);
             let pdf = fibre.pdf_h(h);
-            (pdf > 0.0).then_some((h, pdf))
-        })
-        .collect()
+            if pdf > 0.0 {
+                draws.x.push(h.x);
+                draws.y.push(h.y);
+                draws.z.push(h.z);
+                draws.weight.push(fibre.d(h) / fibre.mean_cos / pdf);
+            }
+        }
+        draws
+    }
 }
 
 /// The class lobe per unit `D̄`, from the half-vector table's entry `v` (`[D̄, Σ D n]`): the
@@ -337,8 +375,8 @@ pub(crate) fn mean_facet_lobe(v: &[f32; 4], wo: Vec3, wi: Vec3, h: Vec3) -> f32 
 }
 
 /// [`mean_facet_lobe`] from the cosines of the normal `n` with `wo`, `wi` and `h`, and
-/// `1 / (wo·h)` (the same as `1 / (wi·h)`, `h` being their half vector): scalar, so that the
-/// distant model can run it over the eight classes side by side.
+/// `1 / (wo·h)` (the same as `1 / (wi·h)`, `h` being their half vector). The distant model's
+/// `eval` runs the same four lines on four classes at once.
 #[inline(always)]
 pub(crate) fn facet_lobe(no: f32, ni: f32, nh: f32, inv_oh: f32, wo_z: f32, wi_z: f32) -> f32 {
     let g = (2.0 * nh * inv_oh * no.min(ni)).min(1.0);
@@ -405,11 +443,38 @@ impl<const N: usize> DiskTable<N> {
         dir_of_disk(u, v)
     }
 
+    /// Whether a lookup can ever read node `(i, j)`: whether a cell beside it reaches into
+    /// the disk. The corners of the square (a sixth of the nodes) are never read, and are not
+    /// worth building.
+    fn node_read(g: usize, i: usize, j: usize) -> bool {
+        let (u, v) = Self::node_uv(g, i, j);
+        let cell = 2.0 / (g - 1) as f32;
+        let (du, dv) = ((u.abs() - cell).max(0.0), (v.abs() - cell).max(0.0));
+        du * du + dv * dv < 1.0
+    }
+
     fn build(g: usize, mut f: impl FnMut(Vec3) -> [f32; N]) -> Self {
         let mut v = Vec::with_capacity(g * g);
         for j in 0..g {
             for i in 0..g {
-                v.push(f(Self::node(g, i, j)));
+                v.push(if Self::node_read(g, i, j) {
+                    f(Self::node(g, i, j))
+                } else {
+                    [0.0; N]
+                });
+            }
+        }
+        DiskTable { g, v }
+    }
+
+    /// This table turned half round about the normal, `w → (−w.x, −w.y, w.z)`: node `(i, j)`
+    /// takes node `(g − 1 − i, g − 1 − j)`, each value changed by `turn`.
+    fn turned(&self, turn: impl Fn([f32; N]) -> [f32; N]) -> Self {
+        let g = self.g;
+        let mut v = Vec::with_capacity(g * g);
+        for j in 0..g {
+            for i in 0..g {
+                v.push(turn(self.v[(g - 1 - j) * g + (g - 1 - i)]));
             }
         }
         DiskTable { g, v }
@@ -430,12 +495,9 @@ impl<const N: usize> DiskTable<N> {
         let (i, j) = (fx as usize, fy as usize);
         let (tx, ty) = (fx - i as f32, fy - j as f32);
         let k = j * self.g + i;
-        let (a, b, c, d) = (
-            &self.v[k],
-            &self.v[k + 1],
-            &self.v[k + self.g],
-            &self.v[k + self.g + 1],
-        );
+        // One bounds check for the four corners.
+        let block = &self.v[k..k + self.g + 2];
+        let (a, b, c, d) = (&block[0], &block[1], &block[self.g], &block[self.g + 1]);
         let mut out = [0.0; N];
         for n in 0..N {
             let lo = a[n] + (b[n] - a[n]) * tx;
@@ -559,12 +621,13 @@ const ALONG: usize = 8;
 /// Nodes of the half-vector and the direction tables.
 const D_NODES: usize = 49;
 const DIR_NODES: usize = 17;
+const TARGET_NODES: usize = 9;
 
 /// The class tables of a yarn: `[warp, weft][segment]`, in the frame where the thread runs
 /// along `x`.
 #[derive(Debug)]
 pub(crate) struct ClassTables {
-    pub classes: [[ClassTable; SEGMENTS]; 2],
+    pub classes: [Arc<YarnTables>; 2],
     /// The same tables in each side's local frame, all eight classes side by side, so that
     /// one lookup per direction serves every class (what the distant model's `eval` reads).
     pub sides: [SideTables; 2],
@@ -603,7 +666,7 @@ fn rotated_node(side: drawloom_weave::Side, p: usize, g: usize, i: usize, j: usi
 }
 
 impl SideTables {
-    fn new(classes: &[[ClassTable; SEGMENTS]; 2], side: drawloom_weave::Side) -> SideTables {
+    fn new(classes: &[Arc<YarnTables>; 2], side: drawloom_weave::Side) -> SideTables {
         let g = classes[0][0].d.g;
         // Node (i, j) of the local map, in population p's table: a quarter turn of the
         // square grid, which maps nodes onto nodes.
@@ -664,14 +727,16 @@ impl SideTables {
     }
 }
 
-/// What the class tables depend on, for sharing them.
+/// What one yarn's class tables depend on, for sharing them.
 #[derive(Clone, Debug, PartialEq)]
 struct TableKey {
+    /// The yarn's shape, in both slots ([`YarnShape::of_yarn`]); its tables are built as
+    /// population 0's.
     shape: YarnShape,
-    /// Each yarn's, `[warp, weft]`.
-    fibre_sigma: [f32; 2],
-    specular: [f32; 2],
-    covers: [f32; 2],
+    fibre_sigma: f32,
+    specular: f32,
+    /// The cover of the thread that crosses under it.
+    cover: f32,
 }
 
 /// A process-wide cache of things built from parameters alone, so that materials of the same
@@ -704,67 +769,208 @@ pub(crate) fn shared<K: PartialEq, V>(
     value
 }
 
+/// Run `a` here and `b` on a second thread where threads can be had (not on a target
+/// without them, such as the browser's WASM): the table builders' two-way split.
+pub(crate) fn both<A: Send, B: Send>(
+    a: impl FnOnce() -> A + Send,
+    b: impl FnOnce() -> B + Send,
+) -> (A, B) {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if threads < 2 {
+        return (a(), b());
+    }
+    // A thread that cannot be started leaves its work to this one: the work waits in a slot
+    // that whichever gets to it first empties.
+    let work = Mutex::new(Some(b));
+    let take = || work.lock().unwrap_or_else(|e| e.into_inner()).take();
+    std::thread::scope(|scope| {
+        let handle = std::thread::Builder::new()
+            .spawn_scoped(scope, || take().map(|b| b()))
+            .ok();
+        let out_a = a();
+        // A panic in a worker is a bug in this module; surface it here.
+        let done = handle.and_then(|h| h.join().expect("table worker"));
+        let out_b = match done {
+            Some(v) => v,
+            None => (take().expect("the second half, not run yet"))(),
+        };
+        (out_a, out_b)
+    })
+}
+
+/// One yarn's four class tables, in the order of [`Segment`].
+pub(crate) type YarnTables = [ClassTable; SEGMENTS];
+
 impl ClassTables {
     /// The tables for the two yarns' shape, fibre facets and specular reflectances (`[warp,
     /// weft]`) and the covers of the crossing threads `[under the warp, under the weft]`,
-    /// built once per distinct set and shared.
+    /// built once per distinct set and shared. Each yarn's four classes are shared on their
+    /// own too: a warp and a weft of the same yarn and cover (most cloth) build them once, and
+    /// so do drafts that share a yarn.
     pub(crate) fn shared(
         shape: YarnShape,
         fibres: [&Population; 2],
         specular: [f32; 2],
         covers: [f32; 2],
     ) -> Arc<ClassTables> {
-        static CACHE: Cache<TableKey, ClassTables> = OnceLock::new();
-        let key = TableKey {
-            shape,
-            fibre_sigma: fibres.map(|f| f.sigma),
-            specular,
-            covers: covers.map(|c| (c * 512.0).round() / 512.0),
+        static CACHE: Cache<[TableKey; 2], ClassTables> = OnceLock::new();
+        static YARNS: Cache<TableKey, YarnTables> = OnceLock::new();
+        let keys = [0, 1].map(|p| TableKey {
+            shape: shape.of_yarn(p),
+            fibre_sigma: fibres[p].sigma,
+            specular: specular[p],
+            cover: (covers[p] * 512.0).round() / 512.0,
+        });
+        shared(&CACHE, keys.clone(), |keys| {
+            let yarns =
+                [0, 1].map(|p| shared(&YARNS, keys[p].clone(), |key| yarn_tables(key, fibres[p])));
+            let sides = [
+                SideTables::new(&yarns, drawloom_weave::Side::Front),
+                SideTables::new(&yarns, drawloom_weave::Side::Back),
+            ];
+            ClassTables {
+                classes: yarns,
+                sides,
+            }
+        })
+    }
+}
+
+/// One yarn's four classes, split over two threads: the dip, which has twice the points
+/// of any other where there are gaps, on one; the rise, the flat and the dive, which is the
+/// rise turned and costs little, on the other.
+fn yarn_tables(key: &TableKey, fibre: &Population) -> YarnTables {
+    let class = |s: Segment, rise: Option<&ClassTable>| class_table(key, fibre, s, rise);
+    let ((rise, flat, dive), dip) = both(
+        || {
+            let rise = class(Segment::Rise, None);
+            let flat = class(Segment::Flat, None);
+            let dive = class(Segment::Dive, Some(&rise));
+            (rise, flat, dive)
+        },
+        || class(Segment::Dip, None),
+    );
+    let mut out = [Some(rise), Some(flat), Some(dive), Some(dip)];
+    [Segment::Rise, Segment::Flat, Segment::Dive, Segment::Dip]
+        .map(|s| out[s as usize].take().expect("each class once"))
+}
+
+/// A class's points as the half-vector table sees them: the fibre direction and the tilted
+/// normal of each distinct frame, with the masks of the points that share it summed (a flat
+/// float has one frame per place across, whatever the place along), side by side.
+struct Facets {
+    fibre: [Vec<f32>; 3],
+    normal: [Vec<f32>; 3],
+    mask: Vec<f32>,
+}
+
+impl Facets {
+    fn new(yarn: &[(YarnPoint, [f32; 4])]) -> Facets {
+        let mut seen: Vec<([u32; 6], usize)> = Vec::new();
+        let mut facets = Facets {
+            fibre: [Vec::new(), Vec::new(), Vec::new()],
+            normal: [Vec::new(), Vec::new(), Vec::new()],
+            mask: Vec::new(),
         };
-        shared(&CACHE, key, |key| Self::build(key, fibres))
+        for (pt, _) in yarn {
+            let [f, _, n] = pt.frame;
+            let key = [f.x, f.y, f.z, n.x, n.y, n.z].map(f32::to_bits);
+            // Points come in runs along the class: the last few frames are the likely match.
+            match seen.iter().rev().take(64).find(|(k, _)| *k == key) {
+                Some(&(_, i)) => facets.mask[i] += pt.mask,
+                None => {
+                    seen.push((key, facets.mask.len()));
+                    for a in 0..3 {
+                        facets.fibre[a].push(f[a]);
+                        facets.normal[a].push(n[a]);
+                    }
+                    facets.mask.push(pt.mask);
+                }
+            }
+        }
+        facets
     }
 
-    fn build(key: &TableKey, fibres: [&Population; 2]) -> ClassTables {
-        let jobs: Vec<(usize, Segment)> = (0..2)
-            .flat_map(|p| {
-                [Segment::Rise, Segment::Flat, Segment::Dive, Segment::Dip].map(|s| (p, s))
-            })
+    /// The table over half vectors `h` of `[Σ m D(h), Σ m D(h) n]`, over the points whose
+    /// normal faces `h`, with `D` from the fibre's table over `|h·fibre|`. Facet by facet over
+    /// every node at once: the nodes' sums are independent, so the loop over them runs side
+    /// by side where a loop over facets would wait on one running sum.
+    fn density_table(&self, fibre: &Population) -> DiskTable<4> {
+        let g = D_NODES;
+        let read: Vec<usize> = (0..g * g)
+            .filter(|&k| DiskTable::<4>::node_read(g, k % g, k / g))
             .collect();
-        let mut built: Vec<Option<ClassTable>> = vec![None; jobs.len()];
-        std::thread::scope(|scope| {
-            let halves = built
-                .chunks_mut(jobs.len() / 2)
-                .zip(jobs.chunks(jobs.len() / 2));
-            let handles: Vec<_> = halves
-                .map(|(out, jobs)| {
-                    scope.spawn(move || {
-                        for (slot, &(p, s)) in out.iter_mut().zip(jobs) {
-                            *slot = Some(class_table(key, fibres[p], p, s));
-                        }
-                    })
-                })
-                .collect();
-            for h in handles {
-                // A panic in a worker is a bug in this module; surface it here.
-                h.join().expect("class table worker");
+        let nodes: Vec<Vec3> = read
+            .iter()
+            .map(|&k| DiskTable::<4>::node(g, k % g, k / g))
+            .collect();
+        let (hx, hy, hz): (Vec<f32>, Vec<f32>, Vec<f32>) = (
+            nodes.iter().map(|h| h.x).collect(),
+            nodes.iter().map(|h| h.y).collect(),
+            nodes.iter().map(|h| h.z).collect(),
+        );
+        let mut sum = [(); 4].map(|_| vec![0.0f32; nodes.len()]);
+        let mut along = vec![0.0f32; nodes.len()];
+        for k in 0..self.mask.len() {
+            let (fx, fy, fz) = (self.fibre[0][k], self.fibre[1][k], self.fibre[2][k]);
+            let (nx, ny, nz) = (self.normal[0][k], self.normal[1][k], self.normal[2][k]);
+            let mask = self.mask[k];
+            let h = hx.iter().zip(&hy).zip(&hz);
+            for (a, ((x, y), z)) in along.iter_mut().zip(h.clone()) {
+                *a = fx * x + fy * y + fz * z;
             }
-        });
-        let mut it = built.into_iter().map(|t| t.expect("every class built"));
-        let mut row = || std::array::from_fn(|_| it.next().expect("eight classes"));
-        let classes: [[ClassTable; SEGMENTS]; 2] = [row(), row()];
-        let sides = [
-            SideTables::new(&classes, drawloom_weave::Side::Front),
-            SideTables::new(&classes, drawloom_weave::Side::Back),
-        ];
-        ClassTables { classes, sides }
+            for (a, ((x, y), z)) in along.iter_mut().zip(h) {
+                let facing = nx * x + ny * y + nz * z;
+                // Without a branch: a half vector below a facet's plane is about half the time.
+                let m = if facing > 0.0 { mask } else { 0.0 };
+                *a = m * fibre.d_along(*a);
+            }
+            let [s0, s1, s2, s3] = &mut sum;
+            let sums = s0
+                .iter_mut()
+                .zip(s1.iter_mut())
+                .zip(s2.iter_mut())
+                .zip(s3.iter_mut());
+            for ((((a, b), c), e), &d) in sums.zip(&along) {
+                *a += d;
+                *b += d * nx;
+                *c += d * ny;
+                *e += d * nz;
+            }
+        }
+        let mut v = vec![[0.0f32; 4]; g * g];
+        for (i, &k) in read.iter().enumerate() {
+            v[k] = [sum[0][i], sum[1][i], sum[2][i], sum[3][i]];
+        }
+        DiskTable { g, v }
     }
 }
 
 /// Integrate one class's points into its tables.
-fn class_table(key: &TableKey, fibre: &Population, pop: usize, segment: Segment) -> ClassTable {
-    let cover = key.covers[pop].clamp(0.0, 1.0);
+///
+/// A dive is a rise turned half round about the normal: its point at `(u, c)` is the rise's
+/// at `(−u, −c)` with the frame turned, and its fibre along the same line, whatever the twist.
+/// Its half-vector table and lobe match, which depend on the points' frames and masks alone,
+/// are the rise's turned (`rise`); the tables that weigh points by their body do not turn, as
+/// the helix's phase runs across the yarn one way.
+fn class_table(
+    key: &TableKey,
+    fibre: &Population,
+    segment: Segment,
+    rise: Option<&ClassTable>,
+) -> ClassTable {
+    // The key's shape holds this yarn in both slots.
+    let pop = 0;
+    let cover = key.cover.clamp(0.0, 1.0);
     // (u, c, single) of every point, area-uniform.
     let mut points: Vec<(f32, f32, bool)> = Vec::with_capacity(ACROSS * ALONG * 2);
+    // Which points the lobe match takes: every third, counted from the yarn's middle out on
+    // either side, so that a rise and a dive, one the other turned, take the same points.
+    let mut sampled: Vec<bool> = Vec::with_capacity(ACROSS * ALONG * 2);
+    let take = |a: usize, b: usize, half: usize| {
+        let folded = (a.min(ACROSS - 1 - a) * ALONG + b) * 2 + half;
+        folded % POINT_STEP == 0
+    };
     for a in 0..ACROSS {
         let u = -1.0 + 2.0 * (a as f32 + 0.5) / ACROSS as f32;
         for b in 0..ALONG {
@@ -775,10 +981,14 @@ fn class_table(key: &TableKey, fibre: &Population, pop: usize, segment: Segment)
                         let e = cover + (1.0 - cover) * f;
                         points.push((u, -e, true));
                         points.push((u, e, true));
+                        sampled.extend([take(a, b, 0), take(a, b, 1)]);
                     }
                 }
                 Segment::Rise => points.push((u, -f, f > cover)),
                 Segment::Flat | Segment::Dive => points.push((u, f, f > cover)),
+            }
+            if segment != Segment::Dip {
+                sampled.push(take(a, b, 0));
             }
         }
     }
@@ -792,22 +1002,18 @@ fn class_table(key: &TableKey, fibre: &Population, pop: usize, segment: Segment)
         .collect();
     let n = yarn.len().max(1) as f32;
     let inv_mc = 1.0 / fibre.mean_cos;
-    let d = DiskTable::<4>::build(D_NODES, |h| {
-        let mut out = [0.0; 4];
-        for (pt, _) in &yarn {
-            let hl = to_frame(&pt.frame, h);
-            if hl.z > 0.0 {
-                let d = pt.mask * fibre.d(hl);
-                out[0] += d;
-                for k in 0..3 {
-                    out[1 + k] += d * pt.frame[2][k];
-                }
+    let turned = rise.filter(|_| segment == Segment::Dive);
+    let d = match turned {
+        Some(rise) => rise.d.turned(|[d, x, y, z]| [d, -x, -y, z]),
+        None => {
+            let mut d = Facets::new(&yarn).density_table(fibre);
+            for v in &mut d.v {
+                v[0] *= inv_mc / n;
             }
+            d
         }
-        out[0] *= inv_mc / n;
-        out
-    });
-    let f0 = key.specular[pop];
+    };
+    let f0 = key.specular;
     let group = |u: f32| {
         let g = ((u + 1.0) * 0.5 * GROUPS as f32) as usize;
         if g >= GROUPS { GROUPS - 1 } else { g }
@@ -817,10 +1023,32 @@ fn class_table(key: &TableKey, fibre: &Population, pop: usize, segment: Segment)
     for ((_, x), &g) in yarn.iter().zip(&groups) {
         body_sum[g] += x[0] + x[2];
     }
+    // The distinct frames, each with the body weight of its points in each group: the lobe
+    // bound depends on the frame alone (a flat float has one frame per place across).
+    let mut frames: Vec<([Vec3; 3], [f32; GROUPS])> = Vec::new();
+    for ((pt, x), &g) in yarn.iter().zip(&groups) {
+        // Points come in runs along the class: the last few frames are the likely match.
+        let found = frames
+            .iter_mut()
+            .rev()
+            .take(64)
+            .find(|(f, _)| *f == pt.frame);
+        match found {
+            Some((_, w)) => w[g] += x[0] + x[2],
+            None => {
+                let mut w = [0.0; GROUPS];
+                w[g] = x[0] + x[2];
+                frames.push((pt.frame, w));
+            }
+        }
+    }
     let mut dir = DiskTable::<{ GROUPS + 1 }>::build(DIR_NODES, |w| {
         let mut out = [0.0; GROUPS + 1];
-        for ((pt, x), &g) in yarn.iter().zip(&groups) {
-            out[g] += (x[0] + x[2]) * lobe_bound(fibre, &pt.frame, w, f0);
+        for (frame, weight) in &frames {
+            let bound = lobe_bound(fibre, frame, w, f0);
+            for g in 0..GROUPS {
+                out[g] += weight[g] * bound;
+            }
         }
         for g in 0..GROUPS {
             out[g] /= body_sum[g].max(1e-6);
@@ -831,38 +1059,62 @@ fn class_table(key: &TableKey, fibre: &Population, pop: usize, segment: Segment)
     // table inside the disk (dωi = 4 (wo·h) dωh, dωh = 2 dA), against the points' own.
     let step = 2;
     let cell_area = (2.0 * step as f32 / (D_NODES - 1) as f32).powi(2);
-    let halves: Vec<(Vec3, [f32; 4], f32)> = (0..D_NODES)
+    // Each half vector with its `D̄ dωh` and the mean normal of its facets, normalised.
+    let halves: Vec<(Vec3, f32, Vec3)> = (0..D_NODES)
         .step_by(step)
         .flat_map(|j| (0..D_NODES).step_by(step).map(move |i| (i, j)))
         .filter_map(|(i, j)| {
             let (u, v) = DiskTable::<4>::node_uv(D_NODES, i, j);
             let h = DiskTable::<4>::node(D_NODES, i, j);
             let val = d.v[j * D_NODES + i];
-            (u * u + v * v <= 1.0 && val[0] > 0.0).then_some((h, val, 2.0 * cell_area))
+            let normal = Vec3::new(val[1], val[2], val[3]).normalize_or_zero();
+            (u * u + v * v <= 1.0 && val[0] > 0.0).then_some((h, val[0] * 2.0 * cell_area, normal))
         })
         .collect();
-    let draws = lobe_draws(fibre);
-    let ratios: Vec<f32> = (0..dir.v.len())
-        .map(|k| {
-            let (i, j) = (k % DIR_NODES, k / DIR_NODES);
-            let wo = DiskTable::<{ GROUPS + 1 }>::node(DIR_NODES, i, j);
-            let mut e = 0.0;
-            for &(h, v, dh) in &halves {
-                let oh = wo.dot(h);
-                if oh <= 0.0 {
-                    continue;
-                }
-                let wi = crate::reflect(wo, h);
-                if wi.z <= 0.0 {
-                    continue;
-                }
-                let fresnel = f0 + (1.0 - f0) * crate::microfacet::schlick_weight(oh);
-                e += v[0] * dh * mean_facet_lobe(&v, wo, wi, h) * 4.0 * oh * wi.z * fresnel;
-            }
-            let target = lobe_albedo(fibre, &draws, &yarn, wo, f0);
-            if e > 1e-6 { (target / e).min(4.0) } else { 1.0 }
-        })
-        .collect();
+    let ratios: Vec<f32> = match turned {
+        Some(rise) => rise.dir.turned(|v| v).v.iter().map(|v| v[GROUPS]).collect(),
+        None => {
+            // The points' own lobe albedo varies slowly with the direction: taken on a
+            // coarser map and read between, it costs a quarter (per cell, the distant model
+            // moved by 0.2 % of albedo).
+            let draws = LobeDraws::new(fibre);
+            let targets = DiskTable::<1>::build(TARGET_NODES, |wo| {
+                [lobe_albedo(&draws, &yarn, &sampled, wo, f0)]
+            });
+            (0..dir.v.len())
+                .map(|k| {
+                    let (i, j) = (k % DIR_NODES, k / DIR_NODES);
+                    if !DiskTable::<{ GROUPS + 1 }>::node_read(DIR_NODES, i, j) {
+                        return 1.0;
+                    }
+                    let wo = DiskTable::<{ GROUPS + 1 }>::node(DIR_NODES, i, j);
+                    let mut e = 0.0;
+                    for &(h, d_dh, n) in &halves {
+                        let oh = wo.dot(h);
+                        if oh <= 0.0 {
+                            continue;
+                        }
+                        let wi = crate::reflect(wo, h);
+                        if wi.z <= 0.0 {
+                            continue;
+                        }
+                        let fresnel = f0 + (1.0 - f0) * crate::microfacet::schlick_weight(oh);
+                        let lobe = facet_lobe(
+                            n.dot(wo),
+                            n.dot(wi),
+                            n.dot(h),
+                            1.0 / oh.max(1e-6),
+                            wo.z,
+                            wi.z,
+                        );
+                        e += d_dh * lobe * 4.0 * oh * wi.z * fresnel;
+                    }
+                    let target = targets.at_dir(wo)[0];
+                    if e > 1e-6 { (target / e).min(4.0) } else { 1.0 }
+                })
+                .collect()
+        }
+    };
     for (v, r) in dir.v.iter_mut().zip(ratios) {
         v[GROUPS] = r;
     }
@@ -879,11 +1131,11 @@ fn class_table(key: &TableKey, fibre: &Population, pop: usize, segment: Segment)
             crate::sample_cosine([(a + 0.5) / 8.0, (b + 0.5) / 8.0])
         })
         .collect();
-    let coupling_mean = yarn
+    let coupling_mean = frames
         .iter()
-        .map(|(pt, _)| {
+        .map(|(frame, _)| {
             dirs.iter()
-                .map(|&w| lobe_bound(fibre, &pt.frame, w, f0))
+                .map(|&w| lobe_bound(fibre, frame, w, f0))
                 .sum::<f32>()
                 / dirs.len() as f32
         })
@@ -903,5 +1155,57 @@ fn class_table(key: &TableKey, fibre: &Population, pop: usize, segment: Segment)
         coupling_mean,
         inv_rest: 1.0 / (1.0 - coupling_mean),
         empty: points.is_empty(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ClothParams;
+
+    fn key(params: &ClothParams, cover: f32) -> TableKey {
+        TableKey {
+            shape: YarnShape::new(params, [0.25, 0.3], [0.4, 0.35]).of_yarn(0),
+            fibre_sigma: params.warp.fibre_sigma,
+            specular: params.warp.specular,
+            cover,
+        }
+    }
+
+    /// The dive's tables taken from the rise turned half round are the ones its own points
+    /// give, for twisted yarns of either hand.
+    #[test]
+    fn a_dive_is_a_rise_turned() {
+        for (preset, twist) in [("cotton", Twist::Z), ("silk", Twist::S), ("wool", Twist::Z)] {
+            let mut params = ClothParams::default();
+            params.set("yarn", preset).unwrap();
+            params.warp.twist = twist;
+            params.warp.twist_angle_deg = 35.0;
+            let key = key(&params, 0.8);
+            let fibre = Population::new(params.warp.fibre_sigma);
+            let rise = class_table(&key, &fibre, Segment::Rise, None);
+            let direct = class_table(&key, &fibre, Segment::Dive, None);
+            let turned = class_table(&key, &fibre, Segment::Dive, Some(&rise));
+            // Each channel against its own largest value: `D̄` is a mean, `Σ D n` a sum.
+            let peak: [f32; 4] = std::array::from_fn(|c| {
+                direct.d.v.iter().map(|v| v[c].abs()).fold(0.0f32, f32::max)
+            });
+            for (a, b) in direct.d.v.iter().zip(&turned.d.v) {
+                for c in 0..4 {
+                    assert!(
+                        (a[c] - b[c]).abs() <= 1e-4 * peak[c],
+                        "{preset}: {a:?} vs {b:?}"
+                    );
+                }
+            }
+            let worst = direct
+                .dir
+                .v
+                .iter()
+                .zip(&turned.dir.v)
+                .map(|(a, b)| (a[GROUPS] - b[GROUPS]).abs() / a[GROUPS].max(1e-3))
+                .fold(0.0f32, f32::max);
+            assert!(worst <= 1e-4, "{preset}: lobe match differs by {worst}");
+        }
     }
 }
