@@ -42,6 +42,7 @@ mod distant;
 mod material;
 pub mod microfacet;
 mod params;
+pub mod sampling;
 pub mod testing;
 mod yarn;
 
@@ -52,6 +53,7 @@ pub use distant::Distant;
 pub use drawloom_weave::Side;
 pub use material::{Blend, ClothMaterial, Footprint};
 pub use params::{ClothParams, ParamError, Twist, Yarn};
+pub use sampling::sample_cosine;
 
 /// Linear RGB.
 pub type Rgb = Vec3;
@@ -307,24 +309,6 @@ impl Bsdf<'_> {
 #[inline]
 pub fn luminance(c: Rgb) -> f32 {
     0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
-}
-
-/// Cosine-weighted direction on the upper hemisphere (concentric disk mapping).
-#[inline]
-pub fn sample_cosine(u: [f32; 2]) -> Vec3 {
-    let (a, b) = (2.0 * u[0] - 1.0, 2.0 * u[1] - 1.0);
-    let (r, phi) = if a == 0.0 && b == 0.0 {
-        (0.0, 0.0)
-    } else if a.abs() > b.abs() {
-        (a, std::f32::consts::FRAC_PI_4 * (b / a))
-    } else {
-        (
-            b,
-            std::f32::consts::FRAC_PI_2 - std::f32::consts::FRAC_PI_4 * (a / b),
-        )
-    };
-    let (x, y) = (r * phi.cos(), r * phi.sin());
-    Vec3::new(x, y, (1.0 - x * x - y * y).max(0.0).sqrt())
 }
 
 /// `wo` reflected about `h`.

@@ -9,34 +9,7 @@ use glam::Vec3;
 
 use crate::{Bsdf, Rgb};
 
-/// A small deterministic generator (PCG-XSH-RR 32).
-#[derive(Clone, Debug)]
-pub struct Pcg(u64);
-
-impl Pcg {
-    /// Seeded generator.
-    pub fn new(seed: u64) -> Pcg {
-        let mut p = Pcg(seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1));
-        p.next_u32();
-        p
-    }
-
-    /// Next 32 random bits.
-    pub fn next_u32(&mut self) -> u32 {
-        let old = self.0;
-        self.0 = old
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        let xorshifted = (((old >> 18) ^ old) >> 27) as u32;
-        let rot = (old >> 59) as u32;
-        xorshifted.rotate_right(rot)
-    }
-
-    /// Uniform in `[0, 1)`.
-    pub fn unit(&mut self) -> f32 {
-        (self.next_u32() >> 8) as f32 / (1u32 << 24) as f32
-    }
-}
+pub use crate::sampling::Pcg;
 
 /// The direction at polar angle `theta` and azimuth `phi` (from the warp, `x`).
 pub fn dir(theta: f32, phi: f32) -> Vec3 {

@@ -51,6 +51,59 @@ pub enum EnvMapError {
     },
 }
 
+/// The first layer with R, G and B channels of an EXR held in memory: width, height and the
+/// pixels row by row from the top. Its header is read first, so that a layer larger than
+/// [`limits::MAP_PIXELS`] is refused before its pixels are allocated.
+pub fn read_rgb_exr(bytes: &[u8]) -> Result<(usize, usize, Vec<Rgb>), EnvMapError> {
+    let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false)
+        .map_err(EnvMapError::Exr)?;
+    let has = |h: &exr::meta::header::Header, name: &str| {
+        h.channels
+            .list
+            .iter()
+            .any(|c| c.name.to_string().eq_ignore_ascii_case(name))
+    };
+    let Some(header) = meta
+        .headers
+        .iter()
+        .find(|h| !h.deep && has(h, "R") && has(h, "G") && has(h, "B"))
+    else {
+        let found: Vec<String> = meta
+            .headers
+            .iter()
+            .flat_map(|h| h.channels.list.iter().map(|c| c.name.to_string()))
+            .take(16)
+            .collect();
+        return Err(EnvMapError::NoRgb(found));
+    };
+    let size = header.layer_size;
+    let pixels = (size.0 as u64).saturating_mul(size.1 as u64);
+    limits::MAP_PIXELS
+        .check(pixels)
+        .map_err(EnvMapError::TooLarge)?;
+    use exr::prelude::{ReadChannels, ReadLayers};
+    let image = exr::prelude::read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .rgba_channels(
+            |size: exr::math::Vec2<usize>, _: &exr::image::RgbaChannels| {
+                (size.0, vec![Rgb::ZERO; size.0 * size.1])
+            },
+            |(w, px): &mut (usize, Vec<Rgb>),
+             pos: exr::math::Vec2<usize>,
+             (r, g, b, _a): (f32, f32, f32, f32)| {
+                px[pos.1 * *w + pos.0] = Rgb::new(r, g, b);
+            },
+        )
+        .first_valid_layer()
+        .all_attributes()
+        .from_buffered(std::io::Cursor::new(bytes))
+        .map_err(EnvMapError::Exr)?;
+    let (w, pixels) = image.layer_data.channel_data.pixels;
+    let h = pixels.len() / w.max(1);
+    Ok((w, h, pixels))
+}
+
 /// An environment map.
 #[derive(Clone, Debug)]
 pub struct EnvMap {
@@ -62,7 +115,7 @@ pub struct EnvMap {
     /// Cumulative column weights per row, `(width + 1) × height`, normalised per row.
     conditional: Vec<f32>,
     /// The sum of all weights (for the pdf).
-    row_mass: Vec<f32>,
+    total: f32,
 }
 
 impl EnvMap {
@@ -76,52 +129,7 @@ impl EnvMap {
 
     /// Read an EXR held in memory (see [`EnvMap::load`]).
     pub fn from_exr_bytes(bytes: &[u8]) -> Result<EnvMap, EnvMapError> {
-        let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false)
-            .map_err(EnvMapError::Exr)?;
-        let has = |h: &exr::meta::header::Header, name: &str| {
-            h.channels
-                .list
-                .iter()
-                .any(|c| c.name.to_string().eq_ignore_ascii_case(name))
-        };
-        let Some(header) = meta
-            .headers
-            .iter()
-            .find(|h| !h.deep && has(h, "R") && has(h, "G") && has(h, "B"))
-        else {
-            let found: Vec<String> = meta
-                .headers
-                .iter()
-                .flat_map(|h| h.channels.list.iter().map(|c| c.name.to_string()))
-                .take(16)
-                .collect();
-            return Err(EnvMapError::NoRgb(found));
-        };
-        let size = header.layer_size;
-        let pixels = (size.0 as u64).saturating_mul(size.1 as u64);
-        limits::MAP_PIXELS
-            .check(pixels)
-            .map_err(EnvMapError::TooLarge)?;
-        use exr::prelude::{ReadChannels, ReadLayers};
-        let image = exr::prelude::read()
-            .no_deep_data()
-            .largest_resolution_level()
-            .rgba_channels(
-                |size: exr::math::Vec2<usize>, _: &exr::image::RgbaChannels| {
-                    (size.0, vec![Rgb::ZERO; size.0 * size.1])
-                },
-                |(w, px): &mut (usize, Vec<Rgb>),
-                 pos: exr::math::Vec2<usize>,
-                 (r, g, b, _a): (f32, f32, f32, f32)| {
-                    px[pos.1 * *w + pos.0] = Rgb::new(r, g, b);
-                },
-            )
-            .first_valid_layer()
-            .all_attributes()
-            .from_buffered(std::io::Cursor::new(bytes))
-            .map_err(EnvMapError::Exr)?;
-        let (w, pixels) = image.layer_data.channel_data.pixels;
-        let h = pixels.len() / w.max(1);
+        let (w, h, pixels) = read_rgb_exr(bytes)?;
         EnvMap::new(w, h, pixels)
     }
 
@@ -183,7 +191,7 @@ impl EnvMap {
             pixels,
             marginal,
             conditional,
-            row_mass,
+            total,
         })
     }
 
@@ -204,7 +212,7 @@ impl EnvMap {
     /// The solid-angle density of [`EnvMap::sample`] for direction `d`.
     pub fn pdf(&self, d: Vec3) -> f32 {
         let (x, y) = self.texel(d);
-        let total: f32 = self.row_mass.iter().sum();
+        let total = self.total;
         if total <= 0.0 {
             return 1.0 / (4.0 * PI);
         }
@@ -215,6 +223,13 @@ impl EnvMap {
         let p_uv = w / total * (self.width * self.height) as f32;
         let sin = (1.0 - d.y * d.y).max(0.0).sqrt();
         p_uv / (2.0 * PI * PI * sin.max(1e-6))
+    }
+
+    /// The luminance of the map averaged over the sphere of directions.
+    pub fn mean_luminance(&self) -> f32 {
+        // Σ L sin θ over the texels, each of solid angle (π / H)(2π / W) / sin θ · sin θ,
+        // over 4π.
+        self.total * PI / (2.0 * (self.width * self.height) as f32)
     }
 
     /// Draw a direction: `(direction, radiance, pdf)`.

@@ -69,6 +69,11 @@ pub const EXPOSURE: Range = Range {
     min: -64.0,
     max: 64.0,
 };
+/// Seconds a time-limited render may take (`--time`).
+pub const RENDER_TIME: Range = Range {
+    min: 0.01,
+    max: 1e6,
+};
 /// The Gaussian pixel filter's standard deviation in pixels (`render.filter_sigma`).
 pub const FILTER_SIGMA: Range = Range {
     min: 0.01,

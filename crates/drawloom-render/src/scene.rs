@@ -201,11 +201,10 @@ pub struct Object {
     pub material: usize,
 }
 
-/// A scene ready to render.
+/// A scene ready to render: what is there, not how it is seen (the camera and the settings
+/// are the [`crate::PathTracer`]'s, so that moving a camera never copies meshes or the BVH).
 #[derive(Clone, Debug)]
 pub struct Scene {
-    /// The camera.
-    pub camera: Camera,
     /// Objects.
     pub objects: Vec<Object>,
     /// Materials.
@@ -217,6 +216,8 @@ pub struct Scene {
     /// An environment map, scaled by `environment`.
     pub environment_map: Option<Arc<crate::envmap::EnvMap>>,
     bvh: Bvh,
+    /// The radius of a sphere about the origin that holds every object.
+    bounding_radius: f32,
     /// Seconds spent building the BVH.
     pub bvh_seconds: f64,
 }
@@ -258,7 +259,6 @@ impl Hit {
 impl Scene {
     /// Assemble a scene and build its BVH.
     pub fn new(
-        camera: Camera,
         objects: Vec<Object>,
         materials: Vec<Material>,
         lights: Vec<Light>,
@@ -279,8 +279,13 @@ impl Scene {
             }
         }
         let bvh = Bvh::new(tris);
+        let bounding_radius = objects
+            .iter()
+            .flat_map(|o| o.mesh.positions.iter())
+            .map(|p| p.length())
+            .fold(0.0f32, f32::max);
         Scene {
-            camera,
+            bounding_radius,
             objects,
             materials,
             lights,
@@ -298,6 +303,11 @@ impl Scene {
             Some(map) => map.eval(d) * self.environment,
             None => self.environment,
         }
+    }
+
+    /// The radius of a sphere about the origin that holds every object.
+    pub fn bounding_radius(&self) -> f32 {
+        self.bounding_radius
     }
 
     /// Number of triangles.

@@ -1,20 +1,45 @@
 //! Scenes with known answers, checked within their statistical error; determinism; no NaN.
 
 use drawloom_cloth::{ClothMaterial, ClothParams, Diffuse, Rgb};
-use drawloom_render::{Camera, Light, Material, Mesh, Object, Scene, Settings};
+use drawloom_render::{Camera, Light, Material, Mesh, Object, PathTracer, Scene, Settings};
 use drawloom_weave::Weave;
 use drawloom_wif::Rgb8;
 use glam::{Vec2, Vec3};
+
+/// A scene and the camera that sees it.
+struct View {
+    scene: Scene,
+    camera: Camera,
+}
+
+impl View {
+    fn render(&self, settings: &Settings) -> drawloom_render::Film {
+        PathTracer::new(&self.scene, self.camera, *settings).render()
+    }
+}
+
+fn view(
+    camera: Camera,
+    objects: Vec<Object>,
+    materials: Vec<Material>,
+    lights: Vec<Light>,
+    env: Rgb,
+) -> View {
+    View {
+        scene: Scene::new(objects, materials, lights, env),
+        camera,
+    }
+}
 
 fn diffuse(r: f32) -> Material {
     Material::Diffuse(Diffuse::opaque(Rgb::splat(r)))
 }
 
 /// A camera 1 m above a 100 m plane, looking straight down, 0.5° field of view.
-fn plane_scene(material: Material, lights: Vec<Light>, env: Rgb) -> Scene {
+fn plane_scene(material: Material, lights: Vec<Light>, env: Rgb) -> View {
     let camera = Camera::look_at(Vec3::new(0.0, 0.0, 1.0), Vec3::ZERO, Vec3::Y, 0.5, 1.0);
     let plane = Mesh::plane(100.0, 100.0).validated().unwrap();
-    Scene::new(
+    view(
         camera,
         vec![Object {
             mesh: plane,
@@ -99,7 +124,7 @@ fn an_area_light_seen_through_mis_matches_its_radiance_integral() {
     };
     let camera = Camera::look_at(Vec3::new(0.0, 0.0, 0.5), Vec3::ZERO, Vec3::Y, 0.5, 1.0);
     let plane = Mesh::plane(100.0, 100.0).validated().unwrap();
-    let scene = Scene::new(
+    let scene = view(
         camera,
         vec![Object {
             mesh: plane,
@@ -133,7 +158,7 @@ fn an_area_light_seen_through_mis_matches_its_radiance_integral() {
     );
 }
 
-fn cloth_scene() -> Scene {
+fn cloth_scene() -> View {
     let twill: Vec<Vec<bool>> = ["##..", ".##.", "..##", "#..#"]
         .iter()
         .map(|r| r.chars().map(|c| c == '#').collect())
@@ -142,7 +167,7 @@ fn cloth_scene() -> Scene {
     let cloth = ClothMaterial::new(&weave, ClothParams::default()).unwrap();
     let camera = Camera::look_at(Vec3::new(0.3, -1.2, 1.0), Vec3::ZERO, Vec3::Z, 40.0, 1.0);
     let drape = Mesh::drape(1.5, 1.2, 3.0, 0.15, 24).validated().unwrap();
-    Scene::new(
+    view(
         camera,
         vec![Object {
             mesh: drape,
@@ -203,7 +228,7 @@ fn light_passes_through_the_gaps_of_an_open_cloth() {
     let cloth = open_plain_cloth();
     let camera = Camera::look_at(Vec3::new(0.0, 0.0, 1.0), Vec3::ZERO, Vec3::Y, 20.0, 1.0);
     let sheet = Mesh::plane(10.0, 10.0).validated().unwrap();
-    let scene = Scene::new(
+    let scene = view(
         camera,
         vec![Object {
             mesh: sheet,
@@ -244,7 +269,7 @@ fn a_uniform_environment_map_lights_like_a_constant_sky() {
     );
     let (w, h) = (16, 8);
     let map = drawloom_render::EnvMap::new(w, h, vec![Rgb::splat(2.0); w * h]).unwrap();
-    scene.environment_map = Some(std::sync::Arc::new(map));
+    scene.scene.environment_map = Some(std::sync::Arc::new(map));
     let film = scene.render(&Settings {
         width: 16,
         height: 16,
@@ -299,7 +324,7 @@ fn shadows_through_two_layers_of_open_cloth_are_the_product_of_their_gaps() {
         transmittance: Rgb::splat(1.0),
         opacity: 1.0,
     });
-    let scene = Scene::new(
+    let scene = view(
         camera,
         vec![
             Object {

@@ -59,7 +59,8 @@ fn a_valid_scene_loads_and_renders() {
         (32, 24, 2)
     );
     assert_eq!(loaded.scene.objects.len(), 2);
-    let film = loaded.scene.render(&loaded.settings);
+    let film =
+        drawloom_render::PathTracer::new(&loaded.scene, loaded.camera, loaded.settings).render();
     assert!(film.pixels.iter().all(|p| p.is_finite()));
 }
 

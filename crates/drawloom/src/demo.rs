@@ -10,8 +10,8 @@ use drawloom_weave::{Weave, WeaveOptions};
 use drawloom_wif::Draft;
 use glam::{Affine3A, Vec2, Vec3};
 
-/// The demo scene for `draft`, at image aspect `aspect`.
-pub fn scene(draft: &Draft, params: ClothParams, aspect: f32) -> Result<Scene> {
+/// The demo scene for `draft`, and its camera at image aspect `aspect`.
+pub fn scene(draft: &Draft, params: ClothParams, aspect: f32) -> Result<(Scene, Camera)> {
     let weave = Weave::from_draft(draft, &WeaveOptions::default());
     let cloth = ClothMaterial::new(&weave, params)?;
     let width_m = 0.6f32;
@@ -54,8 +54,7 @@ pub fn scene(draft: &Draft, params: ClothParams, aspect: f32) -> Result<Scene> {
             radiance: Rgb::new(1.4, 1.5, 1.7),
         },
     ];
-    Ok(Scene::new(
-        camera,
+    let scene = Scene::new(
         vec![
             Object {
                 mesh: drape,
@@ -69,5 +68,6 @@ pub fn scene(draft: &Draft, params: ClothParams, aspect: f32) -> Result<Scene> {
         materials,
         lights,
         Rgb::new(0.07, 0.08, 0.1),
-    ))
+    );
+    Ok((scene, camera))
 }

@@ -52,6 +52,10 @@ pub fn threads(text: &str) -> Result<usize, String> {
     whole(text, limits::THREADS)
 }
 
+pub fn render_time(text: &str) -> Result<f32, String> {
+    real(text, limits::RENDER_TIME)
+}
+
 pub fn exposure(text: &str) -> Result<f32, String> {
     real(text, limits::EXPOSURE)
 }

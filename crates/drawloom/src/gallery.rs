@@ -13,10 +13,13 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use anyhow::{Context, Result, bail};
 use drawloom_cloth::{ClothMaterial, Diffuse, Rgb, Side, luminance};
-use drawloom_render::{FabricPoint, Film, LoadedScene, Material, Scene, Settings};
+use drawloom_render::{
+    Camera, FabricPoint, Film, LoadedScene, Material, PathTracer, Scene, Settings,
+};
 use drawloom_weave::Weave;
 use std::f32::consts::PI;
 
@@ -140,9 +143,51 @@ struct Gallery<'a> {
     opts: &'a Options,
 }
 
+/// A scene and the camera that sees it. Cloning one shares the scene: moving the camera
+/// copies neither meshes nor BVH.
+#[derive(Clone)]
+struct View {
+    scene: Arc<Scene>,
+    camera: Camera,
+}
+
+impl std::ops::Deref for View {
+    type Target = Scene;
+
+    fn deref(&self) -> &Scene {
+        &self.scene
+    }
+}
+
+impl View {
+    fn render(&self, settings: &Settings) -> Film {
+        PathTracer::new(&self.scene, self.camera, *settings).render()
+    }
+
+    /// The render, and the same denoised (guided by its AOVs and its samples' variance).
+    fn render_and_denoise(&self, settings: &Settings) -> (Film, Film) {
+        let tracer = PathTracer::new(&self.scene, self.camera, *settings);
+        let mut acc = drawloom_render::Accumulator::new(settings.width, settings.height);
+        tracer.add_samples(&mut acc, settings.spp.max(1) as u32, &|| {});
+        let film = acc.film();
+        let denoised = drawloom_render::denoise(&film, &tracer.aovs(), &acc.variance());
+        (film, denoised)
+    }
+
+    /// The same camera on a changed copy of the scene.
+    fn with_scene(&self, change: impl FnOnce(&mut Scene)) -> View {
+        let mut scene = (*self.scene).clone();
+        change(&mut scene);
+        View {
+            scene: Arc::new(scene),
+            camera: self.camera,
+        }
+    }
+}
+
 /// A scene and the settings to render it at.
 struct Shot {
-    scene: Scene,
+    scene: View,
     settings: Settings,
 }
 
@@ -151,7 +196,8 @@ impl Gallery<'_> {
     fn load(&self, name: &str, quick: (usize, usize, usize)) -> Result<Shot> {
         let path = self.opts.scenes.join(format!("{name}.toml"));
         let LoadedScene {
-            mut scene,
+            scene,
+            camera,
             mut settings,
             ..
         } = drawloom_render::load_scene(&path)?;
@@ -160,10 +206,14 @@ impl Gallery<'_> {
             settings.height = quick.1;
             settings.spp = quick.2;
         }
-        scene.camera = scene
-            .camera
-            .with_aspect(settings.width as f32 / settings.height as f32);
-        Ok(Shot { scene, settings })
+        let camera = camera.with_aspect(settings.width as f32 / settings.height as f32);
+        Ok(Shot {
+            scene: View {
+                scene: Arc::new(scene),
+                camera,
+            },
+            settings,
+        })
     }
 
     fn save(
@@ -175,7 +225,13 @@ impl Gallery<'_> {
         stops: f32,
     ) -> Result<()> {
         let linear: Vec<[f32; 3]> = film.pixels.iter().map(|p| p.to_array()).collect();
-        let img = output::Image::from_linear(film.width, film.height, &linear, 2f32.powf(stops));
+        let img = output::Image::from_radiance(
+            film.width,
+            film.height,
+            &linear,
+            2f32.powf(stops),
+            drawloom_render::Tonemap::default(),
+        );
         let path = self.opts.images.join(file);
         img.save_png(&path)
             .with_context(|| format!("writing {}", path.display()))?;
@@ -307,7 +363,7 @@ impl Gallery<'_> {
         };
         let distances = [0.25f32, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0];
         let (mut worst_lum, mut worst_channel, mut worst_step) = (0f64, 0f64, 0f64);
-        let at = |scene: &Scene, theta: f32, want: f32| -> Result<Scene> {
+        let at = |scene: &View, theta: f32, want: f32| -> Result<View> {
             let mut scene = scene.clone();
             scene.camera = orbit(&scene, theta, 1.0);
             let fp = fabric(&scene, &small);
@@ -394,8 +450,7 @@ impl Gallery<'_> {
             worst_step <= LOD_BIAS_STEP,
         );
         // A white furnace: a uniform sky and no lights, near and far, at 45°.
-        let mut furnace = only_lights(&shot.scene, |_| false);
-        furnace.environment = Rgb::ONE;
+        let furnace = only_lights(&shot.scene, |_| false).with_scene(|s| s.environment = Rgb::ONE);
         let near = at(&furnace, 45.0, 0.25)?.render(&Settings { spp: 16, ..small });
         let far = at(&furnace, 45.0, 16.0)?.render(&Settings { spp: 16, ..small });
         let ratio = r.figure(
@@ -417,7 +472,7 @@ impl Gallery<'_> {
     fn front_back(&self) -> Result<Report> {
         let mut r = Report::new("front-back", "Front and back");
         let shot = self.load("front-back", (160, 120, 8))?;
-        let front = shot.scene.render(&shot.settings);
+        let (front, front_denoised) = shot.scene.render_and_denoise(&shot.settings);
         let back_scene = mirrored(&shot.scene);
         let back = back_scene.render(&shot.settings);
         let fp_front = fabric(&shot.scene, &shot.settings);
@@ -447,7 +502,26 @@ impl Gallery<'_> {
             format!("back correlates ≥ 0.9 with the back pattern ({back_corr:.3})"),
             back_corr >= PATTERN_CORRELATION,
         );
+        let denoised_corr = r.figure(
+            "front_denoised_vs_front",
+            cell_correlation(&front_denoised, &fp_front, weave, Side::Front),
+            "the front denoised (--denoise) against the front pattern, by cell",
+        );
+        r.check(
+            format!(
+                "denoising keeps the weave: the correlation moves by ≤ {DENOISE_PATTERN_MOVE} \
+                 ({front_corr:.3} → {denoised_corr:.3})"
+            ),
+            (denoised_corr - front_corr).abs() <= DENOISE_PATTERN_MOVE,
+        );
         self.save(&mut r, &front, "front-back-front.png", "the front", 0.0)?;
+        self.save(
+            &mut r,
+            &front_denoised,
+            "front-back-front-denoised.png",
+            "the front, denoised",
+            0.0,
+        )?;
         self.save(
             &mut r,
             &back,
@@ -572,8 +646,7 @@ impl Gallery<'_> {
         fp: &[Option<FabricPoint>],
         palette: &[&drawloom_weave::Thread],
     ) -> Result<()> {
-        let mut sky = only_lights(&shot.scene, |_| false);
-        sky.environment = Rgb::ONE;
+        let sky = only_lights(&shot.scene, |_| false).with_scene(|s| s.environment = Rgb::ONE);
         let film = sky.render(&shot.settings);
         // The same camera and cloth as the lit render: the same fabric points.
         let weave = cloth(&sky, fp)?.weave();
@@ -638,12 +711,13 @@ impl Gallery<'_> {
         let c = cloth(&shot.scene, &fp)?;
         let weave = c.weave();
         let along = shot.scene.render(&shot.settings);
-        let mut turned = shot.scene.clone();
-        for light in &mut turned.lights {
-            if let drawloom_render::Light::Directional { direction, .. } = light {
-                *direction = Vec3::new(-direction.y, direction.x, direction.z);
+        let turned = shot.scene.with_scene(|s| {
+            for light in &mut s.lights {
+                if let drawloom_render::Light::Directional { direction, .. } = light {
+                    *direction = Vec3::new(-direction.y, direction.x, direction.z);
+                }
             }
-        }
+        });
         let across = turned.render(&shot.settings);
         let white = Rgb::from(c.maps().lookup(Side::Front, 0.0, 0.0, 1e9).color());
         let plain = everything_in(&shot.scene, Diffuse::opaque(white));
@@ -706,7 +780,7 @@ impl Gallery<'_> {
     /// yarn. From afar (8 cells a pixel, the distant model only) under both lights, against the
     /// close-up model point-sampled at 64 spp in the same view; and on the draped garment,
     /// against a plain white texture of it.
-    fn self_design_afar(&self, r: &mut Report, shot: &Shot, turned: &Scene) -> Result<()> {
+    fn self_design_afar(&self, r: &mut Report, shot: &Shot, turned: &View) -> Result<()> {
         let s = shot.settings;
         let (params, mm_per_uv) = shot
             .scene
@@ -734,13 +808,13 @@ impl Gallery<'_> {
             cloth: std::sync::Arc::new(ClothMaterial::new(&weave, params)?),
             mm_per_uv,
         };
-        let dress = |scene: &Scene| {
-            let mut out = scene.clone();
-            out.materials = vec![damask.clone()];
-            for o in &mut out.objects {
-                o.material = 0;
-            }
-            out
+        let dress = |scene: &View| {
+            scene.with_scene(|out| {
+                out.materials = vec![damask.clone()];
+                for o in &mut out.objects {
+                    o.material = 0;
+                }
+            })
         };
         let near = dress(&shot.scene);
         let fp = fabric(&near, &s);
@@ -748,7 +822,7 @@ impl Gallery<'_> {
         let cam = near.camera;
         let target = aim(&near).context("the self-design scene's central ray meets no cloth")?;
         let want = 8.0;
-        let away = |scene: &Scene| {
+        let away = |scene: &View| {
             let mut far = dress(scene);
             far.camera.position = target + (cam.position - target) * (want / cells);
             far
@@ -1125,8 +1199,8 @@ impl Gallery<'_> {
 }
 
 /// The pixels' fabric points for a render at `settings`' size.
-fn fabric(scene: &Scene, settings: &Settings) -> Vec<Option<FabricPoint>> {
-    scene.fabric_points(settings.width, settings.height)
+fn fabric(scene: &View, settings: &Settings) -> Vec<Option<FabricPoint>> {
+    PathTracer::new(&scene.scene, scene.camera, *settings).fabric_points()
 }
 
 /// The cloth material the image mostly sees.
@@ -1161,7 +1235,7 @@ fn cells_per_pixel(
 }
 
 /// Where the camera's central ray meets the scene: what a dolly moves towards.
-fn aim(scene: &Scene) -> Option<Vec3> {
+fn aim(scene: &View) -> Option<Vec3> {
     let cam = scene.camera;
     scene
         .intersect(cam.position, cam.direction(0.0, 0.0), f32::INFINITY)
@@ -1196,7 +1270,7 @@ fn stripe_sums(
 
 /// The scene's camera at `reach` from the origin, `theta_deg` from the normal (`+z`) towards
 /// `−y`, looking at the origin.
-fn orbit(scene: &Scene, theta_deg: f32, reach: f32) -> drawloom_render::Camera {
+fn orbit(scene: &View, theta_deg: f32, reach: f32) -> drawloom_render::Camera {
     let t = theta_deg.to_radians();
     scene.camera.moved(
         Vec3::new(0.0, -t.sin(), t.cos()) * reach,
@@ -1206,32 +1280,33 @@ fn orbit(scene: &Scene, theta_deg: f32, reach: f32) -> drawloom_render::Camera {
 }
 
 /// The same scene seen from the other side: camera and lights mirrored through `z = 0`.
-fn mirrored(scene: &Scene) -> Scene {
-    let mut out = scene.clone();
-    out.camera = scene.camera.mirrored(Vec3::Z);
-    for light in &mut out.lights {
-        *light = light.mirrored(Vec3::Z);
-    }
+fn mirrored(view: &View) -> View {
+    let mut out = view.with_scene(|scene| {
+        for light in &mut scene.lights {
+            *light = light.mirrored(Vec3::Z);
+        }
+    });
+    out.camera = view.camera.mirrored(Vec3::Z);
     out
 }
 
 /// The scene with every object made of `material`.
-fn everything_in(scene: &Scene, material: Diffuse) -> Scene {
-    let mut out = scene.clone();
-    out.materials = vec![Material::Diffuse(material)];
-    for o in &mut out.objects {
-        o.material = 0;
-    }
-    out
+fn everything_in(view: &View, material: Diffuse) -> View {
+    view.with_scene(|out| {
+        out.materials = vec![Material::Diffuse(material)];
+        for o in &mut out.objects {
+            o.material = 0;
+        }
+    })
 }
 
 /// The scene with only the lights `keep` keeps, and no sky.
-fn only_lights(scene: &Scene, keep: impl Fn(&drawloom_render::Light) -> bool) -> Scene {
-    let mut out = scene.clone();
-    out.lights.retain(|l| keep(l));
-    out.environment = Rgb::ZERO;
-    out.environment_map = None;
-    out
+fn only_lights(view: &View, keep: impl Fn(&drawloom_render::Light) -> bool) -> View {
+    view.with_scene(|out| {
+        out.lights.retain(|l| keep(l));
+        out.environment = Rgb::ZERO;
+        out.environment_map = None;
+    })
 }
 
 /// What the draft puts at a fabric point on `side`: the thread on top (none in a gap).

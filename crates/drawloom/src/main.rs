@@ -109,6 +109,17 @@ enum Command {
         #[arg(short, long, default_value = "drawloom-maps")]
         output: PathBuf,
     },
+    /// Compare a render with a reference, both EXR of one size: the RMS error over every
+    /// pixel and channel, and as a share of the reference's mean.
+    Diff {
+        /// The render.
+        image: PathBuf,
+        /// The reference.
+        reference: PathBuf,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// What `render` takes.
@@ -160,6 +171,35 @@ struct RenderArgs {
     /// A cloth parameter, `NAME=VALUE` (repeatable).
     #[arg(long = "param", value_name = "NAME=VALUE")]
     params: Vec<String>,
+    /// Render in passes until SECONDS (0.01 to 10⁶) are spent, and write the mean of every
+    /// pass: the image at that point. `--spp`, when given, caps the samples.
+    #[arg(long, value_name = "SECONDS", value_parser = flags::render_time)]
+    time: Option<f32>,
+    /// Denoise, guided by the albedo and normal AOVs; the weave's pattern is kept (the
+    /// filter works on the light divided by the albedo).
+    #[arg(long)]
+    denoise: bool,
+    /// Tone mapping of PNG output: `filmic` rolls highlights off, `aces` is Narkowicz's
+    /// ACES fit, `clamp` clips at 1. EXR output stays linear.
+    #[arg(long, value_enum, default_value = "filmic")]
+    tonemap: TonemapArg,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum TonemapArg {
+    Filmic,
+    Aces,
+    Clamp,
+}
+
+impl TonemapArg {
+    fn curve(self) -> drawloom_render::Tonemap {
+        match self {
+            TonemapArg::Filmic => drawloom_render::Tonemap::Filmic,
+            TonemapArg::Aces => drawloom_render::Tonemap::Aces,
+            TonemapArg::Clamp => drawloom_render::Tonemap::Clamp,
+        }
+    }
 }
 
 /// What both `bsdf` actions take: the draft and the material.
@@ -339,7 +379,7 @@ fn render_command(args: RenderArgs) -> Result<()> {
     let formats = [output::Format::Png, output::Format::Exr];
     let format = output::format_of(&args.output, &formats)?;
     let load = std::time::Instant::now();
-    let (mut scene, mut settings) = match render_input(args.file.as_deref())? {
+    let (scene, camera, mut settings) = match render_input(args.file.as_deref())? {
         RenderInput::Scene(path) => {
             if !args.params.is_empty() {
                 anyhow::bail!("--param is for the demo; a scene file sets its materials' params");
@@ -348,15 +388,13 @@ fn render_command(args: RenderArgs) -> Result<()> {
             for w in &loaded.warnings {
                 output::note(w);
             }
-            (loaded.scene, loaded.settings)
+            (loaded.scene, loaded.camera, loaded.settings)
         }
         RenderInput::Draft(path) => {
             let read = load_warning(path)?;
             let params = bsdf_tool::params(&args.params)?;
-            (
-                demo::scene(&read.draft, params, 1.0)?,
-                drawloom_render::Settings::default(),
-            )
+            let (scene, camera) = demo::scene(&read.draft, params, 1.0)?;
+            (scene, camera, drawloom_render::Settings::default())
         }
     };
     let load_s = load.elapsed().as_secs_f64();
@@ -381,7 +419,7 @@ fn render_command(args: RenderArgs) -> Result<()> {
         }
         None => {}
     }
-    let (width, height, spp) = (settings.width, settings.height, settings.spp);
+    let (width, height) = (settings.width, settings.height);
     drawloom_render::limits::IMAGE_PIXELS
         .check((width * height) as u64)
         .with_context(|| {
@@ -404,23 +442,33 @@ fn render_command(args: RenderArgs) -> Result<()> {
     for kind in &args.aov {
         output::check_writable(&aov_path(kind.name()))?;
     }
-    scene.camera = scene.camera.with_aspect(width as f32 / height as f32);
+    let camera = camera.with_aspect(width as f32 / height as f32);
+    let tracer = drawloom_render::PathTracer::new(&scene, camera, settings);
     let pool = pool(args.threads)?;
-    use std::io::IsTerminal;
-    let bar = if std::io::stderr().is_terminal() {
-        indicatif::ProgressBar::new(height as u64)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
     let start = std::time::Instant::now();
-    let film = pool.install(|| scene.render_with_progress(&settings, &|| bar.inc(1)));
+    let acc = pool.install(|| match args.time {
+        Some(seconds) => render_for(&tracer, seconds, args.spp),
+        None => render_all(&tracer),
+    });
+    let spp = acc.samples as usize;
     let render_s = start.elapsed().as_secs_f64();
-    bar.finish_and_clear();
-    let save = |path: &Path, px: Vec<[f32; 3]>, scale: f32| -> Result<()> {
+    let mut aovs = None;
+    let film = if args.denoise {
+        let a = pool.install(|| tracer.aovs());
+        let film = drawloom_render::denoise(&acc.film(), &a, &acc.variance());
+        aovs = Some(a);
+        film
+    } else {
+        acc.film()
+    };
+    drop(acc);
+    let tonemap = args.tonemap.curve();
+    use drawloom_render::Tonemap;
+    let save = |path: &Path, px: Vec<[f32; 3]>, scale: f32, tonemap: Tonemap| -> Result<()> {
         match format {
             output::Format::Exr => output::save_exr(path, width, height, &px),
             output::Format::Png => {
-                output::Image::from_linear(width, height, &px, scale).save_png(path)
+                output::Image::from_radiance(width, height, &px, scale, tonemap).save_png(path)
             }
         }
     };
@@ -429,11 +477,15 @@ fn render_command(args: RenderArgs) -> Result<()> {
         &args.output,
         film.pixels.iter().map(|p| p.to_array()).collect(),
         scale,
+        tonemap,
     )?;
     // At the pixel cap every copy counts: the film goes before the AOVs are made.
     drop(film);
     if !args.aov.is_empty() {
-        let a = pool.install(|| scene.aovs(width, height));
+        let a = match aovs {
+            Some(a) => a,
+            None => pool.install(|| tracer.aovs()),
+        };
         for kind in &args.aov {
             let px: Vec<[f32; 3]> = match kind {
                 AovArg::Albedo => a.albedo.iter().map(|c| c.to_array()).collect(),
@@ -455,7 +507,8 @@ fn render_command(args: RenderArgs) -> Result<()> {
                     .map(|p| p.map(drawloom_weave::color::srgb_to_linear))
                     .collect()
             };
-            save(&aov_path(kind.name()), px, data_scale)?;
+            // AOVs are data: never tone-mapped.
+            save(&aov_path(kind.name()), px, data_scale, Tonemap::Clamp)?;
         }
     }
     if args.stats {
@@ -471,6 +524,80 @@ fn render_command(args: RenderArgs) -> Result<()> {
         args.output.display()
     ));
     Ok(())
+}
+
+/// A progress bar on standard error when it is a terminal, hidden otherwise.
+fn progress_bar(len: u64, template: &str) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(template) {
+        bar.set_style(style);
+    }
+    bar
+}
+
+/// Every sample the settings ask for, in one pass.
+fn render_all(tracer: &drawloom_render::PathTracer<'_>) -> drawloom_render::Accumulator {
+    let s = tracer.settings;
+    let bar = progress_bar(
+        s.height as u64,
+        "rendering {bar:40} {pos}/{len} rows, {elapsed} (about {eta} left)",
+    );
+    let mut acc = drawloom_render::Accumulator::new(s.width, s.height);
+    tracer.add_samples(&mut acc, s.spp.max(1) as u32, &|| bar.inc(1));
+    bar.finish_and_clear();
+    acc
+}
+
+/// Passes of samples until `seconds` are spent (or `cap` samples taken), each sized from the
+/// speed so far to end near the time: the image after any pass is the mean of its samples.
+fn render_for(
+    tracer: &drawloom_render::PathTracer<'_>,
+    seconds: f32,
+    cap: Option<usize>,
+) -> drawloom_render::Accumulator {
+    let s = tracer.settings;
+    let cap = cap.unwrap_or(drawloom_render::limits::SPP.max as usize) as u32;
+    let bar = progress_bar(
+        (f64::from(seconds) * 10.0) as u64,
+        "rendering {bar:40} {elapsed}/{msg}",
+    );
+    let start = std::time::Instant::now();
+    let mut acc = drawloom_render::Accumulator::new(s.width, s.height);
+    let mut pass = 0;
+    loop {
+        let elapsed = start.elapsed().as_secs_f32();
+        let left = seconds - elapsed;
+        // One sample a pixel first; then as many as the speed so far says fit in what is
+        // left, at most a quarter of the whole time a pass, so progress keeps showing.
+        let count = if acc.samples == 0 {
+            1
+        } else {
+            let per_sample = elapsed / acc.samples as f32;
+            let fit = (left.min(0.25 * seconds) / per_sample.max(1e-9)).floor();
+            if fit < 1.0 {
+                break;
+            }
+            fit as u32
+        }
+        .min(cap - acc.samples);
+        if count == 0 {
+            break;
+        }
+        tracer.add_samples(&mut acc, count, &|| {});
+        pass += 1;
+        bar.set_position((start.elapsed().as_secs_f64() * 10.0) as u64);
+        bar.set_message(format!(
+            "{seconds} s: pass {pass}, {} spp, noise {:.1} % of the mean",
+            acc.samples,
+            100.0 * acc.relative_noise()
+        ));
+    }
+    bar.finish_and_clear();
+    acc
 }
 
 /// `drawloom bsdf eval|plot`.
@@ -623,7 +750,60 @@ fn run(cli: Cli) -> Result<()> {
             threads,
         } => gallery_command(only, quick, scenes, output, doc, json, threads),
         Command::Maps { file, output } => maps_command(file.as_deref(), &output),
+        Command::Diff {
+            image,
+            reference,
+            json,
+        } => diff_command(&image, &reference, json),
     }
+}
+
+/// `drawloom diff`.
+fn diff_command(image: &Path, reference: &Path, json: bool) -> Result<()> {
+    let read = |path: &Path| -> Result<(usize, usize, Vec<drawloom_cloth::Rgb>)> {
+        let bytes = drawloom_wif::file::read_regular(
+            path,
+            drawloom_render::limits::MAP_FILE_BYTES.value(),
+        )?;
+        drawloom_render::envmap::read_rgb_exr(&bytes)
+            .with_context(|| format!("{}: not an RGB EXR", path.display()))
+    };
+    let (w, h, a) = read(image)?;
+    let (rw, rh, b) = read(reference)?;
+    if (w, h) != (rw, rh) {
+        anyhow::bail!(
+            "{} is {w} × {h} and {} is {rw} × {rh}: images of one size compare",
+            image.display(),
+            reference.display()
+        );
+    }
+    let (mut se, mut sum, mut n) = (0f64, 0f64, 0usize);
+    for (p, q) in a.iter().zip(&b) {
+        if !(p.is_finite() && q.is_finite()) {
+            anyhow::bail!("a pixel is not finite: {p} against {q}");
+        }
+        for k in 0..3 {
+            se += f64::from(p[k] - q[k]).powi(2);
+            sum += f64::from(q[k]);
+            n += 1;
+        }
+    }
+    let n = n.max(1) as f64;
+    let rmse = (se / n).sqrt();
+    let mean = sum / n;
+    let relative = if mean > 0.0 { rmse / mean } else { 0.0 };
+    if json {
+        output::stdout(&format!(
+            "{{\"rmse\": {rmse:.6e}, \"reference_mean\": {mean:.6e}, \"relative_rmse\": {relative:.6e}, \"pixels\": {}}}\n",
+            w * h
+        ))?;
+    } else {
+        output::stdout(&format!(
+            "RMSE {rmse:.5} ({:.2} % of the reference's mean {mean:.4}) over {w} × {h} pixels\n",
+            100.0 * relative
+        ))?;
+    }
+    Ok(())
 }
 
 fn main() -> ExitCode {

@@ -16,6 +16,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use anyhow::{Context, Result, bail};
+use drawloom_render::Tonemap;
 
 /// An image format drawloom writes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -227,14 +228,24 @@ impl Image {
         }
     }
 
-    /// Linear RGB pixels, scaled by `scale` (the exposure), encoded as 8-bit sRGB.
-    pub fn from_linear(width: usize, height: usize, pixels: &[[f32; 3]], scale: f32) -> Image {
+    /// Linear radiance, scaled by `scale` (the exposure), tone-mapped by `tonemap`, encoded
+    /// as 8-bit sRGB.
+    pub fn from_radiance(
+        width: usize,
+        height: usize,
+        pixels: &[[f32; 3]],
+        scale: f32,
+        tonemap: Tonemap,
+    ) -> Image {
         Image {
             width,
             height,
             pixels: pixels
                 .iter()
-                .map(|p| drawloom_weave::color::linear_to_srgb8(p.map(|c| c * scale)))
+                .map(|p| {
+                    let c = tonemap.apply(drawloom_cloth::Rgb::from(p.map(|c| c * scale)));
+                    drawloom_weave::color::linear_to_srgb8(c.to_array())
+                })
                 .collect(),
         }
     }

@@ -18,6 +18,8 @@ pub const LOD_BIAS_STEP: f64 = 0.015;
 pub const FURNACE_NEAR_FAR: f64 = 0.02;
 /// Front and back: the correlation of each face with its own pattern, at least.
 pub const PATTERN_CORRELATION: f64 = 0.9;
+/// Denoising: how far the front's correlation with its pattern may move when denoised.
+pub const DENOISE_PATTERN_MOVE: f64 = 0.02;
 /// Eight colours: how far (degrees of hue) a stripe may lie from its own thread's hue.
 pub const HUE_OFF_DEG: f64 = 22.5;
 /// Eight colours under a uniform sky: the share of its thread's chroma (CIELAB `C*` at the

@@ -99,6 +99,9 @@ fn front_and_back_show_their_own_patterns() {
     assert!(get(&f, "back_vs_back") >= PATTERN_CORRELATION, "{f:?}");
     // The two faces are complements.
     assert!(get(&f, "back_vs_front") < 0.0, "{f:?}");
+    // Denoising keeps the weave.
+    let moved = get(&f, "front_denoised_vs_front") - get(&f, "front_vs_front");
+    assert!(moved.abs() <= DENOISE_PATTERN_MOVE, "{f:?}");
     assert!(ok);
 }
 

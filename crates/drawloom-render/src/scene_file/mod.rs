@@ -78,6 +78,8 @@ impl std::error::Error for SceneError {
 pub struct LoadedScene {
     /// The scene.
     pub scene: Scene,
+    /// The file's `[camera]`.
+    pub camera: Camera,
     /// Settings from the file's `[render]` table, over the defaults.
     pub settings: Settings,
     /// Repairs the WIF reader made to the scene's drafts, each naming the draft and its line.
@@ -177,10 +179,11 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<LoadedScene, SceneError> {
             "the scene has no [[object]]".into(),
         ));
     }
-    let mut scene = Scene::new(camera, objects, materials, lights, environment);
+    let mut scene = Scene::new(objects, materials, lights, environment);
     scene.environment_map = environment_map;
     Ok(LoadedScene {
         scene,
+        camera,
         settings,
         warnings,
     })

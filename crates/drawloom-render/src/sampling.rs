@@ -1,0 +1,452 @@
+//! Sampling: the random numbers of a path and the functions that turn them into choices.
+//!
+//! - [`PixelSampler`]: Owen-scrambled Sobol points over every dimension of a path. Four
+//!   dimensions of the Sobol sequence (the first four of Joe and Kuo's direction numbers) are
+//!   scrambled anew for each group of four dimensions a path uses, and the sample index is
+//!   shuffled per group, so that the groups are independent of each other while each stays
+//!   stratified (Burley 2020, "Practical hash-based Owen scrambling"). The pixel's own two
+//!   dimensions take the index unshuffled: the first `n` points of a Sobol sequence cover the
+//!   pixel evenly for every `n`, square or not. Everything comes from a hash of the pixel,
+//!   the seed and the sample index: the same image on any thread count, and a progressive
+//!   render's passes add up to the render with all their samples at once.
+//! - Each path vertex takes [`DIMS_PER_VERTEX`] dimensions from a fixed offset (padded), each
+//!   with a fixed use ([`VertexSamples`]), so a path that passes through a gap, or skips a
+//!   light, does not shift the dimensions of the vertices after it. A 2-D draw takes the
+//!   first two dimensions of a group of four, the pair that is a (0, 2)-sequence. Past [`SOBOL_VERTICES`] vertices the numbers come from a hash, as deep
+//!   vertices carry little of the image.
+//! - [`Pcg`] stays for what needs no stratification (the tests, scene generation).
+//! - [`AliasTable`]: a discrete distribution sampled in constant time (Walker, Vose), for
+//!   choosing lights in proportion to their power.
+
+pub use drawloom_cloth::sampling::{Pcg, sample_cosine};
+use glam::Vec3;
+
+/// Dimensions each path vertex takes: light choice, pass-through, the light's two, the BSDF's
+/// lobe, Russian roulette, the BSDF's two (two groups of four).
+pub const DIMS_PER_VERTEX: u32 = 8;
+
+/// Path vertices that draw from the Sobol sequence; deeper ones draw from a hash.
+pub const SOBOL_VERTICES: u32 = 16;
+
+/// The pixel's own dimensions (the film position) come first, in a group of their own.
+const PIXEL_DIMS: u32 = 4;
+
+/// Direction numbers of the first four Sobol dimensions, 32 bits each.
+const SOBOL: [[u32; 32]; 4] = sobol_directions();
+
+/// Direction numbers from the primitive polynomials and initial numbers of Joe and Kuo
+/// (`new-joe-kuo-6.21201`, dimensions 2–4; dimension 1 is van der Corput's).
+const fn sobol_directions() -> [[u32; 32]; 4] {
+    // (degree s, coefficients a, initial m_1..m_s)
+    const PARAMS: [(usize, u32, [u32; 3]); 3] =
+        [(1, 0, [1, 0, 0]), (2, 1, [1, 3, 0]), (3, 1, [1, 3, 1])];
+    let mut v = [[0u32; 32]; 4];
+    let mut k = 0;
+    while k < 32 {
+        v[0][k] = 1 << (31 - k);
+        k += 1;
+    }
+    let mut d = 0;
+    while d < 3 {
+        let (s, a, m) = PARAMS[d];
+        let mut k = 0;
+        while k < 32 {
+            v[d + 1][k] = if k < s {
+                m[k] << (31 - k)
+            } else {
+                let mut x = v[d + 1][k - s] ^ (v[d + 1][k - s] >> s);
+                let mut i = 1;
+                while i < s {
+                    if (a >> (s - 1 - i)) & 1 == 1 {
+                        x ^= v[d + 1][k - i];
+                    }
+                    i += 1;
+                }
+                x
+            };
+            k += 1;
+        }
+        d += 1;
+    }
+    v
+}
+
+/// Point `index` of Sobol dimension `dim` (`< 4`), as 32 bits.
+#[inline]
+fn sobol(index: u32, dim: usize) -> u32 {
+    let mut x = 0;
+    let mut i = index;
+    let mut k = 0;
+    while i != 0 {
+        if i & 1 == 1 {
+            x ^= SOBOL[dim][k];
+        }
+        i >>= 1;
+        k += 1;
+    }
+    x
+}
+
+/// A hash of 32 bits to 32 (a good avalanche: every input bit moves every output bit).
+#[inline]
+pub fn hash32(mut x: u32) -> u32 {
+    x ^= x >> 16;
+    x = x.wrapping_mul(0x21f0_aaad);
+    x ^= x >> 15;
+    x = x.wrapping_mul(0x735a_2d97);
+    x ^= x >> 15;
+    x
+}
+
+/// Two words hashed to one.
+#[inline]
+fn hash2(a: u32, b: u32) -> u32 {
+    hash32(a ^ hash32(b).wrapping_add(0x9e37_79b9))
+}
+
+/// Owen scrambling by hashing (Laine and Karras's permutation, as Burley improves it): bits
+/// are flipped each by a hash of the bits above it, which is a random nested uniform
+/// scramble of the binary digits. Works on the reversed bits, so that the carries of the
+/// multiplications run from the most significant digit down.
+#[inline]
+fn owen_scramble(x: u32, seed: u32) -> u32 {
+    let mut x = x.reverse_bits();
+    x = x.wrapping_add(seed);
+    x ^= x.wrapping_mul(0x6c50_b47c);
+    x ^= x.wrapping_mul(0xb82f_1e52);
+    x ^= x.wrapping_mul(0xc7af_e638);
+    x ^= x.wrapping_mul(0x8d22_f6e6);
+    x.reverse_bits()
+}
+
+/// 32 bits to `[0, 1)`.
+#[inline]
+fn to_unit(x: u32) -> f32 {
+    // 24 bits: every value exactly representable, and below 1.
+    (x >> 8) as f32 * (1.0 / (1u32 << 24) as f32)
+}
+
+/// The random numbers of one sample of one pixel.
+#[derive(Clone, Debug)]
+pub struct PixelSampler {
+    pixel: u32,
+    index: u32,
+}
+
+/// What one path vertex draws: the light to sample and a point on it, whether to pass
+/// through a gap, the BSDF's lobe and direction, and Russian roulette.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VertexSamples {
+    /// Which light.
+    pub light_choice: f32,
+    /// Where on it.
+    pub light: [f32; 2],
+    /// Straight through a gap or not.
+    pub pass_through: f32,
+    /// Which lobe of the BSDF.
+    pub bsdf_lobe: f32,
+    /// The direction within it.
+    pub bsdf: [f32; 2],
+    /// Whether the path goes on.
+    pub roulette: f32,
+}
+
+impl PixelSampler {
+    /// Sample `index` of the pixel at `(x, y)`, for `seed`.
+    pub fn new(seed: u64, x: usize, y: usize, index: u32) -> PixelSampler {
+        let s = hash2(seed as u32, (seed >> 32) as u32);
+        PixelSampler {
+            pixel: hash2(hash2(s, x as u32), y as u32),
+            index,
+        }
+    }
+
+    /// The film position within the pixel, in `[0, 1)²`: the first two Sobol dimensions
+    /// with the index unshuffled, so that any number of samples covers the pixel evenly.
+    pub fn pixel(&self) -> [f32; 2] {
+        let [a, b] =
+            [0, 1].map(|d| owen_scramble(sobol(self.index, d), hash2(self.pixel, d as u32)));
+        [to_unit(a), to_unit(b)]
+    }
+
+    /// The numbers of path vertex `vertex` (0 at the camera ray's first hit), from a fixed
+    /// offset whatever the vertices before it drew.
+    pub fn vertex(&self, vertex: u32) -> VertexSamples {
+        let base = PIXEL_DIMS + vertex * DIMS_PER_VERTEX;
+        // Each 2-D draw takes the first two dimensions of a group, the pair Sobol stratifies
+        // jointly; the 1-D draws take the other two.
+        let [light_u0, light_u1, light_choice, pass_through] =
+            [0, 1, 2, 3].map(|d| self.value(base + d));
+        let [bsdf_u0, bsdf_u1, bsdf_lobe, roulette] = [4, 5, 6, 7].map(|d| self.value(base + d));
+        VertexSamples {
+            light_choice,
+            light: [light_u0, light_u1],
+            pass_through,
+            bsdf_lobe,
+            bsdf: [bsdf_u0, bsdf_u1],
+            roulette,
+        }
+    }
+
+    fn value(&self, d: u32) -> f32 {
+        let group = d / 4;
+        if d >= PIXEL_DIMS + SOBOL_VERTICES * DIMS_PER_VERTEX {
+            return to_unit(hash2(hash2(self.pixel, self.index), d));
+        }
+        let seed = hash2(self.pixel, group.wrapping_mul(0x68e3_1da4));
+        // Each group sees the samples in its own order, so that its points pair with the
+        // other groups' at random while keeping their own stratification.
+        let index = owen_scramble(self.index, hash2(seed, 0xa511_e9b3));
+        let bits = sobol(index, (d % 4) as usize);
+        to_unit(owen_scramble(bits, hash2(seed, d)))
+    }
+}
+
+/// A uniformly distributed direction on the unit sphere.
+#[inline]
+pub fn sample_sphere(u: [f32; 2]) -> Vec3 {
+    let z = 1.0 - 2.0 * u[0];
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    let phi = 2.0 * std::f32::consts::PI * u[1];
+    Vec3::new(r * phi.cos(), r * phi.sin(), z)
+}
+
+/// The power heuristic (β = 2) of multiple importance sampling, for the strategy of density
+/// `a` against one of density `b`.
+#[inline]
+pub fn power_heuristic(a: f32, b: f32) -> f32 {
+    let (a2, b2) = (a * a, b * b);
+    if a2 + b2 > 0.0 { a2 / (a2 + b2) } else { 0.0 }
+}
+
+/// A discrete distribution over `n` items sampled in constant time: each of `n` equal bins
+/// holds its own item with probability `keep` and otherwise an alias.
+#[derive(Clone, Debug)]
+pub struct AliasTable {
+    bins: Vec<(f32, u32)>,
+    pmf: Vec<f32>,
+}
+
+impl AliasTable {
+    /// The distribution in proportion to `weights` (negative and non-finite ones taken as
+    /// zero); `None` when nothing has weight.
+    pub fn new(weights: &[f32]) -> Option<AliasTable> {
+        let clean: Vec<f64> = weights
+            .iter()
+            .map(|&w| {
+                if w.is_finite() && w > 0.0 {
+                    f64::from(w)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let total: f64 = clean.iter().sum();
+        if total <= 0.0 || clean.is_empty() {
+            return None;
+        }
+        let n = clean.len();
+        let pmf: Vec<f32> = clean.iter().map(|&w| (w / total) as f32).collect();
+        // Vose's method: scaled weights, small ones filled from large ones.
+        let mut scaled: Vec<f64> = clean.iter().map(|&w| w / total * n as f64).collect();
+        let mut bins = vec![(1.0f32, 0u32); n];
+        let (mut small, mut large): (Vec<usize>, Vec<usize>) =
+            (0..n).partition(|&i| scaled[i] < 1.0);
+        while let (Some(&s), Some(&l)) = (small.last(), large.last()) {
+            small.pop();
+            bins[s] = (scaled[s] as f32, l as u32);
+            scaled[l] -= 1.0 - scaled[s];
+            if scaled[l] < 1.0 {
+                large.pop();
+                small.push(l);
+            }
+        }
+        // What is left holds itself (rounding leaves some near 1).
+        for i in small.into_iter().chain(large) {
+            bins[i] = (1.0, i as u32);
+        }
+        Some(AliasTable { bins, pmf })
+    }
+
+    /// The item for `u ∈ [0, 1)`, and its probability.
+    #[inline]
+    pub fn sample(&self, u: f32) -> (usize, f32) {
+        let n = self.bins.len();
+        let x = u.clamp(0.0, 1.0 - f32::EPSILON) * n as f32;
+        let bin = (x as usize).min(n - 1);
+        let (keep, alias) = self.bins[bin];
+        let item = if x - (bin as f32) < keep {
+            bin
+        } else {
+            alias as usize
+        };
+        (item, self.pmf[item])
+    }
+
+    /// The probability of item `i`.
+    #[inline]
+    pub fn pmf(&self, i: usize) -> f32 {
+        self.pmf.get(i).copied().unwrap_or(0.0)
+    }
+
+    /// How many items.
+    pub fn len(&self) -> usize {
+        self.bins.len()
+    }
+
+    /// Whether there are none (never: a table is made only of some weight).
+    pub fn is_empty(&self) -> bool {
+        self.bins.is_empty()
+    }
+}
+
+/// The pixel filter. Samples are drawn where the filter weighs (filter importance sampling),
+/// so each pixel is the plain mean of its own samples and stays independent of its
+/// neighbours: determinism and parallelism come for free.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Filter {
+    /// Uniform over the pixel.
+    Box,
+    /// A Gaussian of standard deviation `sigma` pixels, truncated at 3σ.
+    Gaussian {
+        /// Standard deviation in pixels.
+        sigma: f32,
+    },
+}
+
+impl Filter {
+    /// The offset from the pixel's centre of a sample drawn with `(jx, jy)` in `[0, 1)²`.
+    #[inline]
+    pub fn offset(self, jx: f32, jy: f32) -> (f32, f32) {
+        match self {
+            Filter::Box => (jx - 0.5, jy - 0.5),
+            Filter::Gaussian { sigma } => {
+                // Box–Muller on the stratified pair, the radius clamped to 3σ (the tail
+                // beyond holds 1 % of the weight).
+                let r = sigma * (-2.0 * (1.0 - jx).max(1e-12).ln()).sqrt();
+                let r = r.min(3.0 * sigma);
+                let phi = 2.0 * std::f32::consts::PI * jy;
+                (r * phi.cos(), r * phi.sin())
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The first two dimensions are a (0, 2)-sequence: every power-of-two prefix puts one
+    /// point in each elementary interval.
+    #[test]
+    fn sobol_pairs_are_stratified() {
+        for m in 1..=10u32 {
+            let n = 1u32 << m;
+            for split in 0..=m {
+                let (cx, cy) = (1u32 << split, 1u32 << (m - split));
+                let mut seen = vec![false; n as usize];
+                for i in 0..n {
+                    let x = ((u64::from(sobol(i, 0)) * u64::from(cx)) >> 32) as u32;
+                    let y = ((u64::from(sobol(i, 1)) * u64::from(cy)) >> 32) as u32;
+                    let cell = (y * cx + x) as usize;
+                    assert!(!seen[cell], "{n} points, {cx}×{cy} boxes");
+                    seen[cell] = true;
+                }
+            }
+        }
+    }
+
+    /// Scrambling keeps the stratification of the pixel's pair and of each vertex's 2-D
+    /// draws, and every dimension of a sample is uniform.
+    #[test]
+    fn scrambled_samples_are_stratified_and_uniform() {
+        let n = 256;
+        let mut cells = vec![[0u32; 16]; 1 + 2 * 5];
+        let mut sums = vec![0.0f64; 8 * 5];
+        let cell = |[x, y]: [f32; 2]| (y * 4.0) as usize * 4 + (x * 4.0) as usize;
+        for i in 0..n {
+            let s = PixelSampler::new(7, 3, 5, i);
+            cells[0][cell(s.pixel())] += 1;
+            for k in 0..5 {
+                let v = s.vertex(k);
+                cells[1 + 2 * k as usize][cell(v.light)] += 1;
+                cells[2 + 2 * k as usize][cell(v.bsdf)] += 1;
+                let values = [
+                    v.light_choice,
+                    v.light[0],
+                    v.light[1],
+                    v.pass_through,
+                    v.bsdf_lobe,
+                    v.bsdf[0],
+                    v.bsdf[1],
+                    v.roulette,
+                ];
+                for (j, x) in values.into_iter().enumerate() {
+                    assert!((0.0..1.0).contains(&x));
+                    sums[8 * k as usize + j] += f64::from(x);
+                }
+            }
+        }
+        for c in &cells {
+            assert!(c.iter().all(|&c| c == n / 16), "{c:?}");
+        }
+        for (d, sum) in sums.iter().enumerate() {
+            let mean = sum / f64::from(n);
+            assert!((mean - 0.5).abs() < 0.02, "dimension {d}: mean {mean}");
+        }
+    }
+
+    /// Every count of samples, not only squares and powers of two, spreads them over the
+    /// pixel: each eighth of it, across and down, holds its share to within the sequence's
+    /// logarithmic discrepancy.
+    #[test]
+    fn every_count_spreads_over_the_pixel() {
+        for seed in [0u64, 7] {
+            let points: Vec<[f32; 2]> = (0..300)
+                .map(|i| PixelSampler::new(seed, 4, 9, i).pixel())
+                .collect();
+            for n in 1..=points.len() {
+                let slack = 2.0 + (n as f32).log2();
+                for axis in 0..2 {
+                    for strip in 0..8 {
+                        let (lo, hi) = (strip as f32 / 8.0, (strip + 1) as f32 / 8.0);
+                        let count = points[..n]
+                            .iter()
+                            .filter(|p| (lo..hi).contains(&p[axis]))
+                            .count() as f32;
+                        assert!(
+                            (count - n as f32 / 8.0).abs() <= slack,
+                            "{n} samples: {count} in eighth {strip} of axis {axis}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    /// Different pixels and seeds see different points.
+    #[test]
+    fn pixels_and_seeds_differ() {
+        let at = |seed, x, y| PixelSampler::new(seed, x, y, 0).pixel();
+        assert_ne!(at(0, 0, 0), at(0, 1, 0));
+        assert_ne!(at(0, 0, 0), at(0, 0, 1));
+        assert_ne!(at(0, 0, 0), at(1, 0, 0));
+    }
+
+    #[test]
+    fn alias_table_draws_in_proportion() {
+        let weights = [1.0, 0.0, 3.0, 0.5, 5.5];
+        let table = AliasTable::new(&weights).unwrap();
+        let n = 100_000;
+        let mut counts = [0usize; 5];
+        for k in 0..n {
+            let (i, p) = table.sample((k as f32 + 0.5) / n as f32);
+            assert!((p - weights[i] / 10.0).abs() < 1e-6);
+            counts[i] += 1;
+        }
+        for (c, w) in counts.iter().zip(weights) {
+            assert!((*c as f32 / n as f32 - w / 10.0).abs() < 1e-3, "{counts:?}");
+        }
+        assert!(AliasTable::new(&[0.0, f32::NAN]).is_none());
+    }
+}

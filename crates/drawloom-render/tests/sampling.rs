@@ -1,0 +1,185 @@
+//! The sampler and the light choice, through whole renders: any spp count covers the pixel,
+//! passes add up to one render, the thread count changes nothing, and a lamp under a dim sky
+//! gets its samples.
+
+use drawloom_cloth::{ClothMaterial, ClothParams, Diffuse, Rgb};
+use drawloom_render::{
+    Accumulator, Camera, Film, Light, Material, Mesh, Object, PathTracer, Scene, Settings,
+};
+use drawloom_weave::Weave;
+use drawloom_wif::Rgb8;
+use glam::{Vec2, Vec3};
+
+/// A plain weave of black and white threads seen point-sampled (no level of detail), a few
+/// cells to a pixel: every pixel's value depends on where in it the samples fall.
+fn checker_scene() -> (Scene, Camera) {
+    let plain: Vec<Vec<bool>> = ["#.", ".#"]
+        .iter()
+        .map(|r| r.chars().map(|c| c == '#').collect())
+        .collect();
+    let weave = Weave::from_drawdown(&plain, Rgb8([250, 250, 250]), Rgb8([5, 5, 5]), 0.5, 0.9);
+    let cloth = ClothMaterial::new(&weave, ClothParams::default()).unwrap();
+    let camera = Camera::look_at(Vec3::new(0.0, 0.0, 1.0), Vec3::ZERO, Vec3::Y, 1.0, 1.0);
+    let scene = Scene::new(
+        vec![Object {
+            mesh: Mesh::plane(1.0, 1.0).validated().unwrap(),
+            material: 0,
+        }],
+        vec![Material::Cloth {
+            cloth: std::sync::Arc::new(cloth),
+            mm_per_uv: Vec2::splat(1000.0),
+        }],
+        vec![Light::Directional {
+            direction: Vec3::new(0.2, 0.1, 1.0),
+            irradiance: Rgb::splat(3.0),
+        }],
+        Rgb::splat(0.2),
+    );
+    (scene, camera)
+}
+
+fn settings(spp: usize, seed: u64) -> Settings {
+    Settings {
+        width: 12,
+        height: 12,
+        spp,
+        max_depth: 2,
+        seed,
+        filter: drawloom_render::Filter::Box,
+        lod: false,
+    }
+}
+
+/// Per-pixel RMSE and mean signed error of `a` against `b`, over every channel.
+fn errors(a: &Film, b: &Film) -> (f64, f64) {
+    let (mut se, mut e, mut n) = (0f64, 0f64, 0f64);
+    for (p, q) in a.pixels.iter().zip(&b.pixels) {
+        for k in 0..3 {
+            let d = f64::from(p[k] - q[k]);
+            se += d * d;
+            e += d;
+            n += 1.0;
+        }
+    }
+    ((se / n).sqrt(), e / n)
+}
+
+/// 128 samples (not a square) cover each pixel as evenly as 144 (a square): over four seeds
+/// neither is biased against a 4096-sample reference, and the error falls with the count as
+/// it should. (With samples on the nearest square grid, 128 left the last rows of every pixel
+/// unsampled.) One seed's scrambling moves every count's error alike, so the seeds are
+/// averaged.
+#[test]
+fn any_sample_count_covers_the_whole_pixel() {
+    let (scene, camera) = checker_scene();
+    let render = |spp, seed| PathTracer::new(&scene, camera, settings(spp, seed)).render();
+    let reference = render(4096, 1);
+    let scale = reference
+        .pixels
+        .iter()
+        .map(|p| f64::from(p.x))
+        .sum::<f64>()
+        / reference.pixels.len() as f64;
+    let averaged = |spp| {
+        let seeds = [2u64, 3, 4, 5];
+        let e: Vec<(f64, f64)> = seeds
+            .iter()
+            .map(|&s| errors(&render(spp, s), &reference))
+            .collect();
+        let n = seeds.len() as f64;
+        (
+            e.iter().map(|v| v.0).sum::<f64>() / n,
+            e.iter().map(|v| v.1).sum::<f64>() / n,
+        )
+    };
+    let (rmse_128, bias_128) = averaged(128);
+    let (rmse_144, bias_144) = averaged(144);
+    assert!(bias_128.abs() < 0.006 * scale, "bias at 128: {bias_128} of {scale}");
+    assert!(bias_144.abs() < 0.006 * scale, "bias at 144: {bias_144} of {scale}");
+    // At 128 the error may be larger than at 144 by the counts' ratio, and little more.
+    let expected = (144.0f64 / 128.0).sqrt();
+    assert!(
+        rmse_128 < 1.2 * expected * rmse_144,
+        "RMSE {rmse_128} at 128 against {rmse_144} at 144"
+    );
+}
+
+/// Passes of samples add up to one render of them all.
+#[test]
+fn passes_add_up_to_one_render() {
+    let (scene, camera) = checker_scene();
+    let tracer = PathTracer::new(&scene, camera, settings(12, 5));
+    let whole = tracer.render();
+    let mut acc = Accumulator::new(12, 12);
+    for count in [1, 3, 8] {
+        tracer.add_samples(&mut acc, count, &|| {});
+    }
+    assert_eq!(acc.samples, 12);
+    for (p, q) in acc.film().pixels.iter().zip(&whole.pixels) {
+        assert!(
+            (*p - *q).abs().max_element() <= 1e-5 * q.max_element().max(1.0),
+            "{p} vs {q}"
+        );
+    }
+    assert!(acc.relative_noise() > 0.0);
+}
+
+/// One seed, the same image on one thread and on four.
+#[test]
+fn the_thread_count_changes_nothing() {
+    let (scene, camera) = checker_scene();
+    let tracer = PathTracer::new(&scene, camera, settings(6, 9));
+    let on = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| tracer.render())
+    };
+    assert_eq!(on(1), on(4));
+}
+
+/// A lamp and a dim sky (radiance 0.02): the lamp, with nearly all the power, gets nearly all
+/// the samples, so 16 spp leave little noise. Chosen uniformly, half the samples went to the
+/// sky, and the noise was 23.5 % of the mean.
+#[test]
+fn a_lamp_under_a_dim_sky_gets_the_samples() {
+    let camera = Camera::look_at(Vec3::new(0.0, -0.4, 0.8), Vec3::ZERO, Vec3::Z, 30.0, 1.0);
+    let scene = Scene::new(
+        vec![Object {
+            mesh: Mesh::plane(2.0, 2.0).validated().unwrap(),
+            material: 0,
+        }],
+        vec![Material::Diffuse(Diffuse::opaque(Rgb::splat(0.6)))],
+        vec![Light::Point {
+            position: Vec3::new(0.3, -0.2, 1.0),
+            intensity: Rgb::splat(2.0),
+        }],
+        Rgb::splat(0.02),
+    );
+    let render = |spp, seed| {
+        PathTracer::new(
+            &scene,
+            camera,
+            Settings {
+                width: 24,
+                height: 24,
+                spp,
+                max_depth: 3,
+                seed,
+                filter: drawloom_render::Filter::Box,
+                lod: true,
+            },
+        )
+        .render()
+    };
+    let reference = render(1024, 1);
+    let (rmse, _) = errors(&render(16, 2), &reference);
+    let mean = reference.pixels.iter().map(|p| f64::from(p.x)).sum::<f64>()
+        / reference.pixels.len() as f64;
+    assert!(
+        rmse / mean <= 0.05,
+        "noise {:.1} % of the mean",
+        100.0 * rmse / mean
+    );
+}
