@@ -71,20 +71,42 @@ const fn sobol_directions() -> [[u32; 32]; 4] {
     v
 }
 
+/// For each dimension and each byte of an index, the XOR of the direction numbers its set
+/// bits select: a point is then four lookups, not a loop over 32 bits.
+const SOBOL_BYTES: [[[u32; 256]; 4]; 4] = sobol_bytes();
+
+const fn sobol_bytes() -> [[[u32; 256]; 4]; 4] {
+    let mut t = [[[0u32; 256]; 4]; 4];
+    let mut d = 0;
+    while d < 4 {
+        let mut byte = 0;
+        while byte < 4 {
+            let mut v = 0;
+            while v < 256 {
+                let mut x = 0;
+                let mut b = 0;
+                while b < 8 {
+                    if (v >> b) & 1 == 1 {
+                        x ^= SOBOL[d][8 * byte + b];
+                    }
+                    b += 1;
+                }
+                t[d][byte][v] = x;
+                v += 1;
+            }
+            byte += 1;
+        }
+        d += 1;
+    }
+    t
+}
+
 /// Point `index` of Sobol dimension `dim` (`< 4`), as 32 bits.
 #[inline]
 fn sobol(index: u32, dim: usize) -> u32 {
-    let mut x = 0;
-    let mut i = index;
-    let mut k = 0;
-    while i != 0 {
-        if i & 1 == 1 {
-            x ^= SOBOL[dim][k];
-        }
-        i >>= 1;
-        k += 1;
-    }
-    x
+    let t = &SOBOL_BYTES[dim];
+    let [b0, b1, b2, b3] = index.to_le_bytes();
+    t[0][b0 as usize] ^ t[1][b1 as usize] ^ t[2][b2 as usize] ^ t[3][b3 as usize]
 }
 
 /// A hash of 32 bits to 32 (a good avalanche: every input bit moves every output bit).
@@ -164,20 +186,19 @@ impl PixelSampler {
     /// The film position within the pixel, in `[0, 1)²`: the first two Sobol dimensions
     /// with the index unshuffled, so that any number of samples covers the pixel evenly.
     pub fn pixel(&self) -> [f32; 2] {
-        let [a, b] =
-            [0, 1].map(|d| owen_scramble(sobol(self.index, d), hash2(self.pixel, d as u32)));
+        let a = owen_scramble(sobol(self.index, 0), hash2(self.pixel, 0));
+        let b = owen_scramble(sobol(self.index, 1), hash2(self.pixel, 1));
         [to_unit(a), to_unit(b)]
     }
 
     /// The numbers of path vertex `vertex` (0 at the camera ray's first hit), from a fixed
     /// offset whatever the vertices before it drew.
     pub fn vertex(&self, vertex: u32) -> VertexSamples {
-        let base = PIXEL_DIMS + vertex * DIMS_PER_VERTEX;
+        let group = (PIXEL_DIMS + vertex * DIMS_PER_VERTEX) / 4;
         // Each 2-D draw takes the first two dimensions of a group, the pair Sobol stratifies
         // jointly; the 1-D draws take the other two.
-        let [light_u0, light_u1, light_choice, pass_through] =
-            [0, 1, 2, 3].map(|d| self.value(base + d));
-        let [bsdf_u0, bsdf_u1, bsdf_lobe, roulette] = [4, 5, 6, 7].map(|d| self.value(base + d));
+        let [light_u0, light_u1, light_choice, pass_through] = self.group(group);
+        let [bsdf_u0, bsdf_u1, bsdf_lobe, roulette] = self.group(group + 1);
         VertexSamples {
             light_choice,
             light: [light_u0, light_u1],
@@ -188,17 +209,24 @@ impl PixelSampler {
         }
     }
 
-    fn value(&self, d: u32) -> f32 {
-        let group = d / 4;
-        if d >= PIXEL_DIMS + SOBOL_VERTICES * DIMS_PER_VERTEX {
-            return to_unit(hash2(hash2(self.pixel, self.index), d));
+    /// The four dimensions of group `group` (dimensions `4 group` to `4 group + 3`).
+    fn group(&self, group: u32) -> [f32; 4] {
+        let mut out = [0.0; 4];
+        if group >= (PIXEL_DIMS + SOBOL_VERTICES * DIMS_PER_VERTEX) / 4 {
+            let h = hash2(hash2(self.pixel, self.index), group);
+            for (d, v) in out.iter_mut().enumerate() {
+                *v = to_unit(hash2(h, d as u32));
+            }
+            return out;
         }
         let seed = hash2(self.pixel, group.wrapping_mul(0x68e3_1da4));
         // Each group sees the samples in its own order, so that its points pair with the
         // other groups' at random while keeping their own stratification.
         let index = owen_scramble(self.index, hash2(seed, 0xa511_e9b3));
-        let bits = sobol(index, (d % 4) as usize);
-        to_unit(owen_scramble(bits, hash2(seed, d)))
+        for (d, v) in out.iter_mut().enumerate() {
+            *v = to_unit(owen_scramble(sobol(index, d), hash2(seed, d as u32)));
+        }
+        out
     }
 }
 

@@ -74,11 +74,7 @@ fn any_sample_count_covers_the_whole_pixel() {
     let (scene, camera) = checker_scene();
     let render = |spp, seed| PathTracer::new(&scene, camera, settings(spp, seed)).render();
     let reference = render(4096, 1);
-    let scale = reference
-        .pixels
-        .iter()
-        .map(|p| f64::from(p.x))
-        .sum::<f64>()
+    let scale = reference.pixels.iter().map(|p| f64::from(p.x)).sum::<f64>()
         / reference.pixels.len() as f64;
     let averaged = |spp| {
         let seeds = [2u64, 3, 4, 5];
@@ -94,8 +90,14 @@ fn any_sample_count_covers_the_whole_pixel() {
     };
     let (rmse_128, bias_128) = averaged(128);
     let (rmse_144, bias_144) = averaged(144);
-    assert!(bias_128.abs() < 0.006 * scale, "bias at 128: {bias_128} of {scale}");
-    assert!(bias_144.abs() < 0.006 * scale, "bias at 144: {bias_144} of {scale}");
+    assert!(
+        bias_128.abs() < 0.006 * scale,
+        "bias at 128: {bias_128} of {scale}"
+    );
+    assert!(
+        bias_144.abs() < 0.006 * scale,
+        "bias at 144: {bias_144} of {scale}"
+    );
     // At 128 the error may be larger than at 144 by the counts' ratio, and little more.
     let expected = (144.0f64 / 128.0).sqrt();
     assert!(
