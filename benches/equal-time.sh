@@ -66,7 +66,7 @@ for s in $scenes; do
   e_new=$(rel "$OUT/$s-new.exr" "$ref")
   e_dn=$(rel "$OUT/$s-dn.exr" "$ref")
   e_16=$(rel "$OUT/$s-new16.exr" "$ref")
-  printf '%-13s %8.2f  %9.2f%%  %9.2f%%  %9.2f%%  %7.2f  %7.2f  %8.2f%%\n' "$s" "$t" \
-    "$(echo "100 * $e_old" | bc -l)" "$(echo "100 * $e_new" | bc -l)" "$(echo "100 * $e_dn" | bc -l)" \
-    "$(echo "$e_old / $e_new" | bc -l)" "$(echo "$e_old / $e_dn" | bc -l)" "$(echo "100 * $e_16" | bc -l)"
+  awk -v s="$s" -v t="$t" -v o="$e_old" -v n="$e_new" -v d="$e_dn" -v x="$e_16" 'BEGIN {
+    printf "%-13s %8.2f  %9.2f%%  %9.2f%%  %9.2f%%  %7.2f  %7.2f  %8.2f%%\n",
+      s, t, 100 * o, 100 * n, 100 * d, o / n, o / d, 100 * x }'
 done

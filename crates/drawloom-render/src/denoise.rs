@@ -18,7 +18,15 @@
 //!
 //! with `n` the normal, `a` the albedo, `l` the luminance of the light being filtered and
 //! `var` its variance, filtered alongside (by the squared weights) so that each pass stops at
-//! what is left of the noise. Parameters: `σ_n = 0.3`, `σ_a = 0.1`, `σ_l = 4`.
+//! what is left of the noise. Parameters: `σ_n = 0.3`, `σ_a = 0.1`, `σ_l = 1`. SVGF's
+//! `σ_l = 4` blurred the shading of sub-pixel threads, which is signal here, not noise: at
+//! 16 spp it made the close-up benchmark 43 % worse against a 4096-spp reference, where
+//! `σ_l = 1` makes it 12 % better (the demo 25 %, the gaps lit from behind 24 %).
+//!
+//! The guides are the albedo and normal of what each pixel's samples meet first, averaged
+//! like the image ([`crate::Accumulator::aovs`]): a guide taken at the pixel's centre alone
+//! differs from the pixel's mean wherever threads are smaller than a pixel, and dividing by
+//! it leaves the pattern in what is filtered.
 
 use drawloom_cloth::{Rgb, luminance};
 use glam::Vec3;
@@ -31,7 +39,7 @@ const KERNEL: [f32; 5] = [1.0 / 16.0, 1.0 / 4.0, 3.0 / 8.0, 1.0 / 4.0, 1.0 / 16.
 const PASSES: usize = 5;
 const SIGMA_NORMAL: f32 = 0.3;
 const SIGMA_ALBEDO: f32 = 0.1;
-const SIGMA_LUMINANCE: f32 = 4.0;
+const SIGMA_LUMINANCE: f32 = 1.0;
 /// Albedo below which a pixel is taken as having none (it keeps its value undivided).
 const MIN_ALBEDO: f32 = 1e-3;
 
@@ -152,7 +160,10 @@ mod tests {
                 .map(|k| pattern(k % w, k / w) * noise[k])
                 .collect(),
         };
-        let variance = vec![0.03 * 0.03; w * h];
+        // The variance of each pixel's luminance the noise gives: 0.6² / 12 of its square.
+        let variance: Vec<f32> = (0..w * h)
+            .map(|k| luminance(pattern(k % w, k / w)).powi(2) * 0.6 * 0.6 / 12.0)
+            .collect();
         let a = aovs(w, h, pattern);
         let out = denoise(&film, &a, &variance);
         let error = |f: &Film| {
@@ -164,7 +175,7 @@ mod tests {
                 / (w * h) as f32
         };
         let (before, after) = (error(&film), error(&out));
-        assert!(after < 0.1 * before, "error {before} → {after}");
+        assert!(after < 0.5 * before, "error {before} → {after}");
     }
 
     /// An edge of light (a shadow) with no noise is kept.

@@ -162,6 +162,15 @@ struct PathState {
     layers: usize,
 }
 
+/// What a camera ray meets first: the weave's colour (or the reflectance), the normal of the
+/// side seen, and the level of detail; zero where it meets nothing.
+#[derive(Clone, Copy, Debug, Default)]
+struct Guide {
+    albedo: Rgb,
+    normal: Vec3,
+    level: f32,
+}
+
 /// Per-pixel sums of samples, for renders made in passes: the image and its noise at any
 /// point are those of the samples so far.
 #[derive(Clone, Debug)]
@@ -173,6 +182,8 @@ pub struct Accumulator {
     sum: Vec<Rgb>,
     /// The sum of each sample's luminance squared.
     sum_sq: Vec<f64>,
+    /// The sums of what each sample's ray met first.
+    guides: Vec<Guide>,
     /// Samples per pixel so far.
     pub samples: u32,
 }
@@ -185,7 +196,22 @@ impl Accumulator {
             height,
             sum: vec![Rgb::ZERO; width * height],
             sum_sq: vec![0.0; width * height],
+            guides: vec![Guide::default(); width * height],
             samples: 0,
+        }
+    }
+
+    /// The AOVs of the samples so far: each pixel's albedo, normal and level of detail
+    /// averaged over what its samples met first, so that they match the image pixel for
+    /// pixel (the denoiser's guides). A normal is the mean of unit normals, not normalised.
+    pub fn aovs(&self) -> Aovs {
+        let n = self.samples.max(1) as f32;
+        Aovs {
+            width: self.width,
+            height: self.height,
+            albedo: self.guides.iter().map(|g| g.albedo / n).collect(),
+            normal: self.guides.iter().map(|g| g.normal / n).collect(),
+            level: self.guides.iter().map(|g| g.level / n).collect(),
         }
     }
 
@@ -345,11 +371,17 @@ impl<'a> PathTracer<'a> {
         if layers >= MAX_LAYERS { Rgb::ZERO } else { t }
     }
 
-    /// Radiance along a camera ray with direction differentials `ddx`, `ddy` (per pixel).
-    fn radiance(&self, o: Vec3, d: Vec3, ddx: Vec3, ddy: Vec3, sampler: &PixelSampler) -> Rgb {
-        let Settings { max_depth, lod, .. } = self.settings;
-        let scene = self.scene;
-        let mut path = PathState {
+    /// Radiance along a camera ray with direction differentials `ddx`, `ddy` (per pixel), and
+    /// what the ray meets first, for the denoiser's guides.
+    fn radiance(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        ddx: Vec3,
+        ddy: Vec3,
+        sampler: &PixelSampler,
+    ) -> (Rgb, Guide) {
+        let path = PathState {
             o,
             d,
             throughput: Rgb::ONE,
@@ -359,6 +391,23 @@ impl<'a> PathTracer<'a> {
             vertex: 0,
             layers: 0,
         };
+        self.trace(path, ddx, ddy, sampler)
+    }
+
+    /// Follow `path` to its end. At the first surface a camera ray meets, a gap both passes
+    /// the path on and scatters it (splitting, each branch weighted by what it carries), so
+    /// that a pixel seeing light through the gaps is not a coin toss between the light
+    /// behind and the threads; deeper gaps are passed or not at random.
+    fn trace(
+        &self,
+        mut path: PathState,
+        ddx: Vec3,
+        ddy: Vec3,
+        sampler: &PixelSampler,
+    ) -> (Rgb, Guide) {
+        let mut guide = Guide::default();
+        let Settings { max_depth, lod, .. } = self.settings;
+        let scene = self.scene;
         loop {
             let hit = scene.intersect(path.o, path.d, f32::INFINITY);
             // Area lights seen along the ray.
@@ -386,12 +435,33 @@ impl<'a> PathTracer<'a> {
             } else {
                 Vec2::splat(SECONDARY_FOOTPRINT_UV)
             };
+            if path.vertex == 1 {
+                let (albedo, level) = scene.weave_colour(&hit, path.d, footprint);
+                guide = Guide {
+                    albedo,
+                    normal: if hit.side_facing(path.d) == drawloom_cloth::Side::Front {
+                        hit.ns
+                    } else {
+                        -hit.ns
+                    },
+                    level,
+                };
+            }
             let s = scene.shade(&hit, path.d, footprint);
             let wo = s.to_local(-path.d);
             // Straight through the gaps.
             let pass = s.bsdf.pass_through(wo);
             let q = luminance(pass).clamp(0.0, MAX_PASS);
-            if q > 0.0 && path.layers < MAX_LAYERS {
+            if q > 0.0 && path.vertex == 1 && path.layers < MAX_LAYERS {
+                let through = PathState {
+                    o: offset_origin(hit.p, hit.ng, path.d),
+                    throughput: path.throughput * pass,
+                    radiance: Rgb::ZERO,
+                    layers: path.layers + 1,
+                    ..path
+                };
+                path.radiance += self.trace(through, ddx, ddy, sampler).0;
+            } else if q > 0.0 && path.layers < MAX_LAYERS {
                 if v.pass_through < q {
                     path.throughput *= pass / q;
                     path.o = offset_origin(hit.p, hit.ng, path.d);
@@ -425,11 +495,12 @@ impl<'a> PathTracer<'a> {
                 path.throughput /= p;
             }
         }
-        if path.radiance.is_finite() {
+        let radiance = if path.radiance.is_finite() {
             path.radiance
         } else {
             Rgb::ZERO
-        }
+        };
+        (radiance, guide)
     }
 
     /// Light arriving directly at `hit` and scattered to `wo`: one emitter chosen by power,
@@ -488,31 +559,38 @@ impl<'a> PathTracer<'a> {
         let filter = self.settings.filter;
         let seed = self.settings.seed;
         let cam = self.camera;
-        let rows: Vec<Vec<(Rgb, f64)>> = (0..h)
+        let rows: Vec<Vec<(Rgb, f64, Guide)>> = (0..h)
             .into_par_iter()
             .map(|y| {
                 (0..w)
                     .map(|x| {
                         let (mut sum, mut sum_sq) = (Rgb::ZERO, 0.0f64);
+                        let mut guides = Guide::default();
                         for index in first..first + count {
                             let sampler = PixelSampler::new(seed, x, y, index);
                             let [jx, jy] = sampler.pixel();
                             let (ox, oy) = filter.offset(jx, jy);
                             let (d, ddx, ddy) =
                                 self.film_ray(x as f32 + 0.5 + ox, y as f32 + 0.5 + oy);
-                            let l = self.radiance(cam.position, d, ddx, ddy, &sampler);
+                            let (l, g) = self.radiance(cam.position, d, ddx, ddy, &sampler);
                             sum += l;
                             sum_sq += f64::from(luminance(l)).powi(2);
+                            guides.albedo += g.albedo;
+                            guides.normal += g.normal;
+                            guides.level += g.level;
                         }
-                        (sum, sum_sq)
+                        (sum, sum_sq, guides)
                     })
                     .collect::<Vec<_>>()
             })
             .inspect(|_| row_done())
             .collect();
-        for (k, (s, q)) in rows.into_iter().flatten().enumerate() {
+        for (k, (s, q, g)) in rows.into_iter().flatten().enumerate() {
             acc.sum[k] += s;
             acc.sum_sq[k] += q;
+            acc.guides[k].albedo += g.albedo;
+            acc.guides[k].normal += g.normal;
+            acc.guides[k].level += g.level;
         }
         acc.samples += count;
     }

@@ -162,13 +162,19 @@ impl Emitter {
                 edge_v,
                 radiance,
             }) => {
-                let q = corner + edge_u * u[0] + edge_v * u[1];
+                let n = edge_u.cross(edge_v);
+                let area = n.length();
+                if (p - corner).dot(n) <= 0.0 {
+                    return None; // behind it: it lights nothing here
+                }
+                let (q, pdf) = match SphericalRect::new(corner, edge_u, edge_v, p) {
+                    Some(sr) => (sr.sample(u), 1.0 / sr.solid_angle),
+                    None => (corner + edge_u * u[0] + edge_v * u[1], 0.0),
+                };
                 let v = q - p;
                 let d2 = v.length_squared();
                 let dist = d2.sqrt();
                 let wi = v / dist;
-                let n = edge_u.cross(edge_v);
-                let area = n.length();
                 let cos_l = (-wi).dot(n / area);
                 if cos_l <= 0.0 {
                     return None;
@@ -177,7 +183,7 @@ impl Emitter {
                     wi,
                     dist,
                     li: radiance,
-                    pdf: d2 / (area * cos_l),
+                    pdf: if pdf > 0.0 { pdf } else { d2 / (area * cos_l) },
                     delta: false,
                 }
             }
@@ -228,7 +234,11 @@ impl Emitter {
                 if !(0.0..=1.0).contains(&s) || !(0.0..=1.0).contains(&r) {
                     return None;
                 }
-                Some((t, radiance, t * t / (area * (-denom))))
+                let pdf = match SphericalRect::new(corner, edge_u, edge_v, o) {
+                    Some(sr) => 1.0 / sr.solid_angle,
+                    None => t * t / (area * (-denom)),
+                };
+                Some((t, radiance, pdf))
             }
             Emitter::Light(_) => None,
         }
@@ -256,6 +266,107 @@ impl Emitter {
             }) => PI * edge_u.cross(edge_v).length() * luminance(radiance),
         };
         if p.is_finite() { p.max(0.0) } else { 0.0 }
+    }
+}
+
+/// A rectangle as seen from a point: what sampling it uniformly by solid angle needs (Ureña,
+/// Fajardo and King 2013, "An area-preserving parametrization for spherical rectangles").
+/// Drawing points uniformly over the area sends most of them, for a large panel close by,
+/// to its far edges at grazing angles, each with a huge weight; by solid angle every
+/// direction towards it is as likely as it is bright.
+#[derive(Clone, Copy, Debug)]
+struct SphericalRect {
+    o: Vec3,
+    x: Vec3,
+    y: Vec3,
+    z: Vec3,
+    x0: f32,
+    x1: f32,
+    y0: f32,
+    y1: f32,
+    z0: f32,
+    b0: f32,
+    b1: f32,
+    k: f32,
+    solid_angle: f32,
+}
+
+/// Below this solid angle (steradians) a rectangle is sampled by area: the spherical
+/// construction loses its precision in `f32`, and area sampling is as good there.
+const MIN_SPHERICAL_SOLID_ANGLE: f32 = 3e-4;
+
+impl SphericalRect {
+    /// The rectangle `corner + s edge_u + t edge_v` seen from `o`; `None` when its edges are
+    /// not at right angles, or it looks too small (sample it by area then).
+    fn new(corner: Vec3, edge_u: Vec3, edge_v: Vec3, o: Vec3) -> Option<SphericalRect> {
+        let (lu, lv) = (edge_u.length(), edge_v.length());
+        if lu <= 0.0 || lv <= 0.0 || edge_u.dot(edge_v).abs() > 1e-4 * lu * lv {
+            return None;
+        }
+        let (x, y) = (edge_u / lu, edge_v / lv);
+        let mut z = x.cross(y);
+        let d = corner - o;
+        let mut z0 = d.dot(z);
+        if z0 > 0.0 {
+            z = -z;
+            z0 = -z0;
+        }
+        if z0.abs() < 1e-7 {
+            return None;
+        }
+        let (x0, y0) = (d.dot(x), d.dot(y));
+        let (x1, y1) = (x0 + lu, y0 + lv);
+        let v00 = Vec3::new(x0, y0, z0);
+        let v01 = Vec3::new(x0, y1, z0);
+        let v10 = Vec3::new(x1, y0, z0);
+        let v11 = Vec3::new(x1, y1, z0);
+        let n0 = v00.cross(v10).normalize_or_zero();
+        let n1 = v10.cross(v11).normalize_or_zero();
+        let n2 = v11.cross(v01).normalize_or_zero();
+        let n3 = v01.cross(v00).normalize_or_zero();
+        let angle = |a: Vec3, b: Vec3| (-a.dot(b)).clamp(-1.0, 1.0).acos();
+        let (g0, g1, g2, g3) = (angle(n0, n1), angle(n1, n2), angle(n2, n3), angle(n3, n0));
+        let k = 2.0 * PI - g2 - g3;
+        let solid_angle = g0 + g1 - k;
+        if !(solid_angle.is_finite() && solid_angle > MIN_SPHERICAL_SOLID_ANGLE) {
+            return None;
+        }
+        Some(SphericalRect {
+            o,
+            x,
+            y,
+            z,
+            x0,
+            x1,
+            y0,
+            y1,
+            z0,
+            b0: n0.z,
+            b1: n2.z,
+            k,
+            solid_angle,
+        })
+    }
+
+    /// The point of the rectangle in the direction `u` picks, uniformly by solid angle.
+    fn sample(&self, u: [f32; 2]) -> Vec3 {
+        let au = u[0] * self.solid_angle + self.k;
+        let fu = (au.cos() * self.b0 - self.b1) / au.sin();
+        let cu = (1.0 / (fu * fu + self.b0 * self.b0).sqrt())
+            .copysign(fu)
+            .clamp(-1.0, 1.0);
+        let xu = (-(cu * self.z0) / (1.0 - cu * cu).max(1e-12).sqrt()).clamp(self.x0, self.x1);
+        let d = (xu * xu + self.z0 * self.z0).sqrt();
+        let h0 = self.y0 / (d * d + self.y0 * self.y0).sqrt();
+        let h1 = self.y1 / (d * d + self.y1 * self.y1).sqrt();
+        let hv = h0 + u[1] * (h1 - h0);
+        let hv2 = hv * hv;
+        let yv = if hv2 < 1.0 - 1e-6 {
+            (hv * d / (1.0 - hv2).sqrt()).clamp(self.y0, self.y1)
+        } else {
+            self.y1
+        };
+        self.o + self.x * xu + self.y * yv + self.z * self.z0
     }
 }
 
@@ -339,5 +450,72 @@ impl LightSet {
         let k = self.environment?;
         let (_, le, pdf) = self.emitters[k].le(o, d)?;
         Some((le, pdf * self.pmf(k)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampling::Pcg;
+
+    /// Directions drawn by solid angle land on the rectangle, and its solid angle is what
+    /// integrating `cos / d²` over its area gives.
+    #[test]
+    fn a_rectangle_is_sampled_by_solid_angle() {
+        let (corner, eu, ev) = (Vec3::new(-3.0, -2.0, -0.2), Vec3::X * 6.0, Vec3::Y * 4.0);
+        let mut rng = Pcg::new(4);
+        for o in [
+            Vec3::new(0.1, 0.2, 0.0),
+            Vec3::new(2.5, -1.0, 0.5),
+            Vec3::new(-8.0, 3.0, 2.0),
+        ] {
+            let sr = SphericalRect::new(corner, eu, ev, o).unwrap();
+            for _ in 0..200 {
+                let q = sr.sample([rng.unit(), rng.unit()]);
+                let rel = q - corner;
+                let (s, t) = (rel.dot(eu) / 36.0, rel.dot(ev) / 16.0);
+                assert!(
+                    (-1e-4..=1.0001).contains(&s) && (-1e-4..=1.0001).contains(&t),
+                    "{q}"
+                );
+                assert!((q.z + 0.2).abs() < 1e-4);
+            }
+            let n = 400;
+            let mut sum = 0.0f64;
+            for i in 0..n {
+                for j in 0..n {
+                    let q = corner
+                        + eu * ((i as f32 + 0.5) / n as f32)
+                        + ev * ((j as f32 + 0.5) / n as f32);
+                    let v = q - o;
+                    let d2 = v.length_squared();
+                    sum += f64::from(v.z.abs() / d2.sqrt() / d2);
+                }
+            }
+            let by_area = sum * 24.0 / f64::from(n * n);
+            let s = f64::from(sr.solid_angle);
+            assert!(
+                (s - by_area).abs() < 2e-3 * by_area,
+                "{s} against {by_area}"
+            );
+        }
+    }
+
+    /// The density a rectangle's sample reports is the one `pdf_li` gives for its direction.
+    #[test]
+    fn sample_and_density_agree() {
+        let rect = Emitter::Light(Light::Rect {
+            corner: Vec3::new(-1.0, -1.0, 1.0),
+            edge_u: Vec3::Y * 2.0,
+            edge_v: Vec3::X * 2.0,
+            radiance: Rgb::ONE,
+        });
+        let p = Vec3::new(0.3, -0.2, 0.0);
+        let mut rng = Pcg::new(8);
+        for _ in 0..100 {
+            let s = rect.sample_li(p, [rng.unit(), rng.unit()]).unwrap();
+            let pdf = rect.pdf_li(p, s.wi);
+            assert!((pdf - s.pdf).abs() < 1e-3 * s.pdf, "{pdf} vs {}", s.pdf);
+        }
     }
 }

@@ -175,8 +175,8 @@ struct RenderArgs {
     /// pass: the image at that point. `--spp`, when given, caps the samples.
     #[arg(long, value_name = "SECONDS", value_parser = flags::render_time)]
     time: Option<f32>,
-    /// Denoise, guided by the albedo and normal AOVs; the weave's pattern is kept (the
-    /// filter works on the light divided by the albedo).
+    /// Denoise, guided by the albedo and normal of what each pixel's samples meet first;
+    /// the weave's pattern is kept (the filter works on the light divided by the albedo).
     #[arg(long)]
     denoise: bool,
     /// Tone mapping of PNG output: `filmic` rolls highlights off, `aces` is Narkowicz's
@@ -452,12 +452,8 @@ fn render_command(args: RenderArgs) -> Result<()> {
     });
     let spp = acc.samples as usize;
     let render_s = start.elapsed().as_secs_f64();
-    let mut aovs = None;
     let film = if args.denoise {
-        let a = pool.install(|| tracer.aovs());
-        let film = drawloom_render::denoise(&acc.film(), &a, &acc.variance());
-        aovs = Some(a);
-        film
+        drawloom_render::denoise(&acc.film(), &acc.aovs(), &acc.variance())
     } else {
         acc.film()
     };
@@ -482,10 +478,7 @@ fn render_command(args: RenderArgs) -> Result<()> {
     // At the pixel cap every copy counts: the film goes before the AOVs are made.
     drop(film);
     if !args.aov.is_empty() {
-        let a = match aovs {
-            Some(a) => a,
-            None => pool.install(|| tracer.aovs()),
-        };
+        let a = pool.install(|| tracer.aovs());
         for kind in &args.aov {
             let px: Vec<[f32; 3]> = match kind {
                 AovArg::Albedo => a.albedo.iter().map(|c| c.to_array()).collect(),
@@ -552,8 +545,9 @@ fn render_all(tracer: &drawloom_render::PathTracer<'_>) -> drawloom_render::Accu
     acc
 }
 
-/// Passes of samples until `seconds` are spent (or `cap` samples taken), each sized from the
-/// speed so far to end near the time: the image after any pass is the mean of its samples.
+/// Passes of samples until `seconds` are spent (or `cap` samples taken), each doubling the
+/// count, the last sized from the speed so far to end near the time: the image after any
+/// pass is the mean of its samples.
 fn render_for(
     tracer: &drawloom_render::PathTracer<'_>,
     seconds: f32,
@@ -571,17 +565,18 @@ fn render_for(
     loop {
         let elapsed = start.elapsed().as_secs_f32();
         let left = seconds - elapsed;
-        // One sample a pixel first; then as many as the speed so far says fit in what is
-        // left, at most a quarter of the whole time a pass, so progress keeps showing.
+        // One sample a pixel first, then each pass doubles the count, so that it stays a
+        // power of two (where Sobol points are best spread) while the time allows; the last
+        // pass takes as many as the speed so far says fit in what is left.
         let count = if acc.samples == 0 {
             1
         } else {
             let per_sample = elapsed / acc.samples as f32;
-            let fit = (left.min(0.25 * seconds) / per_sample.max(1e-9)).floor();
+            let fit = (left / per_sample.max(1e-9)).floor();
             if fit < 1.0 {
                 break;
             }
-            fit as u32
+            (fit as u32).min(acc.samples)
         }
         .min(cap - acc.samples);
         if count == 0 {
