@@ -69,6 +69,21 @@ pub const EXPOSURE: Range = Range {
     min: -64.0,
     max: 64.0,
 };
+/// Ends or picks per inch (`--epi`, `--ppi`, a scene's `sett`).
+pub const SETT_PER_INCH: Range = Range {
+    min: 1.0,
+    max: 500.0,
+};
+/// Ends or picks per centimetre (`--ends-per-cm`, `--picks-per-cm`).
+pub const SETT_PER_CM: Range = Range {
+    min: 0.4,
+    max: 200.0,
+};
+/// Thread thickness as a fraction of its spacing (`--thickness`).
+pub const THICKNESS_RATIO: Range = Range {
+    min: 0.05,
+    max: 1.0,
+};
 /// Seconds a time-limited render may take (`--time`).
 pub const RENDER_TIME: Range = Range {
     min: 0.01,

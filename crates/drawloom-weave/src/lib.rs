@@ -14,9 +14,11 @@
 
 pub mod color;
 mod maps;
+pub mod sett;
 mod weave;
 
 pub use maps::{
     Level, PointQuery, Region, SEGMENTS, Segment, Texel, ThreadKind, Visible, WeaveMaps,
 };
+pub use sett::{Sett, SettOverrides, sett};
 pub use weave::{Floats, Side, Thread, Weave, WeaveOptions};

@@ -133,7 +133,7 @@ fn latin1_text_and_crlf() {
         Some("Toile de Jouy, café crème")
     );
     assert_eq!(read.draft.text.author.as_deref(), Some("Åsa Müller"));
-    assert_eq!(kinds(&read), vec![WarningKind::Latin1Fallback]);
+    assert_eq!(kinds(&read), vec![WarningKind::Windows1252Fallback]);
 }
 
 #[test]

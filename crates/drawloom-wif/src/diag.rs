@@ -15,8 +15,8 @@ use crate::file::{FileError, FileErrorKind};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[non_exhaustive]
 pub enum WarningKind {
-    /// The bytes were not UTF-8; they were read as Latin-1.
-    Latin1Fallback,
+    /// The bytes were not UTF-8; they were read as Windows-1252.
+    Windows1252Fallback,
     /// The file has no `[WIF]` section header.
     MissingWifHeader,
     /// A line that is neither a section header, a `key=value` line nor a comment.
@@ -88,7 +88,7 @@ impl WarningKind {
     pub fn as_str(self) -> &'static str {
         use WarningKind::*;
         match self {
-            Latin1Fallback => "latin1-fallback",
+            Windows1252Fallback => "windows-1252-fallback",
             MissingWifHeader => "missing-wif-header",
             JunkLine => "junk-line",
             KeysBeforeSection => "keys-before-section",
@@ -165,6 +165,8 @@ pub enum ErrorKind {
     Missing,
     /// The parts of the draft contradict each other in a way that cannot be repaired.
     Inconsistent,
+    /// The file is not a WIF file at all: binary data, or text with no WIF section.
+    NotWif,
 }
 
 /// An error that stops the read, with the file and line it concerns.

@@ -1,7 +1,9 @@
 //! From bytes to sections of `key=value` entries, with line numbers.
 //!
 //! Decoding: a UTF-8 BOM is dropped; UTF-8 is tried first, and bytes that are not UTF-8 are read
-//! as Latin-1 (every byte is a character there, so this never fails). Lines end at CRLF, LF or a
+//! as Windows-1252, which is what weaving programs on Windows write, and is Latin-1 with
+//! printable characters where Latin-1 has controls (every byte is a character, so this never
+//! fails). Lines end at CRLF, LF or a
 //! lone CR. Section and key names are matched case-insensitively: they are kept upper-cased with
 //! runs of blanks folded to one space. Keys and values are trimmed; a line splits at its first
 //! `=`. Comments (`;` at the start of a line) are dropped here; a `;` after a value is kept,
@@ -52,11 +54,26 @@ pub(crate) fn decode<'a>(bytes: &'a [u8], diag: &mut Diagnostics) -> Cow<'a, str
                 .count();
             diag.warn(
                 line,
-                WarningKind::Latin1Fallback,
-                "the file is not UTF-8; read as Latin-1",
+                WarningKind::Windows1252Fallback,
+                "the file is not UTF-8; read as Windows-1252",
             );
-            Cow::Owned(bytes.iter().map(|&b| char::from(b)).collect())
+            Cow::Owned(bytes.iter().map(|&b| windows_1252(b)).collect())
         }
+    }
+}
+
+/// A byte of Windows-1252: Latin-1, but for the printable characters Windows puts at
+/// 0x80–0x9F (curly quotes, dashes, the euro sign), where Latin-1 has control characters.
+/// The five bytes Windows leaves undefined there keep their Latin-1 meaning.
+fn windows_1252(b: u8) -> char {
+    const HIGH: [char; 32] = [
+        '€', '\u{81}', '‚', 'ƒ', '„', '…', '†', '‡', 'ˆ', '‰', 'Š', '‹', 'Œ', '\u{8d}', 'Ž',
+        '\u{8f}', '\u{90}', '‘', '’', '“', '”', '•', '–', '—', '˜', '™', 'š', '›', 'œ', '\u{9d}',
+        'ž', 'Ÿ',
+    ];
+    match b {
+        0x80..=0x9f => HIGH[usize::from(b - 0x80)],
+        _ => char::from(b),
     }
 }
 
@@ -250,13 +267,22 @@ mod tests {
     }
 
     #[test]
-    fn latin1_is_read_when_not_utf8() {
+    fn windows_1252_is_read_when_not_utf8() {
         let mut d = Diagnostics::default();
-        let text = decode(b"[TEXT]\nTitle=Caf\xe9\n", &mut d);
-        assert!(text.contains("Café"));
+        // “Café” – 5 €, as Windows writes it: curly quotes, an en dash and the euro sign
+        // where Latin-1 has control characters, and é where both agree.
+        let text = decode(b"[TEXT]\nTitle=\x93Caf\xe9\x94 \x96 5 \x80\n", &mut d);
+        assert!(text.contains("Title=“Café” – 5 €"), "{text}");
+        assert!(!text.chars().any(|c| ('\u{80}'..='\u{9f}').contains(&c)));
         let w = d.finish();
-        assert_eq!(w[0].kind, WarningKind::Latin1Fallback);
+        assert_eq!(w[0].kind, WarningKind::Windows1252Fallback);
         assert_eq!(w[0].line, 2);
+        // The five bytes Windows-1252 leaves undefined keep their Latin-1 meaning.
+        let mut d = Diagnostics::default();
+        assert_eq!(
+            decode(b"\x81\x8d\x8f\x90\x9d", &mut d),
+            "\u{81}\u{8d}\u{8f}\u{90}\u{9d}"
+        );
     }
 
     #[test]

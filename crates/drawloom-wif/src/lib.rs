@@ -26,7 +26,7 @@
 //! As real files demand rather than as the spec hopes (see `parse.rs` for every choice):
 //! names are case-insensitive, sections come in any order, a missing `[WIF]` header or
 //! `[CONTENTS]` is fine, sparse data takes the defaults, CRLF, LF and CR line endings all read,
-//! a BOM is dropped and non-UTF-8 bytes are read as Latin-1. A `;` after a number starts a
+//! a BOM is dropped and non-UTF-8 bytes are read as Windows-1252. A `;` after a number starts a
 //! comment; in a text value it is text. Every repair is a [`Warning`] with a stable
 //! [`WarningKind`] and the line. What cannot be repaired is a [`WifError`] with the line.
 //!
@@ -108,9 +108,40 @@ pub fn read_bytes(bytes: &[u8], limits: &Limits) -> Result<ReadDraft, WifError> 
             ),
         ));
     }
+    // By content, not by name: text has no NUL byte, and a WIF file has WIF sections.
+    if let Some(at) = bytes.iter().position(|&b| b == 0) {
+        return Err(WifError::new(
+            0,
+            ErrorKind::NotWif,
+            format!("not a WIF file: it holds binary data (a NUL byte at offset {at})"),
+        ));
+    }
     let mut diag = diag::Diagnostics::default();
     let text = lex::decode(bytes, &mut diag);
     let sections = lex::sections(&text, &mut diag);
+    const WIF_SECTIONS: [&str; 10] = [
+        "WIF",
+        "CONTENTS",
+        "WEAVING",
+        "WARP",
+        "WEFT",
+        "THREADING",
+        "TIEUP",
+        "TREADLING",
+        "LIFTPLAN",
+        "COLOR TABLE",
+    ];
+    if !sections
+        .iter()
+        .any(|s| s.line > 0 && WIF_SECTIONS.contains(&s.name.as_str()))
+    {
+        return Err(WifError::new(
+            0,
+            ErrorKind::NotWif,
+            "not a WIF file: it has none of the sections a draft has ([WIF], [WEAVING], \
+             [THREADING], …)",
+        ));
+    }
     let (draft, warnings) = parse::read(&sections, limits, diag)?;
     Ok(ReadDraft { draft, warnings })
 }

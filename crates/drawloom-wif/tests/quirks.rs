@@ -227,3 +227,42 @@ fn limits_refuse_at_once() {
         ErrorKind::TooLarge
     );
 }
+
+/// What is not a WIF file is refused by its content, whatever its name: binary data (a PNG),
+/// or text with none of a draft's sections.
+#[test]
+fn what_is_not_a_wif_is_refused() {
+    let png = b"\x89PNG\r\n\x1a\n\0\0\0\rIHDR\0\0\0\x01\0\0\0\x01\x08\x02\0\0\0";
+    let e = drawloom_wif::read_bytes(png, &Limits::default()).unwrap_err();
+    assert_eq!(e.kind, ErrorKind::NotWif);
+    assert!(e.message.contains("not a WIF file"), "{e}");
+    for text in [
+        "",
+        "hello\nworld\n",
+        "[SETTINGS]\ncolour=red\n",
+        "a=1\nb=2\n",
+    ] {
+        let e = read_str(text, &Limits::default()).unwrap_err();
+        assert_eq!(e.kind, ErrorKind::NotWif, "{text:?}: {e}");
+    }
+    // Keys before the first header are still a WIF (WarpEngine writes them).
+    assert!(read_str(&base().replace("[WIF]\n", ""), &Limits::default()).is_ok());
+}
+
+/// A title written by a Windows program (curly quotes, an en dash, the euro sign) reads as
+/// those characters, with one warning at its line.
+#[test]
+fn windows_1252_text_reads_as_windows_wrote_it() {
+    let mut bytes = base()
+        .replace("[WIF]\nVersion=1.1\n", "[WIF]\nVersion=1.1\n[TEXT]\n")
+        .into_bytes();
+    let at = bytes.windows(7).position(|w| w == b"[TEXT]\n").unwrap() + 7;
+    bytes.splice(
+        at..at,
+        b"Title=\x93Summer\x94 \x96 \x80 5\n".iter().copied(),
+    );
+    let read = drawloom_wif::read_bytes(&bytes, &Limits::default()).unwrap();
+    assert_eq!(read.draft.text.title.as_deref(), Some("“Summer” – € 5"));
+    let kinds: Vec<(usize, W)> = read.warnings.iter().map(|w| (w.line, w.kind)).collect();
+    assert_eq!(kinds, vec![(4, W::Windows1252Fallback)]);
+}

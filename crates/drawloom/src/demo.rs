@@ -10,17 +10,21 @@ use drawloom_weave::{Weave, WeaveOptions};
 use drawloom_wif::Draft;
 use glam::{Affine3A, Vec2, Vec3};
 
-/// The demo scene for `draft`, and its camera at image aspect `aspect`.
-pub fn scene(draft: &Draft, params: ClothParams, aspect: f32) -> Result<(Scene, Camera)> {
-    let weave = Weave::from_draft(draft, &WeaveOptions::default());
+/// The demo scene for `draft` woven at `sett`, and its camera at image aspect `aspect`.
+pub fn scene(
+    draft: &Draft,
+    sett: &WeaveOptions,
+    params: ClothParams,
+    aspect: f32,
+) -> Result<(Scene, Camera)> {
+    let weave = Weave::from_draft(draft, sett);
     let cloth = ClothMaterial::new(&weave, params)?;
     let width_m = 0.6f32;
-    // A third of real scale: the drape is 0.6 m wide, and its threads three times as thick
-    // as the draft's sett, so the pattern reads across the image.
-    let mm_per_uv = width_m * 1000.0 / 3.0;
     let drape = Mesh::drape_curled(width_m, 0.55, 2.5, 0.06, 0.22, 160)
         .validated()?
         .transformed(Affine3A::from_translation(Vec3::new(0.0, 0.3, 0.0)));
+    // At true scale: the millimetres of cloth a unit of UV spans, round the folds.
+    let mm_per_uv = surface_per_uv(&drape) * 1000.0;
     let floor = Mesh::plane(4.0, 4.0).validated()?.transformed(
         Affine3A::from_translation(Vec3::new(0.0, -0.3, 0.0))
             * Affine3A::from_rotation_x(-std::f32::consts::FRAC_PI_2),
@@ -36,7 +40,7 @@ pub fn scene(draft: &Draft, params: ClothParams, aspect: f32) -> Result<(Scene, 
     let materials = vec![
         Material::Cloth {
             cloth: Arc::new(cloth),
-            mm_per_uv: Vec2::splat(mm_per_uv),
+            mm_per_uv,
         },
         Material::Diffuse(Diffuse::opaque(Rgb::new(0.35, 0.33, 0.3))),
     ];
@@ -70,4 +74,28 @@ pub fn scene(draft: &Draft, params: ClothParams, aspect: f32) -> Result<(Scene, 
         Rgb::new(0.07, 0.08, 0.1),
     );
     Ok((scene, camera))
+}
+
+/// The length of surface (mesh units) a unit of `u` and of `v` spans, averaged over the mesh's
+/// triangles by their UV area: what makes a cloth on it true to scale.
+fn surface_per_uv(mesh: &Mesh) -> Vec2 {
+    let (mut sum, mut area) = (Vec2::ZERO, 0.0f32);
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|v| v as usize);
+        let (e1, e2) = (
+            mesh.positions[b] - mesh.positions[a],
+            mesh.positions[c] - mesh.positions[a],
+        );
+        let (d1, d2) = (mesh.uvs[b] - mesh.uvs[a], mesh.uvs[c] - mesh.uvs[a]);
+        let det = d1.x * d2.y - d1.y * d2.x;
+        if det.abs() < 1e-12 {
+            continue;
+        }
+        let dpdu = (e1 * d2.y - e2 * d1.y) / det;
+        let dpdv = (e2 * d1.x - e1 * d2.x) / det;
+        let w = 0.5 * det.abs();
+        sum += Vec2::new(dpdu.length(), dpdv.length()) * w;
+        area += w;
+    }
+    if area > 0.0 { sum / area } else { Vec2::ONE }
 }

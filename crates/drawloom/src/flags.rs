@@ -52,6 +52,18 @@ pub fn threads(text: &str) -> Result<usize, String> {
     whole(text, limits::THREADS)
 }
 
+pub fn sett(text: &str) -> Result<f64, String> {
+    real(text, limits::SETT_PER_INCH).map(f64::from)
+}
+
+pub fn sett_cm(text: &str) -> Result<f64, String> {
+    real(text, limits::SETT_PER_CM).map(f64::from)
+}
+
+pub fn thickness(text: &str) -> Result<f64, String> {
+    real(text, limits::THICKNESS_RATIO).map(f64::from)
+}
+
 pub fn render_time(text: &str) -> Result<f32, String> {
     real(text, limits::RENDER_TIME)
 }

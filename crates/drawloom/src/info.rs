@@ -33,12 +33,72 @@ struct JsonInfo<'a> {
     lifting: &'static str,
     ends_per_cm: Option<f64>,
     picks_per_cm: Option<f64>,
+    /// The sett the cloth is woven at (the draft's, an override, or the fallback for an
+    /// implausible one), rounded as weavers write it.
+    sett: JsonSett,
+    /// Shafts of each end, treadles of each shaft, treadles of each pick, shafts of each pick:
+    /// 1-based, as the draft numbers them.
+    threading: Vec<Vec<u32>>,
+    tieup: Vec<Vec<u32>>,
+    treadling: Option<Vec<Vec<u32>>>,
+    liftplan: Option<Vec<Vec<u32>>>,
     floats_front: JsonFloats,
     floats_back: JsonFloats,
     drawdown: Vec<String>,
     warp_colors: Vec<String>,
     weft_colors: Vec<String>,
     warnings: Vec<JsonWarning<'a>>,
+}
+
+#[derive(serde::Serialize)]
+struct JsonSett {
+    epi: f64,
+    ppi: f64,
+    ends_per_cm: f64,
+    picks_per_cm: f64,
+}
+
+impl JsonSett {
+    fn of(weave: &Weave) -> JsonSett {
+        let per_inch = |t: &[drawloom_weave::Thread]| {
+            let mean =
+                t.iter().map(|t| f64::from(t.spacing_mm)).sum::<f64>() / t.len().max(1) as f64;
+            if mean > 0.0 { 25.4 / mean } else { 0.0 }
+        };
+        let (epi, ppi) = (per_inch(&weave.warp), per_inch(&weave.weft));
+        // As weavers write them: whole numbers from 10 up, halves below.
+        let round = |x: f64| {
+            drawloom_weave::sett::as_weavers_write(x)
+                .parse()
+                .unwrap_or(x)
+        };
+        JsonSett {
+            epi: round(epi),
+            ppi: round(ppi),
+            ends_per_cm: round(epi / 2.54),
+            picks_per_cm: round(ppi / 2.54),
+        }
+    }
+
+    fn text(&self) -> String {
+        let w = drawloom_weave::sett::as_weavers_write;
+        format!(
+            "{} epi × {} ppi ({} × {} per cm)",
+            w(self.epi),
+            w(self.ppi),
+            w(self.ends_per_cm),
+            w(self.picks_per_cm)
+        )
+    }
+}
+
+fn rows(r: &drawloom_wif::Rows, n: usize) -> Vec<Vec<u32>> {
+    (0..n).map(|k| r[k].to_vec()).collect()
+}
+
+/// A density to two decimals: no float noise in the JSON (`4.716981132075466`).
+fn two_decimals(x: Option<f64>) -> Option<f64> {
+    x.map(|v| (v * 100.0).round() / 100.0)
 }
 
 fn lifting_name(l: Lifting) -> &'static str {
@@ -77,8 +137,13 @@ pub fn json(read: &ReadDraft, weave: &Weave) -> Result<String> {
         treadles: d.treadles,
         rising_shed: d.rising_shed,
         lifting: lifting_name(d.lifting),
-        ends_per_cm: density(d.ends(), |i| d.warp.spacing_mm(i)),
-        picks_per_cm: density(d.picks(), |j| d.weft.spacing_mm(j)),
+        ends_per_cm: two_decimals(density(d.ends(), |i| d.warp.spacing_mm(i))),
+        picks_per_cm: two_decimals(density(d.picks(), |j| d.weft.spacing_mm(j))),
+        sett: JsonSett::of(weave),
+        threading: rows(&d.threading, d.ends()),
+        tieup: rows(&d.tieup, d.tieup.len()),
+        treadling: d.treadling.as_ref().map(|t| rows(t, t.len())),
+        liftplan: d.liftplan.as_ref().map(|t| rows(t, t.len())),
         floats_front: JsonFloats {
             warp: ff.warp,
             weft: ff.weft,
@@ -155,12 +220,25 @@ pub fn text(read: &ReadDraft, weave: &Weave) -> String {
         "weft:      {}",
         color_counts(d.weft_colors().iter().map(|c| c.hex()))
     );
-    let fmt_density = |x: Option<f64>| x.map_or("unknown".to_string(), |v| format!("{v:.1}/cm"));
+    let fmt_density = |x: Option<f64>| {
+        x.map_or("not given".to_string(), |v| {
+            format!(
+                "{} per inch ({} per cm)",
+                drawloom_weave::sett::as_weavers_write(v * 2.54),
+                drawloom_weave::sett::as_weavers_write(v)
+            )
+        })
+    };
     let _ = writeln!(
         s,
-        "density:   ends {}, picks {}",
+        "density:   ends {}, picks {} (the draft's)",
         fmt_density(density(d.ends(), |i| d.warp.spacing_mm(i))),
         fmt_density(density(d.picks(), |j| d.weft.spacing_mm(j)))
+    );
+    let _ = writeln!(
+        s,
+        "sett:      {} (as woven here)",
+        JsonSett::of(weave).text()
     );
     for side in [Side::Front, Side::Back] {
         let f = weave.longest_floats(side);

@@ -51,20 +51,25 @@ enum Command {
         /// Print one JSON object instead of text.
         #[arg(long)]
         json: bool,
+        #[command(flatten)]
+        sett: SettArgs,
     },
     /// Draw the draft: threading, tie-up, treadling or lift plan, colours and drawdown.
     Draft {
         /// The WIF file; the built-in example draft when left out.
         file: Option<PathBuf>,
-        /// Output PNG.
-        #[arg(short, long, default_value = "drawloom-draft.png")]
-        output: PathBuf,
+        /// Output PNG (FILE's name with `-draft.png` here, or `drawloom-draft.png` for the
+        /// built-in draft).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
         /// Draw the back of the cloth.
         #[arg(long)]
         back: bool,
         /// Pixels per cell (automatic when left out).
         #[arg(long, value_parser = clap::value_parser!(u16).range(1..=64))]
         cell: Option<u16>,
+        #[command(flatten)]
+        sett: SettArgs,
     },
     /// Render the demo scene (a draped cloth) with the built-in draft, FILE.wif's draft on the
     /// demo scene, or a SCENE.toml.
@@ -105,9 +110,12 @@ enum Command {
     Maps {
         /// The WIF file; the built-in example draft when left out.
         file: Option<PathBuf>,
-        /// Output folder.
-        #[arg(short, long, default_value = "drawloom-maps")]
-        output: PathBuf,
+        /// Output folder (FILE's name with `-maps` here, or `drawloom-maps` for the built-in
+        /// draft).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        #[command(flatten)]
+        sett: SettArgs,
     },
     /// Compare a render with a reference, both EXR of one size: the RMS error over every
     /// pixel and channel, and as a share of the reference's mean.
@@ -127,9 +135,11 @@ enum Command {
 struct RenderArgs {
     /// A WIF draft to put on the demo scene, or a TOML scene; the demo when left out.
     file: Option<PathBuf>,
-    /// Output image: `.png` (8-bit sRGB) or `.exr` (float, linear).
-    #[arg(short, long, default_value = "drawloom-demo.png")]
-    output: PathBuf,
+    /// Output image: `.png` (8-bit sRGB) or `.exr` (float, linear). FILE's name with `.png`
+    /// here when left out (`towel.wif` writes `towel.png`), or `drawloom-demo.png` for the
+    /// demo.
+    #[arg(short, long)]
+    output: Option<PathBuf>,
     /// Image width, 1 to 16384 (the scene's, else 720).
     #[arg(long, value_parser = flags::image_side)]
     width: Option<usize>,
@@ -183,6 +193,8 @@ struct RenderArgs {
     /// ACES fit, `clamp` clips at 1. EXR output stays linear.
     #[arg(long, value_enum, default_value = "filmic")]
     tonemap: TonemapArg,
+    #[command(flatten)]
+    sett: SettArgs,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -210,6 +222,46 @@ struct MaterialArgs {
     /// A cloth parameter, `NAME=VALUE` (repeatable); see `drawloom-cloth`'s parameter table.
     #[arg(long = "param", value_name = "NAME=VALUE")]
     params: Vec<String>,
+}
+
+/// The sett, over the draft's own: what every command that reads a draft takes.
+#[derive(clap::Args, Clone, Copy, Debug, Default)]
+struct SettArgs {
+    /// Ends per inch, 1 to 500 (the draft's, where plausible, else 20).
+    #[arg(long, value_parser = flags::sett, conflicts_with = "ends_per_cm")]
+    epi: Option<f64>,
+    /// Picks per inch, 1 to 500 (the draft's, where plausible, else 20).
+    #[arg(long, value_parser = flags::sett, conflicts_with = "picks_per_cm")]
+    ppi: Option<f64>,
+    /// Ends per centimetre, 0.4 to 200.
+    #[arg(long, value_parser = flags::sett_cm)]
+    ends_per_cm: Option<f64>,
+    /// Picks per centimetre, 0.4 to 200.
+    #[arg(long, value_parser = flags::sett_cm)]
+    picks_per_cm: Option<f64>,
+    /// Thread thickness, a fraction of the spacing, 0.05 to 1 (the draft's).
+    #[arg(long, value_parser = flags::thickness)]
+    thickness: Option<f64>,
+}
+
+impl SettArgs {
+    fn overrides(&self) -> drawloom_weave::SettOverrides {
+        drawloom_weave::SettOverrides {
+            epi: self.epi.or(self.ends_per_cm.map(|c| c * 2.54)),
+            ppi: self.ppi.or(self.picks_per_cm.map(|c| c * 2.54)),
+            thickness: self.thickness,
+        }
+    }
+}
+
+/// The weave of a draft at the sett asked for, the draft's own, or (where that is
+/// implausible) the fallback, saying so.
+fn weave_of(draft: &drawloom_wif::Draft, sett: &SettArgs) -> Weave {
+    let s = drawloom_weave::sett(draft, &sett.overrides());
+    for w in &s.warnings {
+        output::note(&format!("warning: {w}"));
+    }
+    Weave::from_draft(draft, &s.options)
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -321,9 +373,9 @@ fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
 }
 
 /// `drawloom info`.
-fn info_command(file: &Path, json: bool) -> Result<()> {
+fn info_command(file: &Path, json: bool, sett: &SettArgs) -> Result<()> {
     let read = load(Some(file))?;
-    let weave = Weave::from_draft(&read.draft, &WeaveOptions::default());
+    let weave = weave_of(&read.draft, sett);
     if json {
         output::stdout(&format!("{}\n", info::json(&read, &weave)?))
     } else {
@@ -332,10 +384,16 @@ fn info_command(file: &Path, json: bool) -> Result<()> {
 }
 
 /// `drawloom draft`.
-fn draft_command(file: Option<&Path>, out: &Path, back: bool, cell: Option<u16>) -> Result<()> {
+fn draft_command(
+    file: Option<&Path>,
+    out: &Path,
+    back: bool,
+    cell: Option<u16>,
+    sett: &SettArgs,
+) -> Result<()> {
     output::format_of(out, &[output::Format::Png])?;
     let read = load_warning(file)?;
-    let weave = Weave::from_draft(&read.draft, &WeaveOptions::default());
+    let weave = weave_of(&read.draft, sett);
     let style = draft_image::DraftStyle {
         cell: cell.map(usize::from),
         side: if back { Side::Back } else { Side::Front },
@@ -374,10 +432,39 @@ fn render_input(file: Option<&Path>) -> Result<RenderInput<'_>> {
     }
 }
 
+/// The output a command writes: the one given, else one named after its input (its file
+/// name without the extension, then `suffix`, in the current folder), else `builtin`.
+fn named_after(
+    given: Option<PathBuf>,
+    input: Option<&Path>,
+    builtin: &str,
+    suffix: &str,
+) -> PathBuf {
+    given.unwrap_or_else(|| match input.and_then(Path::file_stem) {
+        Some(stem) => {
+            let mut name = stem.to_os_string();
+            name.push(suffix);
+            PathBuf::from(name)
+        }
+        None => PathBuf::from(builtin),
+    })
+}
+
 /// `drawloom render`.
 fn render_command(args: RenderArgs) -> Result<()> {
+    let output = named_after(
+        args.output.clone(),
+        args.file.as_deref(),
+        "drawloom-demo.png",
+        ".png",
+    );
+    let args = RenderArgs {
+        output: Some(output),
+        ..args
+    };
+    let output_path = args.output.clone().expect("named above");
     let formats = [output::Format::Png, output::Format::Exr];
-    let format = output::format_of(&args.output, &formats)?;
+    let format = output::format_of(&output_path, &formats)?;
     let load = std::time::Instant::now();
     let (scene, camera, mut settings) = match render_input(args.file.as_deref())? {
         RenderInput::Scene(path) => {
@@ -393,7 +480,11 @@ fn render_command(args: RenderArgs) -> Result<()> {
         RenderInput::Draft(path) => {
             let read = load_warning(path)?;
             let params = bsdf_tool::params(&args.params)?;
-            let (scene, camera) = demo::scene(&read.draft, params, 1.0)?;
+            let sett = drawloom_weave::sett(&read.draft, &args.sett.overrides());
+            for w in &sett.warnings {
+                output::note(&format!("warning: {w}"));
+            }
+            let (scene, camera) = demo::scene(&read.draft, &sett.options, params, 1.0)?;
             (scene, camera, drawloom_render::Settings::default())
         }
     };
@@ -428,8 +519,7 @@ fn render_command(args: RenderArgs) -> Result<()> {
             )
         })?;
     // Every output is checked before the render, not after an hour of it.
-    let stem = args
-        .output
+    let stem = output_path
         .file_stem()
         .map_or("render".into(), |s| s.to_string_lossy().into_owned());
     let ext = if format == output::Format::Exr {
@@ -437,8 +527,8 @@ fn render_command(args: RenderArgs) -> Result<()> {
     } else {
         "png"
     };
-    let aov_path = |name: &str| args.output.with_file_name(format!("{stem}-{name}.{ext}"));
-    output::check_writable(&args.output)?;
+    let aov_path = |name: &str| output_path.with_file_name(format!("{stem}-{name}.{ext}"));
+    output::check_writable(&output_path)?;
     for kind in &args.aov {
         output::check_writable(&aov_path(kind.name()))?;
     }
@@ -470,7 +560,7 @@ fn render_command(args: RenderArgs) -> Result<()> {
     };
     let scale = 2f32.powf(args.exposure);
     save(
-        &args.output,
+        &output_path,
         film.pixels.iter().map(|p| p.to_array()).collect(),
         scale,
         tonemap,
@@ -514,7 +604,7 @@ fn render_command(args: RenderArgs) -> Result<()> {
     }
     output::note(&format!(
         "wrote {} ({width}×{height}, {spp} spp)",
-        args.output.display()
+        output_path.display()
     ));
     Ok(())
 }
@@ -709,9 +799,9 @@ fn gallery_command(
 }
 
 /// `drawloom maps`.
-fn maps_command(file: Option<&Path>, dir: &Path) -> Result<()> {
+fn maps_command(file: Option<&Path>, dir: &Path, sett: &SettArgs) -> Result<()> {
     let read = load_warning(file)?;
-    let weave = Weave::from_draft(&read.draft, &WeaveOptions::default());
+    let weave = weave_of(&read.draft, sett);
     let maps = drawloom_weave::WeaveMaps::new(&weave);
     let written = maps_image::write_all(&maps, dir, weave.ends().max(weave.picks()))
         .with_context(|| format!("writing maps to {}", dir.display()))?;
@@ -726,13 +816,17 @@ fn maps_command(file: Option<&Path>, dir: &Path) -> Result<()> {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Info { file, json } => info_command(&file, json),
+        Command::Info { file, json, sett } => info_command(&file, json, &sett),
         Command::Draft {
             file,
             output,
             back,
             cell,
-        } => draft_command(file.as_deref(), &output, back, cell),
+            sett,
+        } => {
+            let output = named_after(output, file.as_deref(), "drawloom-draft.png", "-draft.png");
+            draft_command(file.as_deref(), &output, back, cell, &sett)
+        }
         Command::Render(args) => render_command(args),
         Command::Bsdf { action } => bsdf_command(action),
         Command::Gallery {
@@ -744,7 +838,10 @@ fn run(cli: Cli) -> Result<()> {
             json,
             threads,
         } => gallery_command(only, quick, scenes, output, doc, json, threads),
-        Command::Maps { file, output } => maps_command(file.as_deref(), &output),
+        Command::Maps { file, output, sett } => {
+            let output = named_after(output, file.as_deref(), "drawloom-maps", "-maps");
+            maps_command(file.as_deref(), &output, &sett)
+        }
         Command::Diff {
             image,
             reference,

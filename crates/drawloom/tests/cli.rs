@@ -306,3 +306,78 @@ fn render_writes_exr_aovs_and_direct_mode() {
     assert!(!bad.status.success());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A PNG handed over as a draft is "not a WIF file", by its content, naming the file.
+#[test]
+fn a_png_is_not_a_wif() {
+    let dir = scratch("png-as-wif");
+    let png = dir.join("picture.wif");
+    let bytes = b"\x89PNG\r\n\x1a\n\0\0\0\rIHDR\0\0\0\x01\0\0\0\x01\x08\x02\0\0\0";
+    std::fs::write(&png, bytes).unwrap();
+    let (wif, out_png, out_dir) = (png.to_str().unwrap(), dir.join("d.png"), dir.join("maps"));
+    let runs: [Vec<&str>; 4] = [
+        vec!["info", wif],
+        vec!["draft", wif, "-o", out_png.to_str().unwrap()],
+        vec!["maps", wif, "-o", out_dir.to_str().unwrap()],
+        vec![
+            "render",
+            wif,
+            "--width",
+            "8",
+            "--height",
+            "8",
+            "-o",
+            out_png.to_str().unwrap(),
+        ],
+    ];
+    for args in runs {
+        let out = drawloom(&args);
+        assert!(!out.status.success(), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("picture.wif") && err.contains("not a WIF file"),
+            "{args:?}: {err}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Outputs are named after their input: `render towel.wif` writes `towel.png`, `draft` writes
+/// `towel-draft.png`, `maps` writes `towel-maps/`, in the current folder; the built-ins keep
+/// their own names.
+#[test]
+fn outputs_are_named_after_their_input() {
+    let dir = scratch("named-after");
+    let wif = dir.join("towel.wif");
+    std::fs::copy(fixtures().join("plain.wif"), &wif).unwrap();
+    let run = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_drawloom"))
+            .args(args)
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    run(&[
+        "render",
+        "towel.wif",
+        "--width",
+        "8",
+        "--height",
+        "8",
+        "--spp",
+        "1",
+    ]);
+    run(&["draft", "towel.wif"]);
+    run(&["maps", "towel.wif"]);
+    run(&["draft"]);
+    assert!(dir.join("towel.png").is_file());
+    assert!(dir.join("towel-draft.png").is_file());
+    assert!(dir.join("towel-maps").is_dir());
+    assert!(dir.join("drawloom-draft.png").is_file());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use drawloom_cloth::{ClothMaterial, ClothParams, Diffuse, Rgb};
-use drawloom_weave::{Weave, WeaveOptions};
+use drawloom_weave::Weave;
 use glam::{Affine3A, Quat, Vec2, Vec3};
 use toml::de::DeTable;
 
@@ -427,6 +427,25 @@ fn build_cloth(
         },
     )?;
     let params = t.table("params")?;
+    let sett = match t.table("sett")? {
+        Some(st) => {
+            let per_inch = |k| st.number(k, limits::SETT_PER_INCH);
+            let per_cm = |k| st.number(k, limits::SETT_PER_CM);
+            let (epi, ppi) = (per_inch("epi")?, per_inch("ppi")?);
+            let (epc, ppc) = (per_cm("ends_per_cm")?, per_cm("picks_per_cm")?);
+            let thickness = st.number("thickness", limits::THICKNESS_RATIO)?;
+            if epi.is_some() && epc.is_some() || ppi.is_some() && ppc.is_some() {
+                return Err(st.err("give the sett per inch or per cm, not both"));
+            }
+            st.finish()?;
+            drawloom_weave::SettOverrides {
+                epi: epi.or(epc.map(|c| c * 2.54)),
+                ppi: ppi.or(ppc.map(|c| c * 2.54)),
+                thickness,
+            }
+        }
+        None => drawloom_weave::SettOverrides::default(),
+    };
     let limits = drawloom_wif::Limits::default();
     let (read, draft_name) = match (wif, draft) {
         (Some(file), None) => {
@@ -454,7 +473,11 @@ fn build_cloth(
     for w in &read.warnings {
         warnings.push(format!("{draft_name}: warning: {w}"));
     }
-    let mut options = WeaveOptions::default();
+    let resolved = drawloom_weave::sett(&read.draft, &sett);
+    for w in &resolved.warnings {
+        warnings.push(format!("{draft_name}: warning: {w}"));
+    }
+    let mut options = resolved.options;
     if let Some(s) = spacing_mm {
         options.default_spacing_mm = s;
     }
