@@ -74,12 +74,10 @@ pub enum MeshError {
 }
 
 impl Mesh {
-    /// Check the mesh; compute face normals where it has none.
+    /// Check the mesh; compute face normals where it has none. A mesh may have no UVs at
+    /// all (`uvs` empty: what needs none, a diffuse material, takes it), but not some.
     pub fn validated(mut self) -> Result<Mesh, MeshError> {
-        if self.uvs.is_empty() && !self.positions.is_empty() {
-            return Err(MeshError::NoUvs);
-        }
-        if self.uvs.len() != self.positions.len() {
+        if !self.uvs.is_empty() && self.uvs.len() != self.positions.len() {
             return Err(MeshError::Mismatch);
         }
         let n = self.positions.len() as u32;
@@ -175,7 +173,8 @@ impl Mesh {
             }
         }
         if !any_uvs {
-            return Err(MeshError::NoUvs);
+            // Some objects without UVs: the mesh has none (what needs them refuses it).
+            mesh.uvs.clear();
         }
         if mesh.normals.len() != mesh.positions.len() {
             // Some objects without normals: compute them all from the faces.
@@ -401,7 +400,8 @@ mod tests {
         assert_eq!(m.uvs[2], Vec2::new(1.0, 1.0));
         let bare = dir.join("bare.obj");
         std::fs::write(&bare, "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n").unwrap();
-        assert!(matches!(Mesh::load_obj(&bare, 100), Err(MeshError::NoUvs)));
+        // Without UVs: read, for what needs none.
+        assert!(Mesh::load_obj(&bare, 100).unwrap().uvs.is_empty());
         assert!(matches!(
             Mesh::load_obj(&dir.join("none.obj"), 100),
             Err(MeshError::File(_))
@@ -431,9 +431,12 @@ mod tests {
     }
 
     #[test]
-    fn a_mesh_without_uvs_is_an_error() {
+    fn a_mesh_without_uvs_is_kept_but_not_one_with_some() {
         let mut m = Mesh::plane(1.0, 1.0);
         m.uvs.clear();
-        assert!(matches!(m.validated(), Err(MeshError::NoUvs)));
+        assert!(m.validated().unwrap().uvs.is_empty());
+        let mut m = Mesh::plane(1.0, 1.0);
+        m.uvs.pop();
+        assert!(matches!(m.validated(), Err(MeshError::Mismatch)));
     }
 }

@@ -338,7 +338,9 @@ impl Scene {
         let ng = (p1 - p0).cross(p2 - p0).normalize_or(Vec3::Z);
         let ns = (b0 * mesh.normals[i0] + b1 * mesh.normals[i1] + b2 * mesh.normals[i2])
             .normalize_or(ng);
-        let (t0, t1, t2) = (mesh.uvs[i0], mesh.uvs[i1], mesh.uvs[i2]);
+        // A mesh without UVs (under a material that needs none) has them all zero.
+        let uv = |i: usize| mesh.uvs.get(i).copied().unwrap_or(Vec2::ZERO);
+        let (t0, t1, t2) = (uv(i0), uv(i1), uv(i2));
         let uv = b0 * t0 + b1 * t1 + b2 * t2;
         // ∂p/∂u, ∂p/∂v from the UV edges.
         let (duv1, duv2) = (t1 - t0, t2 - t0);

@@ -169,3 +169,33 @@ fn an_exr_environment_map_loads_from_the_scene_folder() {
     assert!(e.message.contains("none.exr"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A cloth's `sett` weaves it at those ends and picks per inch and that thickness; a key it
+/// does not know, or a sett given both per inch and per cm, is an error that names it.
+#[test]
+fn a_sett_table_sets_the_weave() {
+    let text = scene(DRAPE).replace(
+        "mm_per_uv = 50\n",
+        "mm_per_uv = 50\nsett = { epi = 10, ppi = 12.7, thickness = 0.7 }\n",
+    );
+    let loaded = parse_scene(&text, Path::new("sett.toml")).unwrap_or_else(|e| panic!("{e}"));
+    let drawloom_render::Material::Cloth { cloth, .. } = &loaded.scene.materials[0] else {
+        panic!("the first material is the cloth");
+    };
+    let (warp, weft) = (&cloth.weave().warp[0], &cloth.weave().weft[0]);
+    assert!((warp.spacing_mm - 2.54).abs() < 1e-4, "{}", warp.spacing_mm);
+    assert!((weft.spacing_mm - 2.0).abs() < 1e-4, "{}", weft.spacing_mm);
+    assert!((warp.thickness_mm - 0.7 * 2.54).abs() < 1e-4);
+    for (sett, named) in [
+        ("{ epi = 10, bogus = 1 }", "bogus"),
+        ("{ epi = 10, ends_per_cm = 4 }", "per inch or per cm"),
+        ("{ ppi = 900 }", "ppi"),
+    ] {
+        let text = scene(DRAPE).replace(
+            "mm_per_uv = 50\n",
+            &format!("mm_per_uv = 50\nsett = {sett}\n"),
+        );
+        let e = error(&text).to_string();
+        assert!(e.contains(named), "{sett}: {e}");
+    }
+}

@@ -381,3 +381,55 @@ fn outputs_are_named_after_their_input() {
     assert!(dir.join("drawloom-draft.png").is_file());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The sett: the archive's placeholder is replaced with a warning that says why; the flags
+/// win over it; `info` says what is in use, as weavers write it.
+#[test]
+fn the_sett_is_checked_and_can_be_set() {
+    let f = fixtures().join("placeholder_sett.wif");
+    let out = drawloom(&["info", f.to_str().unwrap()]);
+    assert!(out.status.success());
+    let (text, err) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    assert!(
+        err.contains("implausible") && err.contains("placeholder"),
+        "{err}"
+    );
+    assert!(
+        text.contains("sett:      20 epi × 20 ppi (8 × 8 per cm)"),
+        "{text}"
+    );
+    let out = drawloom(&[
+        "info",
+        "--json",
+        f.to_str().unwrap(),
+        "--epi",
+        "30",
+        "--picks-per-cm",
+        "10",
+    ]);
+    assert!(out.status.success());
+    let json = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        json.contains("\"epi\": 30.0") && json.contains("\"picks_per_cm\": 10.0"),
+        "{json}"
+    );
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("implausible"));
+    assert!(
+        json.contains("\"threading\"")
+            && json.contains("\"tieup\"")
+            && json.contains("\"treadling\"")
+    );
+    // Out of range and contradictory flags are refused before any work.
+    for args in [
+        &["--epi", "0"][..],
+        &["--epi", "20", "--ends-per-cm", "8"],
+        &["--thickness", "2"],
+    ] {
+        let mut all = vec!["info", f.to_str().unwrap()];
+        all.extend_from_slice(args);
+        assert!(!drawloom(&all).status.success(), "{args:?}");
+    }
+}

@@ -872,12 +872,27 @@ fn obj_cases(cases: &mut Vec<Case>) {
         (0..2048u32).map(|i| (i * 40503) as u8).collect(),
         err(&["m.obj"]),
     ));
+    // A mesh without UVs: a diffuse material takes it; cloth, which needs them, refuses it.
     cases.push(mesh_case(
-        "obj: without UVs",
+        "obj: without UVs, diffuse",
         "m.obj",
         b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n".to_vec(),
-        err(&["m.obj", "UV"]),
+        image("out.png", 8, 6),
     ));
+    cases.push(
+        scene_case(
+            "obj: without UVs, cloth",
+            &format!(
+                "{}\n[[material]]\ntype = \"cloth\"\nname = \"c\"\ndraft = \"\"\"{}\"\"\"\n\
+                 [[object]]\nmaterial = \"c\"\nshape = \"mesh\"\nfile = \"m.obj\"\n",
+                SCENE,
+                "[WEAVING]\nShafts=2\nTreadles=0\nRising Shed=true\n[WARP]\nThreads=2\n\
+                 [WEFT]\nThreads=2\n[THREADING]\n1=1\n2=2\n[LIFTPLAN]\n1=1\n2=2\n"
+            ),
+            err(&["m.obj", "UV", "cloth"]),
+        )
+        .file("m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n".to_vec()),
+    );
     cases.push(mesh_case(
         "obj: a face past the vertices",
         "m.obj",

@@ -168,7 +168,7 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<LoadedScene, SceneError> {
     let mut objects = Vec::new();
     let mut triangles = 0u64;
     for t in root.tables("object")? {
-        let object = build_object(t, base, &names, &mut triangles)?;
+        let object = build_object(t, base, &names, &materials, &mut triangles)?;
         objects.push(object);
     }
     root.finish()?;
@@ -591,6 +591,7 @@ fn build_object(
     t: Table<'_, '_>,
     base: &Path,
     names: &HashMap<String, usize>,
+    materials: &[Material],
     triangles: &mut u64,
 ) -> Result<Object, SceneError> {
     let material_name = t
@@ -624,6 +625,8 @@ fn build_object(
         t.err(format!("the {shape} would make the scene too large"))
             .caused_by(e)
     };
+    // The mesh file, for messages about it.
+    let mut mesh_file: Option<String> = None;
     let mesh = match shape {
         "plane" => {
             let w = t.f32_or("width", limits::SIZE, 1.0)?;
@@ -690,6 +693,7 @@ fn build_object(
                     ));
                 }
             };
+            mesh_file = Some(quoted.clone());
             loaded.map_err(|e| {
                 t.src
                     .err(&span, format!("{}.{quoted}", t.name))
@@ -713,6 +717,15 @@ fn build_object(
         .validated()
         .map_err(|e| err("the mesh cannot be used".into()).caused_by(e))?
         .transformed(transform);
+    // Only cloth lays anything out on the UVs: a diffuse material takes a mesh without them.
+    if mesh.uvs.is_empty() && matches!(materials[material], Material::Cloth { .. }) {
+        return Err(err(format!(
+            "material `{}` is cloth, which needs UVs to lay out the weave, and {} has none",
+            clip(&material_name),
+            mesh_file.as_deref().unwrap_or("the mesh")
+        ))
+        .caused_by(crate::mesh::MeshError::NoUvs));
+    }
     let reach = limits::COORDINATE.max as f32;
     if let Some(p) = mesh
         .positions
