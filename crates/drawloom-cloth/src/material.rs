@@ -16,6 +16,7 @@ use crate::closeup::{CloseUp, GapProbe, Hiding, Surface};
 use crate::distant::{ClassMix, Distant, FlatWeft};
 use crate::microfacet::{Population, TwoLobeHg};
 use crate::params::{ClothParams, ParamError};
+use crate::sampling::hash32 as hash;
 use crate::yarn::{Cache, ClassTables, YarnShape, body_factors, shared};
 use crate::{Bsdf, BsdfSample, Rgb};
 
@@ -124,17 +125,6 @@ pub struct ClothMaterial {
     fibres: Arc<Option<FibreMask>>,
     /// The fraction of each side they cover.
     fibre_cover: [f32; 2],
-}
-
-/// A 32-bit integer hash (for the stray fibres: deterministic, no state).
-#[inline]
-fn hash(mut x: u32) -> u32 {
-    x ^= x >> 16;
-    x = x.wrapping_mul(0x7feb_352d);
-    x ^= x >> 15;
-    x = x.wrapping_mul(0x846c_a68b);
-    x ^= x >> 16;
-    x
 }
 
 #[inline]

@@ -49,3 +49,16 @@ pub fn sample_cosine(u: [f32; 2]) -> Vec3 {
     let (x, y) = (r * phi.cos(), r * phi.sin());
     Vec3::new(x, y, (1.0 - x * x - y * y).max(0.0).sqrt())
 }
+
+/// A 32-bit integer hash with a good avalanche (every input bit moves every output bit):
+/// deterministic numbers without a generator's state, for the stray fibres and the
+/// renderer's samples.
+#[inline]
+pub fn hash32(mut x: u32) -> u32 {
+    x ^= x >> 16;
+    x = x.wrapping_mul(0x7feb_352d);
+    x ^= x >> 15;
+    x = x.wrapping_mul(0x846c_a68b);
+    x ^= x >> 16;
+    x
+}

@@ -18,7 +18,7 @@
 //! - [`AliasTable`]: a discrete distribution sampled in constant time (Walker, Vose), for
 //!   choosing lights in proportion to their power.
 
-pub use drawloom_cloth::sampling::{Pcg, sample_cosine};
+pub use drawloom_cloth::sampling::{Pcg, hash32, sample_cosine};
 use glam::Vec3;
 
 /// Dimensions each path vertex takes: light choice, pass-through, the light's two, the BSDF's
@@ -107,17 +107,6 @@ fn sobol(index: u32, dim: usize) -> u32 {
     let t = &SOBOL_BYTES[dim];
     let [b0, b1, b2, b3] = index.to_le_bytes();
     t[0][b0 as usize] ^ t[1][b1 as usize] ^ t[2][b2 as usize] ^ t[3][b3 as usize]
-}
-
-/// A hash of 32 bits to 32 (a good avalanche: every input bit moves every output bit).
-#[inline]
-pub fn hash32(mut x: u32) -> u32 {
-    x ^= x >> 16;
-    x = x.wrapping_mul(0x21f0_aaad);
-    x ^= x >> 15;
-    x = x.wrapping_mul(0x735a_2d97);
-    x ^= x >> 15;
-    x
 }
 
 /// Two words hashed to one.
