@@ -52,7 +52,7 @@ pub use closeup::CloseUp;
 pub use distant::Distant;
 pub use drawloom_weave::Side;
 pub use material::{Blend, ClothMaterial, Footprint};
-pub use params::{ClothParams, ParamError, Twist, Yarn};
+pub use params::{ClothParams, PARAMETER_TABLE, ParamError, ParamRow, Twist, Yarn, parameter_rows};
 pub use sampling::sample_cosine;
 
 /// Linear RGB.

@@ -7,26 +7,60 @@
 //! the same: a draft's colours would need a yarn each, and the weave maps' class weights are
 //! kept per population (warp or weft), so a third yarn has no class tables of its own.
 //!
-//! | parameter | default | meaning | paper |
-//! |---|---|---|---|
-//! | `crimp_deg` | 30 | the angle at which a float dives under the crossing thread, at the cell's edge; the yarn bends from flat to it over the half cell at each end of a float. So long floats are mostly flat (sharp highlights) and plain weave all bend (broad ones): the spread of normals the paper's `σ_x` stands for comes from here | §4.2, `σ_x` of eq. 3 |
-//! | `specular` (*yarn*) | 0.2 | normal-incidence specular reflectance of a yarn (several fibre layers, more than one interface's 0.04); Schlick to 1 at grazing | eq. 1, 5: `F` |
-//! | `specular_tint` (*yarn*) | 1.0 | how much the base reflectance takes the thread colour (0 white, 1 the colour). The published fits of dyed cloth all have a coloured specular albedo (Sadeghi et al. 2013, Table 2: linen (0.2, 0.8, 1)·0.3, silk (1, 0.95, 0.05)·0.12, polyester (1, 0.37, 0.3)·0.035): the sheen of dyed yarn is light that has been through dyed fibre, and white is left to Schlick's rise towards grazing. Under a uniform sky the gallery's stripes keep 56 % of their chroma at 0.5, 76–89 % at 0.8, 89–95 % at 1.0 | eq. 1: `F(·, λ)` |
-//! | `warp_depth` | 0.25 | how far the warp lies below the weft, in mean thread thicknesses: seen at a slant across the wefts, the raised wefts hide that much of it (shot colour), in both models alike | §4.2, after eq. 2 |
-//! | `twist_angle_deg` (*yarn*) | 25 | angle of the fibres to the yarn axis | §4.2, close-up |
-//! | `twist` (*yarn*) | Z | twist direction, S or Z | §4.2, close-up |
-//! | `fibre_sigma` (*yarn*) | 0.15 | spread (rad) of facet normals about a fibre | eq. 5 |
-//! | `flatness` (*yarn*) | 0.6 | how flat the yarn cross-section is (1 round); scales the normal's turn across the thread | §4.2 ("cylindrical") |
-//! | `shadow` | 0.5 | depth of the shadow mask at the ends of floats and beside gaps (0 none) | §4.2, after eq. 5 |
-//! | `tau` (*yarn*) | 1.0 | optical thickness `τ` of a yarn | eq. 6 |
-//! | `density` (*yarn*) | 1.2 | fibre density `ρ` at the yarn's centre (modulated by the twist) | eq. 6 |
-//! | `hg_g1`, `hg_g2`, `hg_w` | 0.05, −0.05, 0.2 | the two-lobe Henyey–Greenstein of the light through threads (dry material) | eq. 7 |
-//! | `fibre_kr` | 0.6 | reflection coefficient `k_r` of stray fibres | eq. 4 |
-//! | `fibre_density` | 4.0 | stray fibres per mm² | §4.2, close-up |
-//! | `fibre_length_mm` | 0.8 | length of a stray fibre | §4.2, close-up |
-//! | `fibre_width_mm` | 0.012 | width of a stray fibre | §4.2, close-up |
-//! | `thickness_scale` | 1.0 | cloth thickness as a multiple of the mean thread thickness; it hides gaps seen at an angle | §4.3, gaps |
-//! | `near_cells`, `far_cells` | 0.5, 2.0 | footprint radii (cells) below which only the close-up model is used, above which only the distant one; blended in `log2` between | §5, step 2 |
+//! The table below is also what `drawloom params` prints (`PARAMETER_TABLE`): one text for
+//! both.
+//!
+#![doc = include_str!("params_table.md")]
+
+/// Every parameter as a Markdown table: name, default, range, meaning and the paper's place.
+/// The module's documentation is this text, and `drawloom params` prints it.
+pub const PARAMETER_TABLE: &str = include_str!("params_table.md");
+
+/// One row of [`PARAMETER_TABLE`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ParamRow {
+    /// The name [`ClothParams::set`] takes.
+    pub name: &'static str,
+    /// Whether it is a yarn's (also as `warp.NAME` and `weft.NAME`).
+    pub yarn: bool,
+    /// The default, as written.
+    pub default: &'static str,
+    /// The values it takes.
+    pub range: &'static str,
+    /// What it does.
+    pub meaning: &'static str,
+    /// Where the paper has it.
+    pub paper: &'static str,
+}
+
+/// The rows of [`PARAMETER_TABLE`], in its order.
+pub fn parameter_rows() -> Vec<ParamRow> {
+    PARAMETER_TABLE
+        .lines()
+        .skip(2)
+        .filter_map(|line| {
+            let cells: Vec<&str> = line
+                .trim()
+                .trim_matches('|')
+                .split(" | ")
+                .map(str::trim)
+                .collect();
+            let [name, default, range, meaning, paper] = cells[..] else {
+                return None;
+            };
+            let yarn = name.contains("(*yarn*)");
+            let name = name.split('`').nth(1)?;
+            Some(ParamRow {
+                name,
+                yarn,
+                default,
+                range,
+                meaning,
+                paper,
+            })
+        })
+        .collect()
+}
 
 /// S or Z twist: the direction the fibres lean, seen along the yarn.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -543,6 +577,64 @@ impl Yarn {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The table says what the code does: every parameter is in it once, its default is
+    /// the default, and its range is what `validate` accepts.
+    #[test]
+    fn the_parameter_table_matches_the_code() {
+        let rows = parameter_rows();
+        let named: Vec<&str> = ClothParams::NAMES
+            .iter()
+            .copied()
+            .filter(|n| !["yarn", "warp", "weft"].contains(n))
+            .collect();
+        let mut listed: Vec<&str> = rows.iter().map(|r| r.name).collect();
+        listed.sort_unstable();
+        let mut want = named.clone();
+        want.sort_unstable();
+        assert_eq!(listed, want);
+        for row in &rows {
+            let mut p = ClothParams::default();
+            p.set(row.name, row.default)
+                .unwrap_or_else(|e| panic!("{}: {e}", row.name));
+            assert_eq!(
+                p,
+                ClothParams::default(),
+                "{}: default {}",
+                row.name,
+                row.default
+            );
+            let bounds: Vec<f32> = row
+                .range
+                .split(" to ")
+                .map(|x| x.split(' ').next().unwrap_or("").replace('−', "-"))
+                .filter_map(|x| x.parse().ok())
+                .collect();
+            let [lo, hi] = bounds[..] else {
+                continue; // S or Z, a whole number, a range from another parameter
+            };
+            let takes = |v: f32| {
+                // With room above `near_cells`, whose top is `far_cells`.
+                let mut p = ClothParams {
+                    far_cells: 1000.0,
+                    ..ClothParams::default()
+                };
+                p.set(row.name, &v.to_string()).is_ok() && p.validate().is_ok()
+            };
+            assert!(
+                takes(lo) && takes(hi),
+                "{}: {lo} and {hi} are in range",
+                row.name
+            );
+            let step = 1e-3 * (hi - lo).max(1.0);
+            assert!(
+                !takes(lo - step) && !takes(hi + step),
+                "{}: beyond {}",
+                row.name,
+                row.range
+            );
+        }
+    }
 
     #[test]
     fn every_named_parameter_can_be_set() {

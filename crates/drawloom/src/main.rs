@@ -117,6 +117,13 @@ enum Command {
         #[command(flatten)]
         sett: SettArgs,
     },
+    /// List every cloth parameter (`--param NAME=VALUE`, a scene's `params`): its default,
+    /// the values it takes, what it does and where the paper has it.
+    Params {
+        /// Print one JSON array instead of text.
+        #[arg(long)]
+        json: bool,
+    },
     /// Compare a render with a reference, both EXR of one size: the RMS error over every
     /// pixel and channel, and as a share of the reference's mean.
     Diff {
@@ -847,7 +854,57 @@ fn run(cli: Cli) -> Result<()> {
             reference,
             json,
         } => diff_command(&image, &reference, json),
+        Command::Params { json } => params_command(json),
     }
+}
+
+/// `drawloom params`.
+fn params_command(json: bool) -> Result<()> {
+    let rows = drawloom_cloth::parameter_rows();
+    if json {
+        let list: Vec<serde_json::Value> = rows
+            .iter()
+            .map(|r| {
+                serde_json::json!({
+                    "name": r.name,
+                    "yarn": r.yarn,
+                    "default": r.default,
+                    "range": r.range,
+                    "meaning": r.meaning,
+                    "paper": r.paper,
+                })
+            })
+            .collect();
+        return output::stdout(&format!("{}\n", serde_json::to_string_pretty(&list)?));
+    }
+    let mut text = String::from(
+        "Cloth parameters: --param NAME=VALUE, or params = { NAME = VALUE } in a scene.\n\
+         A yarn's (marked yarn) sets both yarns; warp.NAME or weft.NAME sets one. yarn, warp\n\
+         and weft take a preset: cotton, linen, silk, wool or polyester.\n\n",
+    );
+    for r in &rows {
+        use std::fmt::Write as _;
+        let _ = writeln!(
+            text,
+            "{}{}  default {}, {}  [{}]",
+            r.name,
+            if r.yarn { " (yarn)" } else { "" },
+            r.default,
+            r.range,
+            r.paper.replace('`', "")
+        );
+        let mut line = String::from("   ");
+        for word in r.meaning.replace('`', "").split_whitespace() {
+            if line.len() + word.len() > 92 {
+                let _ = writeln!(text, "{line}");
+                line = String::from("   ");
+            }
+            line.push(' ');
+            line.push_str(word);
+        }
+        let _ = writeln!(text, "{line}\n");
+    }
+    output::stdout(&text)
 }
 
 /// `drawloom diff`.

@@ -433,3 +433,31 @@ fn the_sett_is_checked_and_can_be_set() {
         assert!(!drawloom(&all).status.success(), "{args:?}");
     }
 }
+
+/// `drawloom params` lists every cloth parameter with its default and range, in text and in
+/// JSON, from the same table the library documents.
+#[test]
+fn params_lists_every_parameter() {
+    let out = drawloom(&["params"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    for name in [
+        "crimp_deg",
+        "tau",
+        "fibre_sigma",
+        "hg_g1",
+        "far_cells",
+        "seed",
+    ] {
+        assert!(text.contains(name), "{name} missing:\n{text}");
+    }
+    assert!(text.contains("tau (yarn)  default 1.0, 0 to 100"), "{text}");
+    let out = drawloom(&["params", "--json"]);
+    let list: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = list.as_array().unwrap();
+    assert!(rows.len() >= 21);
+    assert!(
+        rows.iter()
+            .all(|r| r["range"].as_str().is_some_and(|s| !s.is_empty()))
+    );
+}
