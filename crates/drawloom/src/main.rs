@@ -162,7 +162,7 @@ struct RenderArgs {
     /// Seed (the scene's, else 0).
     #[arg(long, value_parser = flags::seed)]
     seed: Option<u64>,
-    /// Exposure in stops, -64 to 64.
+    /// Exposure in stops, -64 to 64: scales the image, PNG or EXR (not the AOVs' data).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true, value_parser = flags::exposure)]
     exposure: f32,
     /// Worker threads, 1 to 1024 (all cores when left out).
@@ -559,6 +559,11 @@ fn render_command(args: RenderArgs) -> Result<()> {
     use drawloom_render::Tonemap;
     let save = |path: &Path, px: Vec<[f32; 3]>, scale: f32, tonemap: Tonemap| -> Result<()> {
         match format {
+            // The exposure scales the linear values of an EXR as it does a PNG's.
+            output::Format::Exr if scale != 1.0 => {
+                let px: Vec<[f32; 3]> = px.iter().map(|p| p.map(|c| c * scale)).collect();
+                output::save_exr(path, width, height, &px)
+            }
             output::Format::Exr => output::save_exr(path, width, height, &px),
             output::Format::Png => {
                 output::Image::from_radiance(width, height, &px, scale, tonemap).save_png(path)
@@ -588,7 +593,12 @@ fn render_command(args: RenderArgs) -> Result<()> {
                 AovArg::Level => a.level.iter().map(|l| [*l; 3]).collect(),
             };
             // Data AOVs go out as their values, not as colours to be encoded.
-            let data_scale = if *kind == AovArg::Albedo { scale } else { 1.0 };
+            // (The albedo PNG follows the exposure, as a picture; in EXR it stays data.)
+            let data_scale = if *kind == AovArg::Albedo && format == output::Format::Png {
+                scale
+            } else {
+                1.0
+            };
             let px = if format == output::Format::Exr || *kind == AovArg::Albedo {
                 px
             } else {

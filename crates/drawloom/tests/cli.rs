@@ -461,3 +461,29 @@ fn params_lists_every_parameter() {
             .all(|r| r["range"].as_str().is_some_and(|s| !s.is_empty()))
     );
 }
+
+/// `--exposure` scales an EXR's linear values as it does a PNG's: one stop doubles them.
+#[test]
+fn exposure_applies_to_exr() {
+    let dir = scratch("exposure-exr");
+    let (a, b) = (dir.join("a.exr"), dir.join("b.exr"));
+    let common = ["render", "--width", "8", "--height", "8", "--spp", "1"];
+    for (path, stops) in [(&a, "0"), (&b, "1")] {
+        let mut args = common.to_vec();
+        args.extend(["--exposure", stops, "-o", path.to_str().unwrap()]);
+        assert!(drawloom(&args).status.success());
+    }
+    let mean = |reference: &Path, other: &Path| -> f64 {
+        let out = drawloom(&[
+            "diff",
+            other.to_str().unwrap(),
+            reference.to_str().unwrap(),
+            "--json",
+        ]);
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        v["reference_mean"].as_f64().unwrap()
+    };
+    let ratio = mean(&b, &a) / mean(&a, &b);
+    assert!((ratio - 2.0).abs() < 1e-4, "one stop gave ×{ratio}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
