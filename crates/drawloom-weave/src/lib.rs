@@ -21,4 +21,4 @@ pub use maps::{
     Level, PointQuery, Region, SEGMENTS, Segment, Texel, ThreadKind, Visible, WeaveMaps,
 };
 pub use sett::{Sett, SettOverrides, sett};
-pub use weave::{Floats, Side, Thread, Weave, WeaveOptions};
+pub use weave::{FloatAt, FloatReport, Floats, Side, Thread, Weave, WeaveOptions};

@@ -145,6 +145,27 @@ pub struct Floats {
     pub weft: usize,
 }
 
+/// A longest float and where it is: its length in crossings, and the end and pick (0-based)
+/// at which it starts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct FloatAt {
+    /// Crossings it passes over.
+    pub length: usize,
+    /// The end: the floating end for a warp float, the first end passed for a weft float.
+    pub end: usize,
+    /// The pick: the first pick passed for a warp float, the floating pick for a weft float.
+    pub pick: usize,
+}
+
+/// The longest warp and weft floats on one side, with their places.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct FloatReport {
+    /// The longest run of one end over consecutive picks.
+    pub warp: FloatAt,
+    /// The longest run of one pick over consecutive woven ends.
+    pub weft: FloatAt,
+}
+
 /// The woven structure of a draft: which thread is on top at every crossing, and the threads.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Weave {
@@ -380,6 +401,48 @@ impl Weave {
         (warp, weft)
     }
 
+    /// The longest floats on `side` and where they start, counting only the ends `woven`
+    /// says are in the cloth: an unthreaded end is not woven, so a weft float runs on past it
+    /// and it floats nowhere itself. Runs wrap round the repeat, as in the cloth.
+    pub fn float_report(&self, side: Side, woven: &[bool]) -> FloatReport {
+        let (ends, picks) = (self.ends, self.picks);
+        let is_woven = |i: usize| woven.get(i).copied().unwrap_or(true);
+        let top = |i: usize, j: usize| self.warp_on_top(side, i, j);
+        let mut report = FloatReport::default();
+        for i in (0..ends).filter(|&i| is_woven(i)) {
+            let mut run = 0;
+            for jj in 0..2 * picks {
+                let j = jj % picks;
+                run = if top(i, j) { run + 1 } else { 0 };
+                if run > report.warp.length && run <= picks {
+                    let start = (jj + 1 - run) % picks;
+                    report.warp = FloatAt {
+                        length: run,
+                        end: i,
+                        pick: start,
+                    };
+                }
+            }
+        }
+        let order: Vec<usize> = (0..ends).filter(|&i| is_woven(i)).collect();
+        let n = order.len();
+        for j in 0..picks {
+            let mut run = 0;
+            for kk in 0..2 * n {
+                let i = order[kk % n];
+                run = if top(i, j) { 0 } else { run + 1 };
+                if run > report.weft.length && run <= n {
+                    report.weft = FloatAt {
+                        length: run,
+                        end: order[(kk + 1 - run) % n],
+                        pick: j,
+                    };
+                }
+            }
+        }
+        report
+    }
+
     /// The longest floats seen from `side`, counted around the repeat (the cloth repeats the
     /// draft), and capped at the repeat when a thread never interlaces.
     pub fn longest_floats(&self, side: Side) -> Floats {
@@ -408,5 +471,55 @@ impl Weave {
             warp: warp.min(picks),
             weft: weft.min(ends),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A float's length and place; an end that is not woven neither stops a weft float nor
+    /// floats itself.
+    #[test]
+    fn floats_are_placed_and_skip_unwoven_ends() {
+        let up = vec![
+            vec![true, false, false, false],
+            vec![false, true, true, true],
+            vec![false, true, true, true],
+        ];
+        let white = Rgb8([255, 255, 255]);
+        let w = Weave::from_drawdown(&up, white, white, 0.5, 0.9);
+        let all = w.float_report(Side::Front, &[true; 4]);
+        // Pick 1 floats over ends 2–4; end 2 (and 3, 4) floats over picks 2–3.
+        assert_eq!(
+            all.weft,
+            FloatAt {
+                length: 3,
+                end: 1,
+                pick: 0
+            }
+        );
+        assert_eq!(
+            all.warp,
+            FloatAt {
+                length: 2,
+                end: 1,
+                pick: 1
+            }
+        );
+        // Without end 3 the weft float is two ends long.
+        let some = w.float_report(Side::Front, &[true, true, false, true]);
+        assert_eq!(some.weft.length, 2);
+        assert_eq!(some.weft.end, 1);
+        // On the back, end 1 shows where it was down on the front: picks 2–3.
+        let back = w.float_report(Side::Back, &[true; 4]);
+        assert_eq!(
+            back.warp,
+            FloatAt {
+                length: 2,
+                end: 0,
+                pick: 1
+            }
+        );
     }
 }

@@ -19,6 +19,31 @@ struct JsonWarning<'a> {
 struct JsonFloats {
     warp: usize,
     weft: usize,
+    /// Where the longest ones start, 1-based as weavers count: the warp float's end and first
+    /// pick, the weft float's pick and first end. Unthreaded ends are not counted.
+    warp_end: usize,
+    warp_pick: usize,
+    weft_pick: usize,
+    weft_end: usize,
+}
+
+impl JsonFloats {
+    fn of(weave: &Weave, d: &drawloom_wif::Draft, side: Side) -> JsonFloats {
+        let f = weave.float_report(side, &woven_ends(d));
+        JsonFloats {
+            warp: f.warp.length,
+            weft: f.weft.length,
+            warp_end: f.warp.end + 1,
+            warp_pick: f.warp.pick + 1,
+            weft_pick: f.weft.pick + 1,
+            weft_end: f.weft.end + 1,
+        }
+    }
+}
+
+/// Which ends are in the cloth: an end threaded on no shaft is not woven.
+fn woven_ends(d: &drawloom_wif::Draft) -> Vec<bool> {
+    (0..d.ends()).map(|i| !d.threading[i].is_empty()).collect()
 }
 
 #[derive(Serialize)]
@@ -126,8 +151,6 @@ fn drawdown_rows(weave: &Weave) -> Vec<String> {
 
 pub fn json(read: &ReadDraft, weave: &Weave) -> Result<String> {
     let d = &read.draft;
-    let ff = weave.longest_floats(Side::Front);
-    let fb = weave.longest_floats(Side::Back);
     let info = JsonInfo {
         title: d.text.title.as_deref(),
         source_program: d.source_program.as_deref(),
@@ -144,14 +167,8 @@ pub fn json(read: &ReadDraft, weave: &Weave) -> Result<String> {
         tieup: rows(&d.tieup, d.tieup.len()),
         treadling: d.treadling.as_ref().map(|t| rows(t, t.len())),
         liftplan: d.liftplan.as_ref().map(|t| rows(t, t.len())),
-        floats_front: JsonFloats {
-            warp: ff.warp,
-            weft: ff.weft,
-        },
-        floats_back: JsonFloats {
-            warp: fb.warp,
-            weft: fb.weft,
-        },
+        floats_front: JsonFloats::of(weave, d, Side::Front),
+        floats_back: JsonFloats::of(weave, d, Side::Back),
         drawdown: drawdown_rows(weave),
         warp_colors: d.warp_colors().iter().map(|c| c.hex()).collect(),
         weft_colors: d.weft_colors().iter().map(|c| c.hex()).collect(),
@@ -240,18 +257,31 @@ pub fn text(read: &ReadDraft, weave: &Weave) -> String {
         "sett:      {} (as woven here)",
         JsonSett::of(weave).text()
     );
+    let woven = woven_ends(d);
     for side in [Side::Front, Side::Back] {
-        let f = weave.longest_floats(side);
+        let f = weave.float_report(side, &woven);
         let _ = writeln!(
             s,
-            "floats:    {}: longest warp float {}, longest weft float {}",
+            "floats:    {}: longest warp float {} (end {}, from pick {}), longest weft float {} \
+             (pick {}, from end {})",
             if side == Side::Front {
                 "front"
             } else {
                 "back "
             },
-            f.warp,
-            f.weft
+            f.warp.length,
+            f.warp.end + 1,
+            f.warp.pick + 1,
+            f.weft.length,
+            f.weft.pick + 1,
+            f.weft.end + 1,
+        );
+    }
+    if woven.iter().any(|w| !w) {
+        let _ = writeln!(
+            s,
+            "           ({} unthreaded ends are not woven, and not counted)",
+            woven.iter().filter(|w| !**w).count()
         );
     }
     let _ = writeln!(s, "warnings:  {}", read.warnings.len());
