@@ -64,8 +64,8 @@ fn errors(a: &Film, b: &Film) -> (f64, f64) {
     ((se / n).sqrt(), e / n)
 }
 
-/// 128 samples (not a square) cover each pixel as evenly as 144 (a square): over four seeds
-/// neither is biased against a 4096-sample reference, and the error falls with the count as
+/// 128 samples (not a square) cover each pixel as evenly as 144 (a square): over sixteen
+/// seeds neither is biased against an 8192-sample reference, and the error falls with the count as
 /// it should. (With samples on the nearest square grid, 128 left the last rows of every pixel
 /// unsampled.) One seed's scrambling moves every count's error alike, so the seeds are
 /// averaged.
@@ -73,11 +73,21 @@ fn errors(a: &Film, b: &Film) -> (f64, f64) {
 fn any_sample_count_covers_the_whole_pixel() {
     let (scene, camera) = checker_scene();
     let render = |spp, seed| PathTracer::new(&scene, camera, settings(spp, seed)).render();
-    let reference = render(4096, 1);
+    // Two references of other seeds, averaged: their own error is part of what is measured.
+    let (r1, r2) = (render(4096, 1), render(4096, 100));
+    let reference = Film {
+        pixels: r1
+            .pixels
+            .iter()
+            .zip(&r2.pixels)
+            .map(|(a, b)| (*a + *b) * 0.5)
+            .collect(),
+        ..r1
+    };
     let scale = reference.pixels.iter().map(|p| f64::from(p.x)).sum::<f64>()
         / reference.pixels.len() as f64;
     let averaged = |spp| {
-        let seeds = [2u64, 3, 4, 5];
+        let seeds: Vec<u64> = (2..18).collect();
         let e: Vec<(f64, f64)> = seeds
             .iter()
             .map(|&s| errors(&render(spp, s), &reference))
