@@ -45,6 +45,10 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Describe a draft: size, loom, colours, density, longest floats and the reader's warnings.
+    #[command(after_help = "Examples:\n  \
+        drawloom info towel.wif\n  \
+        drawloom info --json towel.wif          # the drawdown, threading, tie-up, sett, floats\n  \
+        drawloom info towel.wif --epi 24 --ppi 20   # the sett it would be woven at")]
     Info {
         /// The WIF file.
         file: PathBuf,
@@ -55,6 +59,10 @@ enum Command {
         sett: SettArgs,
     },
     /// Draw the draft: threading, tie-up, treadling or lift plan, colours and drawdown.
+    #[command(after_help = "Examples:\n  \
+        drawloom draft                          # the built-in draft, to drawloom-draft.png\n  \
+        drawloom draft towel.wif                # to towel-draft.png\n  \
+        drawloom draft towel.wif --back --cell 8 -o back.png")]
     Draft {
         /// The WIF file; the built-in example draft when left out.
         file: Option<PathBuf>,
@@ -73,6 +81,12 @@ enum Command {
     },
     /// Render the demo scene (a draped cloth) with the built-in draft, FILE.wif's draft on the
     /// demo scene, or a SCENE.toml.
+    #[command(after_help = "Examples:\n  \
+        drawloom render                         # the demo, to drawloom-demo.png\n  \
+        drawloom render towel.wif               # the draft on the demo drape, to towel.png\n  \
+        drawloom render towel.wif --epi 24 --ppi 20 --param yarn=linen\n  \
+        drawloom render scene.toml --time 60 --denoise -o scene.exr\n  \
+        drawloom render scene.toml --spp 256 --aov albedo,normal --stats")]
     Render(RenderArgs),
     /// The cloth BSDF of a draft, for material work and debugging.
     Bsdf {
@@ -107,6 +121,9 @@ enum Command {
     },
     /// Write the weave maps (front and back colour, grammar, gaps) for every mip level, and a
     /// contact sheet of them all.
+    #[command(after_help = "Examples:\n  \
+        drawloom maps towel.wif                 # to towel-maps/\n  \
+        drawloom maps -o maps                   # the built-in draft's")]
     Maps {
         /// The WIF file; the built-in example draft when left out.
         file: Option<PathBuf>,
@@ -126,6 +143,10 @@ enum Command {
     },
     /// Compare a render with a reference, both EXR of one size: the RMS error over every
     /// pixel and channel, and as a share of the reference's mean.
+    #[command(after_help = "Example:\n  \
+        drawloom render scene.toml --spp 4096 -o ref.exr\n  \
+        drawloom render scene.toml --time 10 -o quick.exr\n  \
+        drawloom diff quick.exr ref.exr")]
     Diff {
         /// The render.
         image: PathBuf,

@@ -487,3 +487,17 @@ fn exposure_applies_to_exr() {
     assert!((ratio - 2.0).abs() < 1e-4, "one stop gave ×{ratio}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Each command that reads a draft shows examples in its help.
+#[test]
+fn help_has_examples() {
+    for command in ["render", "draft", "info", "maps", "diff"] {
+        let out = drawloom(&[command, "--help"]);
+        assert!(out.status.success(), "{command}");
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            text.contains("Example") && text.contains(&format!("drawloom {command}")),
+            "{command}:\n{text}"
+        );
+    }
+}
