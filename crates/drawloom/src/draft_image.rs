@@ -82,6 +82,7 @@ pub fn draw(draft: &Draft, weave: &Weave, style: &DraftStyle) -> anyhow::Result<
             cell(&mut img, col, threading_top + shafts - s, on.then_some(INK));
         }
     }
+    let sinking = !draft.rising_shed && draft.lifting == Lifting::TieupTreadling;
     // Tie-up (shafts × treadles) or, for a lift plan, the identity that lift plans imply.
     for s in 1..=shafts {
         for t in 1..=lifting_cols {
@@ -93,12 +94,21 @@ pub fn draw(draft: &Draft, weave: &Weave, style: &DraftStyle) -> anyhow::Result<
                 Lifting::Liftplan => s == t,
             };
             let mark = tied != (back && draft.lifting == Lifting::TieupTreadling);
-            cell(
-                &mut img,
-                side_left + t - 1,
-                threading_top + shafts - s,
-                mark.then_some(INK),
-            );
+            let (col, row) = (side_left + t - 1, threading_top + shafts - s);
+            cell(&mut img, col, row, mark.then_some(INK));
+            // A sinking shed's tie-up marks the shafts that sink: drawn hollow, as weaving
+            // programs draw its O against a rising shed's filled X, so that the two never
+            // look alike.
+            if mark && sinking && c >= 4 {
+                let inset = (c / 4).max(1);
+                img.fill_rect(
+                    col * c + inset + 1,
+                    row * c + inset + 1,
+                    c - 2 * inset - 1,
+                    c - 2 * inset - 1,
+                    PAPER,
+                );
+            }
         }
     }
     // Drawdown, treadling or lift plan, weft colours.
@@ -138,4 +148,48 @@ pub fn draw(draft: &Draft, weave: &Weave, style: &DraftStyle) -> anyhow::Result<
         );
     }
     Ok(img)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn drawn(wif: &str) -> (Image, usize, Draft) {
+        let draft = drawloom_wif::read_str(wif, &drawloom_wif::Limits::default())
+            .unwrap()
+            .draft;
+        let weave = Weave::from_draft(&draft, &drawloom_weave::WeaveOptions::default());
+        let style = DraftStyle {
+            cell: Some(12),
+            side: Side::Front,
+        };
+        (draw(&draft, &weave, &style).unwrap(), 12, draft)
+    }
+
+    /// A sinking shed's tie-up is drawn hollow, a rising shed's filled: the two never look
+    /// alike.
+    #[test]
+    fn a_sinking_tie_up_looks_unlike_a_rising_one() {
+        let sinking = include_str!("../../../tests/fixtures/sinking.wif");
+        let rising = sinking.replace("Rising Shed=false", "Rising Shed=true");
+        for (text, hollow) in [(sinking, true), (rising.as_str(), false)] {
+            let (img, c, draft) = drawn(text);
+            let (ends, shafts) = (draft.ends(), draft.shafts as usize);
+            // The first tied cell of the tie-up: its centre and its edge.
+            let (t, s) = (0..draft.treadles as usize)
+                .flat_map(|t| (1..=shafts).map(move |s| (t, s)))
+                .find(|&(t, s)| draft.tieup.get(t).is_some_and(|r| r.contains(&(s as u32))))
+                .unwrap();
+            let (col, row) = (ends + 1 + t, 2 + shafts - s);
+            let at = |x: usize, y: usize| img.pixels[y * img.width + x];
+            let centre = at(col * c + c / 2, row * c + c / 2);
+            let edge = at(col * c + 2, row * c + 2);
+            assert_eq!(edge, INK);
+            assert_eq!(
+                centre == PAPER,
+                hollow,
+                "hollow {hollow}: centre {centre:?}"
+            );
+        }
+    }
 }
