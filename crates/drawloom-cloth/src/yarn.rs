@@ -855,9 +855,44 @@ fn yarn_tables(key: &TableKey, fibre: &Population) -> YarnTables {
         .map(|s| out[s as usize].take().expect("each class once"))
 }
 
+/// One distinct frame of a class's points, with what the points that share it weigh: their
+/// masks summed (for the half-vector table) and their body weights per group (for the lobe
+/// bound). A flat float has one frame per place across, whatever the place along.
+struct DistinctFrame {
+    frame: [Vec3; 3],
+    mask: f32,
+    body: [f32; GROUPS],
+}
+
+/// The distinct frames of `yarn`, whose points fall in `groups`.
+fn distinct_frames(yarn: &[(YarnPoint, [f32; 4])], groups: &[usize]) -> Vec<DistinctFrame> {
+    let mut frames: Vec<DistinctFrame> = Vec::new();
+    for ((pt, x), &g) in yarn.iter().zip(groups) {
+        // Points come in runs along the class: the last few frames are the likely match.
+        let found = frames
+            .iter_mut()
+            .rev()
+            .take(64)
+            .find(|f| f.frame == pt.frame);
+        let f = match found {
+            Some(f) => f,
+            None => {
+                frames.push(DistinctFrame {
+                    frame: pt.frame,
+                    mask: 0.0,
+                    body: [0.0; GROUPS],
+                });
+                frames.last_mut().expect("just pushed")
+            }
+        };
+        f.mask += pt.mask;
+        f.body[g] += x[0] + x[2];
+    }
+    frames
+}
+
 /// A class's points as the half-vector table sees them: the fibre direction and the tilted
-/// normal of each distinct frame, with the masks of the points that share it summed (a flat
-/// float has one frame per place across, whatever the place along), side by side.
+/// normal of each distinct frame, with its summed mask, side by side.
 struct Facets {
     fibre: [Vec<f32>; 3],
     normal: [Vec<f32>; 3],
@@ -865,30 +900,13 @@ struct Facets {
 }
 
 impl Facets {
-    fn new(yarn: &[(YarnPoint, [f32; 4])]) -> Facets {
-        let mut seen: Vec<([u32; 6], usize)> = Vec::new();
-        let mut facets = Facets {
-            fibre: [Vec::new(), Vec::new(), Vec::new()],
-            normal: [Vec::new(), Vec::new(), Vec::new()],
-            mask: Vec::new(),
-        };
-        for (pt, _) in yarn {
-            let [f, _, n] = pt.frame;
-            let key = [f.x, f.y, f.z, n.x, n.y, n.z].map(f32::to_bits);
-            // Points come in runs along the class: the last few frames are the likely match.
-            match seen.iter().rev().take(64).find(|(k, _)| *k == key) {
-                Some(&(_, i)) => facets.mask[i] += pt.mask,
-                None => {
-                    seen.push((key, facets.mask.len()));
-                    for a in 0..3 {
-                        facets.fibre[a].push(f[a]);
-                        facets.normal[a].push(n[a]);
-                    }
-                    facets.mask.push(pt.mask);
-                }
-            }
+    fn new(frames: &[DistinctFrame]) -> Facets {
+        let axis = |row: usize, a: usize| frames.iter().map(|f| f.frame[row][a]).collect();
+        Facets {
+            fibre: [0, 1, 2].map(|a| axis(0, a)),
+            normal: [0, 1, 2].map(|a| axis(2, a)),
+            mask: frames.iter().map(|f| f.mask).collect(),
         }
-        facets
     }
 
     /// The table over half vectors `h` of `[Σ m D(h), Σ m D(h) n]`, over the points whose
@@ -1002,11 +1020,17 @@ fn class_table(
         .collect();
     let n = yarn.len().max(1) as f32;
     let inv_mc = 1.0 / fibre.mean_cos;
+    let group = |u: f32| {
+        let g = ((u + 1.0) * 0.5 * GROUPS as f32) as usize;
+        if g >= GROUPS { GROUPS - 1 } else { g }
+    };
+    let groups: Vec<usize> = points.iter().map(|&(u, _, _)| group(u)).collect();
+    let frames = distinct_frames(&yarn, &groups);
     let turned = rise.filter(|_| segment == Segment::Dive);
     let d = match turned {
         Some(rise) => rise.d.turned(|[d, x, y, z]| [d, -x, -y, z]),
         None => {
-            let mut d = Facets::new(&yarn).density_table(fibre);
+            let mut d = Facets::new(&frames).density_table(fibre);
             for v in &mut d.v {
                 v[0] *= inv_mc / n;
             }
@@ -1014,40 +1038,16 @@ fn class_table(
         }
     };
     let f0 = key.specular;
-    let group = |u: f32| {
-        let g = ((u + 1.0) * 0.5 * GROUPS as f32) as usize;
-        if g >= GROUPS { GROUPS - 1 } else { g }
-    };
-    let groups: Vec<usize> = points.iter().map(|&(u, _, _)| group(u)).collect();
     let mut body_sum = [0.0f32; GROUPS];
     for ((_, x), &g) in yarn.iter().zip(&groups) {
         body_sum[g] += x[0] + x[2];
     }
-    // The distinct frames, each with the body weight of its points in each group: the lobe
-    // bound depends on the frame alone (a flat float has one frame per place across).
-    let mut frames: Vec<([Vec3; 3], [f32; GROUPS])> = Vec::new();
-    for ((pt, x), &g) in yarn.iter().zip(&groups) {
-        // Points come in runs along the class: the last few frames are the likely match.
-        let found = frames
-            .iter_mut()
-            .rev()
-            .take(64)
-            .find(|(f, _)| *f == pt.frame);
-        match found {
-            Some((_, w)) => w[g] += x[0] + x[2],
-            None => {
-                let mut w = [0.0; GROUPS];
-                w[g] = x[0] + x[2];
-                frames.push((pt.frame, w));
-            }
-        }
-    }
     let mut dir = DiskTable::<{ GROUPS + 1 }>::build(DIR_NODES, |w| {
         let mut out = [0.0; GROUPS + 1];
-        for (frame, weight) in &frames {
-            let bound = lobe_bound(fibre, frame, w, f0);
+        for f in &frames {
+            let bound = lobe_bound(fibre, &f.frame, w, f0);
             for g in 0..GROUPS {
-                out[g] += weight[g] * bound;
+                out[g] += f.body[g] * bound;
             }
         }
         for g in 0..GROUPS {
@@ -1133,9 +1133,9 @@ fn class_table(
         .collect();
     let coupling_mean = frames
         .iter()
-        .map(|(frame, _)| {
+        .map(|f| {
             dirs.iter()
-                .map(|&w| lobe_bound(fibre, frame, w, f0))
+                .map(|&w| lobe_bound(fibre, &f.frame, w, f0))
                 .sum::<f32>()
                 / dirs.len() as f32
         })

@@ -171,6 +171,31 @@ struct Guide {
     level: f32,
 }
 
+impl Guide {
+    /// What a ray along `d` sees at `hit`, for a footprint of `footprint_uv`.
+    fn at(scene: &Scene, hit: &Hit, d: Vec3, footprint_uv: Vec2) -> Guide {
+        let (albedo, level) = scene.weave_colour(hit, d, footprint_uv);
+        let normal = if hit.side_facing(d) == drawloom_cloth::Side::Front {
+            hit.ns
+        } else {
+            -hit.ns
+        };
+        Guide {
+            albedo,
+            normal,
+            level,
+        }
+    }
+}
+
+impl std::ops::AddAssign for Guide {
+    fn add_assign(&mut self, g: Guide) {
+        self.albedo += g.albedo;
+        self.normal += g.normal;
+        self.level += g.level;
+    }
+}
+
 /// Per-pixel sums of samples, for renders made in passes: the image and its noise at any
 /// point are those of the samples so far.
 #[derive(Clone, Debug)]
@@ -325,29 +350,27 @@ impl<'a> PathTracer<'a> {
         let (w, h) = self.size();
         let scene = self.scene;
         let cam = self.camera;
-        let flat: Vec<(Rgb, Vec3, f32)> = (0..w * h)
+        let flat: Vec<Guide> = (0..w * h)
             .into_par_iter()
             .map(|k| {
                 let (d, ddx, ddy) = self.centre_ray(k % w, k / w);
                 let Some(hit) = scene.intersect(cam.position, d, f32::INFINITY) else {
-                    return (Rgb::ZERO, Vec3::ZERO, 0.0);
+                    return Guide::default();
                 };
-                let fp = footprint_uv(cam.position, d, ddx, ddy, &hit);
-                let (albedo, level) = scene.weave_colour(&hit, d, fp);
-                let n = if hit.side_facing(d) == drawloom_cloth::Side::Front {
-                    hit.ns
-                } else {
-                    -hit.ns
-                };
-                (albedo, n, level)
+                Guide::at(
+                    scene,
+                    &hit,
+                    d,
+                    footprint_uv(cam.position, d, ddx, ddy, &hit),
+                )
             })
             .collect();
         Aovs {
             width: w,
             height: h,
-            albedo: flat.iter().map(|v| v.0).collect(),
-            normal: flat.iter().map(|v| v.1).collect(),
-            level: flat.iter().map(|v| v.2).collect(),
+            albedo: flat.iter().map(|g| g.albedo).collect(),
+            normal: flat.iter().map(|g| g.normal).collect(),
+            level: flat.iter().map(|g| g.level).collect(),
         }
     }
 
@@ -436,16 +459,7 @@ impl<'a> PathTracer<'a> {
                 Vec2::splat(SECONDARY_FOOTPRINT_UV)
             };
             if path.vertex == 1 {
-                let (albedo, level) = scene.weave_colour(&hit, path.d, footprint);
-                guide = Guide {
-                    albedo,
-                    normal: if hit.side_facing(path.d) == drawloom_cloth::Side::Front {
-                        hit.ns
-                    } else {
-                        -hit.ns
-                    },
-                    level,
-                };
+                guide = Guide::at(scene, &hit, path.d, footprint);
             }
             let s = scene.shade(&hit, path.d, footprint);
             let wo = s.to_local(-path.d);
@@ -575,9 +589,7 @@ impl<'a> PathTracer<'a> {
                             let (l, g) = self.radiance(cam.position, d, ddx, ddy, &sampler);
                             sum += l;
                             sum_sq += f64::from(luminance(l)).powi(2);
-                            guides.albedo += g.albedo;
-                            guides.normal += g.normal;
-                            guides.level += g.level;
+                            guides += g;
                         }
                         (sum, sum_sq, guides)
                     })
@@ -588,9 +600,7 @@ impl<'a> PathTracer<'a> {
         for (k, (s, q, g)) in rows.into_iter().flatten().enumerate() {
             acc.sum[k] += s;
             acc.sum_sq[k] += q;
-            acc.guides[k].albedo += g.albedo;
-            acc.guides[k].normal += g.normal;
-            acc.guides[k].level += g.level;
+            acc.guides[k] += g;
         }
         acc.samples += count;
     }

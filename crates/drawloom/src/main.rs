@@ -282,14 +282,19 @@ impl SettArgs {
     }
 }
 
-/// The weave of a draft at the sett asked for, the draft's own, or (where that is
+/// The weave options of a draft at the sett asked for, the draft's own, or (where that is
 /// implausible) the fallback, saying so.
-fn weave_of(draft: &drawloom_wif::Draft, sett: &SettArgs) -> Weave {
+fn sett_of(draft: &drawloom_wif::Draft, sett: &SettArgs) -> WeaveOptions {
     let s = drawloom_weave::sett(draft, &sett.overrides());
     for w in &s.warnings {
         output::note(&format!("warning: {w}"));
     }
-    Weave::from_draft(draft, &s.options)
+    s.options
+}
+
+/// The weave of a draft at [`sett_of`]'s sett.
+fn weave_of(draft: &drawloom_wif::Draft, sett: &SettArgs) -> Weave {
+    Weave::from_draft(draft, &sett_of(draft, sett))
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -480,17 +485,12 @@ fn named_after(
 
 /// `drawloom render`.
 fn render_command(args: RenderArgs) -> Result<()> {
-    let output = named_after(
+    let output_path = named_after(
         args.output.clone(),
         args.file.as_deref(),
         "drawloom-demo.png",
         ".png",
     );
-    let args = RenderArgs {
-        output: Some(output),
-        ..args
-    };
-    let output_path = args.output.clone().expect("named above");
     let formats = [output::Format::Png, output::Format::Exr];
     let format = output::format_of(&output_path, &formats)?;
     let load = std::time::Instant::now();
@@ -508,11 +508,8 @@ fn render_command(args: RenderArgs) -> Result<()> {
         RenderInput::Draft(path) => {
             let read = load_warning(path)?;
             let params = bsdf_tool::params(&args.params)?;
-            let sett = drawloom_weave::sett(&read.draft, &args.sett.overrides());
-            for w in &sett.warnings {
-                output::note(&format!("warning: {w}"));
-            }
-            let (scene, camera) = demo::scene(&read.draft, &sett.options, params, 1.0)?;
+            let options = sett_of(&read.draft, &args.sett);
+            let (scene, camera) = demo::scene(&read.draft, &options, params, 1.0)?;
             (scene, camera, drawloom_render::Settings::default())
         }
     };
