@@ -179,11 +179,13 @@ pub const MAP_FILE_BYTES: Cap = Cap {
     default: 1 << 30,
     env: "DRAWLOOM_MAX_MAP_BYTES",
 };
-/// Pixels in a drawn draft or weave map image (3 bytes each, twice while encoding).
+/// Pixels in a drawn draft, all its pages together: the work and the output it asks for. Only
+/// one page (at most 4096 pixels on a side, 3 bytes a pixel, twice while encoding) is in
+/// memory at a time.
 pub const DRAWING_PIXELS: Cap = Cap {
     what: "pixels in the drawing",
     unit: "pixels",
-    default: 1 << 27,
+    default: 1 << 29,
     env: "DRAWLOOM_MAX_DRAWING_PIXELS",
 };
 

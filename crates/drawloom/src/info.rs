@@ -117,6 +117,11 @@ impl JsonSett {
     }
 }
 
+/// The sett of `weave` as weavers write it: `24 epi × 20 ppi (9.5 × 8 per cm)`.
+pub fn sett_text(weave: &Weave) -> String {
+    JsonSett::of(weave).text()
+}
+
 fn rows(r: &drawloom_wif::Rows, n: usize) -> Vec<Vec<u32>> {
     (0..n).map(|k| r[k].to_vec()).collect()
 }

@@ -1,8 +1,9 @@
 //! `drawloom`: woven cloth from weaving drafts.
 //!
 //! - `drawloom info FILE [--json]`: what the draft is, its colours, density, floats, warnings.
-//! - `drawloom draft [FILE] [-o draft.png] [--back] [--cell N]`: the draft as weaving programs
-//!   draw it; with no FILE, the built-in example draft.
+//! - `drawloom draft [FILE] [-o draft.png|draft.svg] [--back] [--cell N] [layout]`: the draft
+//!   as weaving programs draw it, numbered, with its repeats; with no FILE, the built-in
+//!   example draft.
 //! - `drawloom render [FILE.wif]`: the demo scene (a draped cloth) with the built-in draft or
 //!   the one given, path traced.
 //! - `drawloom bsdf eval|plot [FILE]`: the cloth BSDF for material work and debugging.
@@ -10,9 +11,11 @@
 //!   every mip level, and a contact sheet of them all.
 
 mod bsdf_tool;
+mod canvas;
 mod demo;
 mod draft_image;
 mod flags;
+mod font;
 mod gallery;
 mod info;
 mod maps_image;
@@ -62,23 +65,10 @@ enum Command {
     #[command(after_help = "Examples:\n  \
         drawloom draft                          # the built-in draft, to drawloom-draft.png\n  \
         drawloom draft towel.wif                # to towel-draft.png\n  \
-        drawloom draft towel.wif --back --cell 8 -o back.png")]
-    Draft {
-        /// The WIF file; the built-in example draft when left out.
-        file: Option<PathBuf>,
-        /// Output PNG (FILE's name with `-draft.png` here, or `drawloom-draft.png` for the
-        /// built-in draft).
-        #[arg(short, long)]
-        output: Option<PathBuf>,
-        /// Draw the back of the cloth.
-        #[arg(long)]
-        back: bool,
-        /// Pixels per cell (automatic when left out).
-        #[arg(long, value_parser = clap::value_parser!(u16).range(1..=64))]
-        cell: Option<u16>,
-        #[command(flatten)]
-        sett: SettArgs,
-    },
+        drawloom draft towel.wif --back --cell 8 -o back.png\n  \
+        drawloom draft towel.wif -o towel.svg   # vector, with real text\n  \
+        drawloom draft towel.wif --threading bottom --end-1 right   # Scandinavian layout")]
+    Draft(DraftArgs),
     /// Render the demo scene (a draped cloth) with the built-in draft, FILE.wif's draft on the
     /// demo scene, or a SCENE.toml.
     #[command(after_help = "Examples:\n  \
@@ -284,6 +274,61 @@ impl SettArgs {
 
 /// The weave options of a draft at the sett asked for, the draft's own, or (where that is
 /// implausible) the fallback, saying so.
+/// `drawloom draft`'s arguments.
+#[derive(clap::Args)]
+struct DraftArgs {
+    /// The WIF file; the built-in example draft when left out.
+    file: Option<PathBuf>,
+    /// Output, `.png` or `.svg` (FILE's name with `-draft.png` here, or `drawloom-draft.png`
+    /// for the built-in draft). A draft too large for one page writes `NAME-page1.png`, ….
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Draw the back of the cloth.
+    #[arg(long)]
+    back: bool,
+    /// Pixels per cell (automatic when left out: 6 to 16, as the draft's size allows).
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=64))]
+    cell: Option<u16>,
+    /// Where the threading stands: `top` (pick 1 at the top) or `bottom` (pick 1 at the
+    /// bottom).
+    #[arg(long, value_enum, default_value = "top")]
+    threading: UpDown,
+    /// Where the tie-up and treadling stand.
+    #[arg(long = "tie-up", value_enum, default_value = "right")]
+    tie_up: LeftRight,
+    /// Where end 1 stands.
+    #[arg(long = "end-1", value_enum, default_value = "left")]
+    end_1: LeftRight,
+    /// Cell shape: `proportional` draws each thread as wide as its spacing; `auto` does so
+    /// for a thick-and-thin sett.
+    #[arg(long, value_enum, default_value = "auto")]
+    cells: CellsArg,
+    /// Number every N threads (default 10, or 4 on drafts of 40 threads or fewer).
+    #[arg(long = "number-every", value_parser = clap::value_parser!(u16).range(1..=1000))]
+    number_every: Option<u16>,
+    #[command(flatten)]
+    sett: SettArgs,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum UpDown {
+    Top,
+    Bottom,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum LeftRight {
+    Left,
+    Right,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum CellsArg {
+    Auto,
+    Square,
+    Proportional,
+}
+
 fn sett_of(draft: &drawloom_wif::Draft, sett: &SettArgs) -> WeaveOptions {
     let s = drawloom_weave::sett(draft, &sett.overrides());
     for w in &s.warnings {
@@ -416,29 +461,92 @@ fn info_command(file: &Path, json: bool, sett: &SettArgs) -> Result<()> {
     }
 }
 
-/// `drawloom draft`.
-fn draft_command(
-    file: Option<&Path>,
-    out: &Path,
-    back: bool,
-    cell: Option<u16>,
-    sett: &SettArgs,
-) -> Result<()> {
-    output::format_of(out, &[output::Format::Png])?;
-    let read = load_warning(file)?;
-    let weave = weave_of(&read.draft, sett);
+/// `drawloom draft`: one file, or one per page when the draft is cut into pages
+/// (`NAME-page1.png`, …).
+fn draft_command(args: DraftArgs) -> Result<()> {
+    use draft_image::{Horizontal, Vertical};
+    let out = named_after(
+        args.output.clone(),
+        args.file.as_deref(),
+        "drawloom-draft.png",
+        "-draft.png",
+    );
+    let format = output::format_of(&out, &[output::Format::Png, output::Format::Svg])?;
+    let read = load_warning(args.file.as_deref())?;
+    let weave = weave_of(&read.draft, &args.sett);
+    let title = read
+        .draft
+        .text
+        .title
+        .clone()
+        .filter(|t| !t.trim().is_empty())
+        .or_else(|| {
+            args.file
+                .as_deref()
+                .and_then(|f| f.file_name())
+                .map(|n| n.to_string_lossy().into_owned())
+        })
+        .unwrap_or_else(|| "drawloom's example draft".into());
     let style = draft_image::DraftStyle {
-        cell: cell.map(usize::from),
-        side: if back { Side::Back } else { Side::Front },
+        cell: args.cell.map(usize::from),
+        side: if args.back { Side::Back } else { Side::Front },
+        layout: draft_image::Layout {
+            threading: match args.threading {
+                UpDown::Top => Vertical::Top,
+                UpDown::Bottom => Vertical::Bottom,
+            },
+            tie_up: match args.tie_up {
+                LeftRight::Left => Horizontal::Left,
+                LeftRight::Right => Horizontal::Right,
+            },
+            end_1: match args.end_1 {
+                LeftRight::Left => Horizontal::Left,
+                LeftRight::Right => Horizontal::Right,
+            },
+        },
+        cells: match args.cells {
+            CellsArg::Auto => draft_image::Cells::Auto,
+            CellsArg::Square => draft_image::Cells::Square,
+            CellsArg::Proportional => draft_image::Cells::Proportional,
+        },
+        number_every: args.number_every.map(usize::from),
+        title,
     };
-    let image = draft_image::draw(&read.draft, &weave, &style)?;
-    image.save_png(out)?;
-    output::note(&format!(
-        "wrote {} ({}×{} px)",
-        out.display(),
-        image.width,
-        image.height
-    ));
+    let plan = draft_image::Plan::new(&read.draft, &weave, &style)?;
+    let pages = plan.pages();
+    let path_of = |k: usize| {
+        if pages.len() == 1 {
+            out.clone()
+        } else {
+            let stem = out.file_stem().unwrap_or_default().to_string_lossy();
+            let ext = out.extension().unwrap_or_default().to_string_lossy();
+            out.with_file_name(format!("{stem}-page{}.{ext}", k + 1))
+        }
+    };
+    for k in 0..pages.len() {
+        output::check_writable(&path_of(k))?;
+    }
+    for (k, page) in pages.iter().enumerate() {
+        let path = path_of(k);
+        match format {
+            output::Format::Svg => {
+                let mut svg = canvas::Svg::new(page.width, page.height, draft_image::PAPER);
+                plan.draw(k, &mut svg);
+                output::write_atomic(&path, svg.finish().as_bytes())?;
+            }
+            _ => {
+                let mut image = output::Image::new(page.width, page.height, draft_image::PAPER);
+                plan.draw(k, &mut image);
+                image.save_png(&path)?;
+            }
+        }
+        output::note(&format!(
+            "wrote {} ({}×{} px)",
+            path.display(),
+            page.width,
+            page.height
+        ));
+    }
     Ok(())
 }
 
@@ -583,9 +691,7 @@ fn render_command(args: RenderArgs) -> Result<()> {
                 output::save_exr(path, width, height, &px)
             }
             output::Format::Exr => output::save_exr(path, width, height, &px),
-            output::Format::Png => {
-                output::Image::from_radiance(width, height, &px, scale, tonemap).save_png(path)
-            }
+            _ => output::Image::from_radiance(width, height, &px, scale, tonemap).save_png(path),
         }
     };
     let scale = 2f32.powf(args.exposure);
@@ -852,16 +958,7 @@ fn maps_command(file: Option<&Path>, dir: &Path, sett: &SettArgs) -> Result<()> 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Info { file, json, sett } => info_command(&file, json, &sett),
-        Command::Draft {
-            file,
-            output,
-            back,
-            cell,
-            sett,
-        } => {
-            let output = named_after(output, file.as_deref(), "drawloom-draft.png", "-draft.png");
-            draft_command(file.as_deref(), &output, back, cell, &sett)
-        }
+        Command::Draft(args) => draft_command(args),
         Command::Render(args) => render_command(args),
         Command::Bsdf { action } => bsdf_command(action),
         Command::Gallery {

@@ -25,6 +25,8 @@ pub enum Format {
     Png,
     /// 32-bit float linear OpenEXR.
     Exr,
+    /// Scalable vector graphics, with real text (drawings only).
+    Svg,
 }
 
 /// The format `path`'s extension names, among `allowed`.
@@ -34,6 +36,7 @@ pub fn format_of(path: &Path, allowed: &[Format]) -> Result<Format> {
         .map(|f| match f {
             Format::Png => ".png",
             Format::Exr => ".exr",
+            Format::Svg => ".svg",
         })
         .collect::<Vec<_>>()
         .join(" or ");
@@ -43,6 +46,7 @@ pub fn format_of(path: &Path, allowed: &[Format]) -> Result<Format> {
     let format = match ext.as_deref() {
         Some("png") => Format::Png,
         Some("exr") => Format::Exr,
+        Some("svg") => Format::Svg,
         Some(other) => bail!(
             "{}: drawloom does not write .{other} files; name the output {names}",
             path.display()

@@ -78,6 +78,21 @@ fn draft_writes_a_png_front_and_back() {
     for (args, name) in [
         (vec![], "front.png"),
         (vec!["--back", "--cell", "6"], "back.png"),
+        (
+            vec![
+                "--threading",
+                "bottom",
+                "--tie-up",
+                "left",
+                "--end-1",
+                "right",
+            ],
+            "scandinavian.png",
+        ),
+        (
+            vec!["--cells", "square", "--number-every", "4"],
+            "vector.svg",
+        ),
     ] {
         let out_path = dir.join(name);
         let mut all = vec!["draft", "-o", out_path.to_str().unwrap()];
@@ -89,7 +104,13 @@ fn draft_writes_a_png_front_and_back() {
             String::from_utf8_lossy(&out.stderr)
         );
         let bytes = std::fs::read(&out_path).unwrap();
-        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+        if name.ends_with(".svg") {
+            let text = String::from_utf8(bytes).unwrap();
+            assert!(text.starts_with("<?xml") && text.trim_end().ends_with("</svg>"));
+            assert!(text.contains(">12</text>"), "numbered every 4");
+        } else {
+            assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+        }
     }
     let leftovers: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()

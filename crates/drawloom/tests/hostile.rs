@@ -1451,9 +1451,9 @@ fn draft_cases(cases: &mut Vec<Case>) {
     );
     cases.push(
         Case::new(
-            "draft: 5000 ends at the automatic cell",
+            "draft: 5000 ends at the automatic cell, cut into legible pages",
             &["draft", "big.wif", "-o", "d.png"],
-            image("d.png", 5005, 485),
+            image("d-page1.png", 4037, 3001),
         )
         .file("big.wif", big),
     );
