@@ -1373,7 +1373,7 @@ fn thread_at(weave: &Weave, side: Side, xy: Vec2) -> Option<Seen> {
 }
 
 /// Pearson's correlation of `(a, b)` pairs.
-fn pearson(pairs: &[(f64, f64)]) -> f64 {
+pub(crate) fn pearson(pairs: &[(f64, f64)]) -> f64 {
     let n = pairs.len() as f64;
     if n < 2.0 {
         return f64::NAN;

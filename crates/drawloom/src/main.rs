@@ -14,6 +14,7 @@ mod bsdf_tool;
 mod canvas;
 mod demo;
 mod draft_image;
+mod fabric;
 mod flags;
 mod font;
 mod gallery;
@@ -78,6 +79,13 @@ enum Command {
         drawloom render scene.toml --time 60 --denoise -o scene.exr\n  \
         drawloom render scene.toml --spp 256 --aov albedo,normal --stats")]
     Render(RenderArgs),
+    /// The cloth flat, seen from above at true scale under soft light, front or back, with
+    /// rulers in cm and inches: what a weaver checks before weaving.
+    #[command(after_help = "Examples:\n  \
+        drawloom fabric towel.wif               # 10 cm across, to towel-fabric.png\n  \
+        drawloom fabric towel.wif --back --size 4in\n  \
+        drawloom fabric towel.wif --size 20x10cm --width 1200 --height 600 --epi 24")]
+    Fabric(FabricArgs),
     /// The cloth BSDF of a draft, for material work and debugging.
     Bsdf {
         #[command(subcommand)]
@@ -274,6 +282,40 @@ impl SettArgs {
 
 /// The weave options of a draft at the sett asked for, the draft's own, or (where that is
 /// implausible) the fallback, saying so.
+/// `drawloom fabric`'s arguments.
+#[derive(clap::Args)]
+struct FabricArgs {
+    /// The WIF file; the built-in example draft when left out.
+    file: Option<PathBuf>,
+    /// Output PNG (FILE's name with `-fabric.png` here, or `drawloom-fabric.png`).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Show the back, as the weaver sees it after turning the cloth over left to right.
+    #[arg(long)]
+    back: bool,
+    /// The area shown: `10cm`, `80mm`, `4in`, or both sides as `12x8cm` (5 mm to 2 m a side;
+    /// the height from the picture's aspect when one side is given).
+    #[arg(long, default_value = "10cm")]
+    size: fabric::Area,
+    /// Width of the cloth's picture in pixels, 1 to 16384.
+    #[arg(long, default_value_t = 800, value_parser = flags::image_side)]
+    width: usize,
+    /// Height of the cloth's picture in pixels, 1 to 16384.
+    #[arg(long, default_value_t = 600, value_parser = flags::image_side)]
+    height: usize,
+    /// Samples per pixel, 1 to 65536.
+    #[arg(long, default_value_t = 32, value_parser = flags::spp)]
+    spp: usize,
+    /// Worker threads, 1 to 1024 (all cores when left out).
+    #[arg(long, value_parser = flags::threads)]
+    threads: Option<usize>,
+    /// A cloth parameter, `NAME=VALUE` (repeatable).
+    #[arg(long = "param", value_name = "NAME=VALUE")]
+    params: Vec<String>,
+    #[command(flatten)]
+    sett: SettArgs,
+}
+
 /// `drawloom draft`'s arguments.
 #[derive(clap::Args)]
 struct DraftArgs {
@@ -474,19 +516,7 @@ fn draft_command(args: DraftArgs) -> Result<()> {
     let format = output::format_of(&out, &[output::Format::Png, output::Format::Svg])?;
     let read = load_warning(args.file.as_deref())?;
     let weave = weave_of(&read.draft, &args.sett);
-    let title = read
-        .draft
-        .text
-        .title
-        .clone()
-        .filter(|t| !t.trim().is_empty())
-        .or_else(|| {
-            args.file
-                .as_deref()
-                .and_then(|f| f.file_name())
-                .map(|n| n.to_string_lossy().into_owned())
-        })
-        .unwrap_or_else(|| "drawloom's example draft".into());
+    let title = title_of(&read, args.file.as_deref());
     let style = draft_image::DraftStyle {
         cell: args.cell.map(usize::from),
         side: if args.back { Side::Back } else { Side::Front },
@@ -750,6 +780,87 @@ fn render_command(args: RenderArgs) -> Result<()> {
     Ok(())
 }
 
+/// The draft's title, else its file's name, for a picture's header.
+fn title_of(read: &ReadDraft, file: Option<&Path>) -> String {
+    read.draft
+        .text
+        .title
+        .clone()
+        .filter(|t| !t.trim().is_empty())
+        .or_else(|| {
+            file.and_then(|f| f.file_name())
+                .map(|n| n.to_string_lossy().into_owned())
+        })
+        .unwrap_or_else(|| "drawloom's example draft".into())
+}
+
+/// `drawloom fabric`.
+fn fabric_command(args: FabricArgs) -> Result<()> {
+    let out = named_after(
+        args.output.clone(),
+        args.file.as_deref(),
+        "drawloom-fabric.png",
+        "-fabric.png",
+    );
+    output::format_of(&out, &[output::Format::Png])?;
+    output::check_writable(&out)?;
+    let (width, height) = (args.width, args.height);
+    drawloom_render::limits::IMAGE_PIXELS
+        .check((width * height) as u64)
+        .with_context(|| format!("a fabric view of {width} × {height} is too large"))?;
+    let read = load_warning(args.file.as_deref())?;
+    let weave = weave_of(&read.draft, &args.sett);
+    let params = bsdf_tool::params(&args.params)?;
+    let side = if args.back { Side::Back } else { Side::Front };
+    let area = fabric::area_mm(args.size, width, height)?;
+    let (scene, camera) = fabric::scene(&weave, params, side, area)?;
+    let settings = drawloom_render::Settings {
+        width,
+        height,
+        spp: args.spp,
+        // Cloth, table, lamp: light through the gaps and back is all that a flat view needs.
+        max_depth: 4,
+        ..drawloom_render::Settings::default()
+    };
+    let tracer = drawloom_render::PathTracer::new(
+        &scene,
+        camera.with_aspect(width as f32 / height as f32),
+        settings,
+    );
+    let acc = pool(args.threads)?.install(|| render_all(&tracer));
+    let film = acc.film();
+    let pixels: Vec<[f32; 3]> = film.pixels.iter().map(|p| p.to_array()).collect();
+    let cloth = fabric::turned(output::Image::from_radiance(
+        width,
+        height,
+        &pixels,
+        1.0,
+        drawloom_render::Tonemap::Filmic,
+    ));
+    let title = title_of(&read, args.file.as_deref());
+    let face = if args.back { "back" } else { "front" };
+    let lines = [
+        title,
+        format!(
+            "{face} · {} · {:.1} × {:.1} cm shown ({:.2} mm a pixel)",
+            info::sett_text(&weave),
+            area.x / 10.0,
+            area.y / 10.0,
+            area.x / width as f32
+        ),
+    ];
+    let framed = fabric::framed(&cloth, area.x / width as f32, &lines);
+    framed.save_png(&out)?;
+    output::note(&format!(
+        "wrote {} ({}×{} px, {} spp)",
+        out.display(),
+        framed.width,
+        framed.height,
+        acc.samples
+    ));
+    Ok(())
+}
+
 /// A progress bar on standard error when it is a terminal, hidden otherwise.
 fn progress_bar(len: u64, template: &str) -> indicatif::ProgressBar {
     use std::io::IsTerminal;
@@ -960,6 +1071,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Info { file, json, sett } => info_command(&file, json, &sett),
         Command::Draft(args) => draft_command(args),
         Command::Render(args) => render_command(args),
+        Command::Fabric(args) => fabric_command(args),
         Command::Bsdf { action } => bsdf_command(action),
         Command::Gallery {
             only,

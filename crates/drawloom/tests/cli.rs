@@ -522,3 +522,46 @@ fn help_has_examples() {
         );
     }
 }
+
+/// `fabric` writes the flat view, framed by its rulers, front and back, of a thick-and-thin
+/// draft; a size without a unit or out of range is refused naming the flag.
+#[test]
+fn fabric_writes_a_framed_view_and_refuses_a_bad_size() {
+    let dir = scratch("fabric");
+    let tt = fixtures().join("thick_thin.wif");
+    for (extra, name) in [(vec![], "front.png"), (vec!["--back"], "back.png")] {
+        let out_path = dir.join(name);
+        let mut args = vec![
+            "fabric",
+            tt.to_str().unwrap(),
+            "-o",
+            out_path.to_str().unwrap(),
+            "--width",
+            "96",
+            "--height",
+            "64",
+            "--spp",
+            "1",
+            "--size",
+            "4x3cm",
+        ];
+        args.extend(extra);
+        let out = drawloom(&args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let bytes = std::fs::read(&out_path).unwrap();
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    }
+    for bad in ["10", "0cm", "1x2x3cm"] {
+        let out = drawloom(&["fabric", "--size", bad, "-o", "/tmp/never.png"]);
+        assert!(!out.status.success(), "{bad}");
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains("--size"),
+            "{bad}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1377,7 +1377,7 @@ fn draft_cases(cases: &mut Vec<Case>) {
             )
             .setup(|d| symlink("/dev/zero", &d.join("z.wif"))),
         );
-        for cmd in ["info", "draft", "maps", "render"] {
+        for cmd in ["info", "draft", "maps", "render", "fabric"] {
             cases.push(
                 Case::new(
                     format!("wif: {cmd} of a FIFO"),
@@ -1404,7 +1404,7 @@ fn draft_cases(cases: &mut Vec<Case>) {
             );
         }
     }
-    for cmd in ["info", "draft", "maps", "render"] {
+    for cmd in ["info", "draft", "maps", "render", "fabric"] {
         cases.push(Case::new(
             format!("wif: {cmd} of a missing file"),
             &[cmd, "none.wif"],
@@ -1457,6 +1457,26 @@ fn draft_cases(cases: &mut Vec<Case>) {
         )
         .file("big.wif", big),
     );
+    for (size, what) in [
+        ("12", "unit"),
+        ("0.1mm", "5 mm"),
+        ("nan cm", "5 mm"),
+        ("tencm", "number"),
+        ("3x3x3cm", "two sides"),
+    ] {
+        cases.push(Case::new(
+            format!("fabric: --size {size}"),
+            &["fabric", "--size", size, "-o", "f.png"],
+            err(&["--size", what]),
+        ));
+    }
+    cases.push(Case::new(
+        "fabric: an area too tall for its picture",
+        &[
+            "fabric", "--size", "1cm", "--width", "10", "--height", "16000", "-o", "f.png",
+        ],
+        err(&["high", "--size"]),
+    ));
     cases.push(Case::new(
         "draft: --cell 0",
         &["draft", "--cell", "0"],
