@@ -18,6 +18,8 @@ use drawloom_cloth::{Bsdf, ClothMaterial, ClothParams, Footprint, Side, luminanc
 use drawloom_weave::Texel;
 use glam::Vec3;
 
+use crate::canvas::{Anchor, Canvas};
+use crate::font;
 use crate::output::Image;
 
 /// A direction from polar angle and azimuth (from the warp).
@@ -185,20 +187,109 @@ fn line(img: &mut Image, a: (f32, f32), b: (f32, f32), c: [u8; 3]) {
     }
 }
 
+const SUBTITLE: &str =
+    "seen from above: each point a view direction, rings at 30° and 60° from the normal";
+
+/// A hemisphere picture framed for a reader: a title, rings at θo = 30° and 60°, the azimuths
+/// named (φ = 0° along the warp, to the right; 90° along the weft, up), and a colour bar of
+/// the ramp with its values.
+fn framed_hemisphere(hemi: Image, title: &str) -> Image {
+    let (size, margin) = (hemi.width, 12usize);
+    let bar_w = 16;
+    let top = margin + 3 * (font::height(1) + 6);
+    let width = (margin + size + 3 * margin + bar_w + font::width("0.01", 1) + 2 * margin)
+        .max(font::width(title, 1) + 2 * margin)
+        .max(font::width(SUBTITLE, 1) + 2 * margin);
+    let height = top + size + 2 * margin + font::height(1);
+    let mut img = Image::new(width, height, [250, 250, 250]);
+    let ink = [30, 30, 30];
+    img.text(margin, margin, title, 1, ink, Anchor::Start);
+    img.text(
+        margin,
+        margin + font::height(1) + 6,
+        SUBTITLE,
+        1,
+        [90, 90, 90],
+        Anchor::Start,
+    );
+    let (x0, y0) = (margin, top);
+    for y in 0..size {
+        let dst = (y0 + y) * width + x0;
+        img.pixels[dst..dst + size].copy_from_slice(&hemi.pixels[y * size..(y + 1) * size]);
+    }
+    let half = size as f32 / 2.0;
+    let (cx, cy) = (x0 as f32 + half, y0 as f32 + half);
+    for deg in [30.0f32, 60.0] {
+        let r = deg.to_radians().sin() * half;
+        for k in 0..360 {
+            if k % 4 < 2 {
+                let a = (k as f32).to_radians();
+                let (x, y) = (cx + r * a.cos(), cy - r * a.sin());
+                img.fill_rect(x as usize, y as usize, 1, 1, [255, 255, 255]);
+            }
+        }
+        img.text(
+            (cx + r) as usize + 2,
+            cy as usize + 2,
+            &format!("{deg:.0}°"),
+            1,
+            [255; 3],
+            Anchor::Start,
+        );
+    }
+    img.text(
+        x0 + size,
+        y0 + size + 4,
+        "φ = 0° (warp) →",
+        1,
+        ink,
+        Anchor::End,
+    );
+    img.text(
+        x0 + size / 2,
+        y0.saturating_sub(font::height(1) + 3),
+        "↑ φ = 90° (weft)",
+        1,
+        ink,
+        Anchor::Middle,
+    );
+    // The colour bar: 100 at the top, 0.01 at the bottom, one label a decade.
+    let bx = x0 + size + 3 * margin;
+    for y in 0..size {
+        let t = 1.0 - (y as f32 + 0.5) / size as f32;
+        let v = 10f32.powf(4.0 * t - 2.0);
+        img.fill_rect(bx, y0 + y, bar_w, 1, ramp(v));
+    }
+    for (k, label) in ["100", "10", "1", "0.1", "0.01"].iter().enumerate() {
+        let y = y0 + (k * (size - 1)) / 4;
+        img.fill_rect(bx + bar_w, y, 4, 1, ink);
+        img.text(
+            bx + bar_w + 6,
+            y.saturating_sub(3),
+            label,
+            1,
+            ink,
+            Anchor::Start,
+        );
+    }
+    img.text(bx + bar_w / 2, y0 + size + 6, "π f", 1, ink, Anchor::Middle);
+    img
+}
+
 /// A polar slice: `π f · cos θo` (unit irradiance) against the view angle in one plane, one
 /// curve per function, and the incident direction as a grey ray.
-/// One curve of a polar plot: value against angle, and its colour.
-type Curve<'a> = (&'a dyn Fn(f32) -> f32, [u8; 3]);
+/// One curve of a polar plot: value against angle, its colour and its name.
+type Curve<'a> = (&'a dyn Fn(f32) -> f32, [u8; 3], &'a str);
 
-fn polar(curves: &[Curve<'_>], incident: f32, below: bool) -> Image {
-    let (w, h) = (640usize, 340usize);
+fn polar(curves: &[Curve<'_>], incident: f32, below: bool, title: &str) -> Image {
+    let (w, h) = (640usize, 400usize);
     let mut img = Image::new(w, h, [250, 250, 250]);
-    let (cx, cy) = (w as f32 / 2.0, h as f32 - 20.0);
+    let (cx, cy) = (w as f32 / 2.0, h as f32 - 40.0);
     let mut top = 1e-3f32;
     let samples = 361;
     let values: Vec<Vec<f32>> = curves
         .iter()
-        .map(|(f, _)| {
+        .map(|(f, _, _)| {
             (0..samples)
                 .map(|k| {
                     let t = -FRAC_PI_2 + PI * k as f32 / (samples - 1) as f32;
@@ -232,7 +323,7 @@ fn polar(curves: &[Curve<'_>], incident: f32, below: bool) -> Image {
         (cx + 270.0 * sx, cy - 270.0 * sy),
         [150, 150, 150],
     );
-    for (v, (_, color)) in values.iter().zip(curves) {
+    for (v, (_, color, _)) in values.iter().zip(curves) {
         let mut prev = None;
         for (k, &r) in v.iter().enumerate() {
             let t = -FRAC_PI_2 + PI * k as f32 / (samples - 1) as f32;
@@ -242,6 +333,65 @@ fn polar(curves: &[Curve<'_>], incident: f32, below: bool) -> Image {
             }
             prev = Some(p);
         }
+    }
+    // The axes: the view angle along the base line, the radius's meaning and its scale.
+    let ink = [30, 30, 30];
+    for deg in (-90..=90).step_by(30) {
+        let t = (deg as f32).to_radians();
+        let r = 300.0;
+        let (x, y) = (cx + r * t.sin(), cy - r * t.cos());
+        img.fill_rect(x as usize, y as usize, 2, 2, ink);
+        let label = format!("{deg}°");
+        let (lx, ly) = (cx + (r + 12.0) * t.sin(), cy - (r + 12.0) * t.cos());
+        let lx = lx.clamp(16.0, w as f32 - 16.0) as usize;
+        img.text(
+            lx,
+            (ly as usize).min(h - 12).saturating_sub(3),
+            &label,
+            1,
+            ink,
+            Anchor::Middle,
+        );
+    }
+    img.text(
+        cx as usize,
+        cy as usize + 16,
+        "θo, the view angle from the normal",
+        1,
+        ink,
+        Anchor::Middle,
+    );
+    img.text(8, 8, title, 1, ink, Anchor::Start);
+    img.text(
+        8,
+        22,
+        &format!("radius: π f cos θo (radiance under unit irradiance); full scale {top:.3}"),
+        1,
+        [90, 90, 90],
+        Anchor::Start,
+    );
+    if top >= 0.5 {
+        img.text(
+            8,
+            34,
+            "dotted grey: a white Lambertian",
+            1,
+            [150, 150, 150],
+            Anchor::Start,
+        );
+    }
+    img.text(
+        8,
+        46,
+        "grey ray: the light",
+        1,
+        [150, 150, 150],
+        Anchor::Start,
+    );
+    for (k, (_, color, name)) in curves.iter().enumerate() {
+        let y = 8 + 14 * k;
+        img.fill_rect(w - 150, y + 2, 14, 3, *color);
+        img.text(w - 130, y, name, 1, ink, Anchor::Start);
     }
     img
 }
@@ -261,15 +411,30 @@ pub fn plot(material: &ClothMaterial, theta_i: f32, dir_out: &Path) -> Result<Ve
     for (plane, phi) in [("warp-plane", 0.0f32), ("weft-plane", FRAC_PI_2)] {
         let wi = dir(theta_i, phi + PI);
         for (region, b) in [("warp-faced", &warp), ("weft-faced", &weft)] {
-            let img = hemisphere(&|wo| luminance(b.eval(wo, wi)), 320, Some(wi));
+            let img = framed_hemisphere(
+                hemisphere(&|wo| luminance(b.eval(wo, wi)), 320, Some(wi)),
+                &format!(
+                    "{region} cloth, light at θi = {:.0}° in the {} (red cross: its mirror)",
+                    theta_i.to_degrees(),
+                    plane.replace('-', " ")
+                ),
+            );
             save(img, &format!("hemi-{region}-{plane}.png"))?;
         }
         let fw = |t: f32| luminance(warp.eval(dir(t, phi), wi)) * PI;
         let ff = |t: f32| luminance(weft.eval(dir(t, phi), wi)) * PI;
         let img = polar(
-            &[(&fw, [200, 40, 40]), (&ff, [40, 70, 200])],
+            &[
+                (&fw, [200, 40, 40], "warp-faced"),
+                (&ff, [40, 70, 200], "weft-faced"),
+            ],
             theta_i,
             false,
+            &format!(
+                "reflection in the {}, light at θi = {:.0}°",
+                plane.replace('-', " "),
+                theta_i.to_degrees()
+            ),
         );
         save(img, &format!("polar-{plane}.png"))?;
     }
@@ -277,7 +442,13 @@ pub fn plot(material: &ClothMaterial, theta_i: f32, dir_out: &Path) -> Result<Ve
     let wi = dir(PI - theta_i, PI);
     let mean = Bsdf::Distant(material.distant(Side::Front, 0.0, 0.0, Footprint::round(1e4)));
     save(
-        hemisphere(&|wo| luminance(mean.eval(wo, wi)), 320, None),
+        framed_hemisphere(
+            hemisphere(&|wo| luminance(mean.eval(wo, wi)), 320, None),
+            &format!(
+                "light through the cloth (far view), from behind at θi = {:.0}°",
+                theta_i.to_degrees()
+            ),
+        ),
         "hemi-transmission.png",
     )?;
     let (tw, tf) = (
@@ -285,8 +456,53 @@ pub fn plot(material: &ClothMaterial, theta_i: f32, dir_out: &Path) -> Result<Ve
         |t: f32| luminance(weft.eval(dir(t, 0.0), wi)) * PI,
     );
     save(
-        polar(&[(&tw, [200, 40, 40]), (&tf, [40, 70, 200])], theta_i, true),
+        polar(
+            &[
+                (&tw, [200, 40, 40], "warp-faced"),
+                (&tf, [40, 70, 200], "weft-faced"),
+            ],
+            theta_i,
+            true,
+            &format!(
+                "transmission in the warp plane, light from behind at θi = {:.0}°",
+                theta_i.to_degrees()
+            ),
+        ),
         "polar-transmission.png",
     )?;
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The hemisphere's frame carries a colour bar that is the ramp itself, from 100 at the
+    /// top to 0.01 at the bottom, and a title.
+    #[test]
+    fn a_hemisphere_has_its_colour_bar_and_title() {
+        let hemi = hemisphere(&|_| 0.1 / PI, 64, None);
+        let img = framed_hemisphere(hemi, "TITLE");
+        // Find the bar: the column right of the picture whose top pixel is the ramp's top.
+        let top = 12 + 3 * (font::height(1) + 6);
+        let at = |x: usize, y: usize| img.pixels[y * img.width + x];
+        let bar: Vec<usize> = (64 + 12..img.width)
+            .filter(|&x| {
+                at(x, top).iter().all(|&c| c > 240) && at(x, top + 63).iter().all(|&c| c < 40)
+            })
+            .collect();
+        assert!(
+            bar.len() >= 16 && bar[15] == bar[0] + 15,
+            "a colour bar 16 px wide: {bar:?}"
+        );
+        // In between, the ramp's middle: 1 is green.
+        let mid = at(bar[0], top + 32);
+        assert!(mid[1] > mid[0] && mid[1] > mid[2], "{mid:?}");
+        // The title's ink is in the first text row.
+        assert!(
+            img.pixels[12 * img.width..20 * img.width]
+                .iter()
+                .any(|p| p[0] < 100)
+        );
+    }
 }
