@@ -204,6 +204,10 @@ struct RenderArgs {
     /// Extra images beside the output: any of `albedo`, `normal`, `level`, comma-separated.
     #[arg(long, value_delimiter = ',')]
     aov: Vec<AovArg>,
+    /// Write the AOVs as layers of the one EXR output (`albedo.R`, …) instead of files beside
+    /// it.
+    #[arg(long = "aov-layers")]
+    aov_layers: bool,
     /// A cloth parameter, `NAME=VALUE` (repeatable).
     #[arg(long = "param", value_name = "NAME=VALUE")]
     params: Vec<String>,
@@ -691,8 +695,11 @@ fn render_command(args: RenderArgs) -> Result<()> {
         "png"
     };
     let aov_path = |name: &str| output_path.with_file_name(format!("{stem}-{name}.{ext}"));
+    if args.aov_layers && (format != output::Format::Exr || args.aov.is_empty()) {
+        anyhow::bail!("--aov-layers puts the --aov images into an .exr output: give both");
+    }
     output::check_writable(&output_path)?;
-    for kind in &args.aov {
+    for kind in args.aov.iter().filter(|_| !args.aov_layers) {
         output::check_writable(&aov_path(kind.name()))?;
     }
     let camera = camera.with_aspect(width as f32 / height as f32);
@@ -725,27 +732,25 @@ fn render_command(args: RenderArgs) -> Result<()> {
         }
     };
     let scale = 2f32.powf(args.exposure);
-    save(
-        &output_path,
-        film.pixels.iter().map(|p| p.to_array()).collect(),
-        scale,
-        tonemap,
-    )?;
+    let beauty: Vec<[f32; 3]> = film.pixels.iter().map(|p| p.to_array()).collect();
     // At the pixel cap every copy counts: the film goes before the AOVs are made.
     drop(film);
-    if !args.aov.is_empty() {
-        let a = pool.install(|| tracer.aovs());
+    let aovs = (!args.aov.is_empty()).then(|| pool.install(|| tracer.aovs()));
+    if args.aov_layers {
+        let beauty: Vec<[f32; 3]> = beauty.iter().map(|p| p.map(|c| c * scale)).collect();
+        let aovs = aovs.as_ref().expect("--aov-layers comes with --aov");
+        let layers: Vec<(&str, Vec<[f32; 3]>)> = args
+            .aov
+            .iter()
+            .map(|kind| (kind.name(), aov_pixels(aovs, *kind, format)))
+            .collect();
+        let mut all: Vec<(&str, &[[f32; 3]])> = vec![("", &beauty)];
+        all.extend(layers.iter().map(|(n, px)| (*n, px.as_slice())));
+        output::save_exr_layers(&output_path, width, height, &all)?;
+    } else {
+        save(&output_path, beauty, scale, tonemap)?;
         for kind in &args.aov {
-            let px: Vec<[f32; 3]> = match kind {
-                AovArg::Albedo => a.albedo.iter().map(|c| c.to_array()).collect(),
-                // Normals map [−1, 1] to [0, 1]; as data, not as a colour.
-                AovArg::Normal => a
-                    .normal
-                    .iter()
-                    .map(|n| (*n * 0.5 + 0.5).to_array())
-                    .collect(),
-                AovArg::Level => a.level.iter().map(|l| [*l; 3]).collect(),
-            };
+            let aovs = aovs.as_ref().expect("made when asked for");
             // Data AOVs go out as their values, not as colours to be encoded.
             // (The albedo PNG follows the exposure, as a picture; in EXR it stays data.)
             let data_scale = if *kind == AovArg::Albedo && format == output::Format::Png {
@@ -753,16 +758,13 @@ fn render_command(args: RenderArgs) -> Result<()> {
             } else {
                 1.0
             };
-            let px = if format == output::Format::Exr || *kind == AovArg::Albedo {
-                px
-            } else {
-                // Undo the sRGB encoding so PNG stores the value itself.
-                px.iter()
-                    .map(|p| p.map(drawloom_weave::color::srgb_to_linear))
-                    .collect()
-            };
             // AOVs are data: never tone-mapped.
-            save(&aov_path(kind.name()), px, data_scale, Tonemap::Clamp)?;
+            save(
+                &aov_path(kind.name()),
+                aov_pixels(aovs, *kind, format),
+                data_scale,
+                Tonemap::Clamp,
+            )?;
         }
     }
     if args.stats {
@@ -778,6 +780,27 @@ fn render_command(args: RenderArgs) -> Result<()> {
         output_path.display()
     ));
     Ok(())
+}
+
+/// One AOV's pixels as they are written in `format`: normals from `[−1, 1]` to `[0, 1]`, and
+/// in PNG the values themselves (the sRGB encoding undone), except the albedo, a picture.
+fn aov_pixels(a: &drawloom_render::Aovs, kind: AovArg, format: output::Format) -> Vec<[f32; 3]> {
+    let px: Vec<[f32; 3]> = match kind {
+        AovArg::Albedo => a.albedo.iter().map(|c| c.to_array()).collect(),
+        AovArg::Normal => a
+            .normal
+            .iter()
+            .map(|n| (*n * 0.5 + 0.5).to_array())
+            .collect(),
+        AovArg::Level => a.level.iter().map(|l| [*l; 3]).collect(),
+    };
+    if format == output::Format::Exr || kind == AovArg::Albedo {
+        px
+    } else {
+        px.iter()
+            .map(|p| p.map(drawloom_weave::color::srgb_to_linear))
+            .collect()
+    }
 }
 
 /// The draft's title, else its file's name, for a picture's header.

@@ -284,16 +284,50 @@ impl Image {
     }
 }
 
-/// Linear RGB pixels as a float EXR, in memory.
+/// Linear RGB pixels as a float EXR, in memory, ZIP-compressed.
 pub fn encode_exr(width: usize, height: usize, pixels: &[[f32; 3]]) -> Result<Vec<u8>> {
-    use exr::prelude::{Image as ExrImage, SpecificChannels, WritableImage};
-    let channels = SpecificChannels::rgb(|p: exr::math::Vec2<usize>| {
-        let c = pixels[p.1 * width + p.0];
-        (c[0], c[1], c[2])
-    });
-    let image = ExrImage::from_channels((width, height), channels);
+    encode_exr_layers(width, height, &[("", pixels)])
+}
+
+/// Several RGB layers of one size as one float EXR, in memory: the layer named `""` as the
+/// `R`, `G`, `B` every reader shows, each other as `NAME.R`, `NAME.G`, `NAME.B` (the naming
+/// Blender, Nuke and Mitsuba read as layers). Lossless ZIP compression in blocks of 16 lines:
+/// a render's noise defeats run-length coding, and ZIP roughly halves a float image.
+pub fn encode_exr_layers(
+    width: usize,
+    height: usize,
+    layers: &[(&str, &[[f32; 3]])],
+) -> Result<Vec<u8>> {
+    use exr::prelude::{
+        AnyChannel, AnyChannels, Encoding, FlatSamples, Image as ExrImage, Layer, LayerAttributes,
+        WritableImage,
+    };
+    let mut channels: exr::prelude::SmallVec<[AnyChannel<FlatSamples>; 4]> = Default::default();
+    for (name, pixels) in layers {
+        if pixels.len() != width * height {
+            bail!(
+                "an EXR layer `{name}` of {} pixels for a {width} × {height} image",
+                pixels.len()
+            );
+        }
+        for (k, c) in ["R", "G", "B"].iter().enumerate() {
+            let full = if name.is_empty() {
+                c.to_string()
+            } else {
+                format!("{name}.{c}")
+            };
+            let samples: Vec<f32> = pixels.iter().map(|p| p[k]).collect();
+            channels.push(AnyChannel::new(full.as_str(), FlatSamples::F32(samples)));
+        }
+    }
+    let layer = Layer::new(
+        (width, height),
+        LayerAttributes::default(),
+        Encoding::SMALL_LOSSLESS,
+        AnyChannels::sort(channels),
+    );
     let mut out = std::io::Cursor::new(Vec::new());
-    image
+    ExrImage::from_layer(layer)
         .write()
         .to_buffered(&mut out)
         .context("encoding the EXR")?;
@@ -304,6 +338,17 @@ pub fn encode_exr(width: usize, height: usize, pixels: &[[f32; 3]]) -> Result<Ve
 pub fn save_exr(path: &Path, width: usize, height: usize, pixels: &[[f32; 3]]) -> Result<()> {
     format_of(path, &[Format::Exr])?;
     write_atomic(path, &encode_exr(width, height, pixels)?)
+}
+
+/// Write several RGB layers as one float EXR (see [`encode_exr_layers`]), atomically.
+pub fn save_exr_layers(
+    path: &Path,
+    width: usize,
+    height: usize,
+    layers: &[(&str, &[[f32; 3]])],
+) -> Result<()> {
+    format_of(path, &[Format::Exr])?;
+    write_atomic(path, &encode_exr_layers(width, height, layers)?)
 }
 
 /// Whether `e` is, at its root, a write to a closed pipe.

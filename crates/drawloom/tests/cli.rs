@@ -325,6 +325,46 @@ fn render_writes_exr_aovs_and_direct_mode() {
         "render", "--mode", "direct", "--depth", "3", "--width", "8", "--height", "8",
     ]);
     assert!(!bad.status.success());
+    // The same AOVs as layers of one compressed EXR, and nothing beside it.
+    let layered = dir.join("layered.exr");
+    let out = drawloom(&[
+        "render",
+        "-o",
+        layered.to_str().unwrap(),
+        "--width",
+        "24",
+        "--height",
+        "16",
+        "--spp",
+        "1",
+        "--aov",
+        "albedo,normal",
+        "--aov-layers",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let meta = exr::meta::MetaData::read_from_file(&layered, false).unwrap();
+    let header = &meta.headers[0];
+    let names: Vec<String> = header
+        .channels
+        .list
+        .iter()
+        .map(|c| c.name.to_string())
+        .collect();
+    for want in ["R", "G", "B", "albedo.R", "albedo.B", "normal.G"] {
+        assert!(names.iter().any(|n| n == want), "{want} in {names:?}");
+    }
+    assert_ne!(
+        header.compression,
+        exr::compression::Compression::Uncompressed
+    );
+    assert!(!dir.join("layered-albedo.exr").exists());
+    let refused = drawloom(&["render", "-o", "x.png", "--aov", "albedo", "--aov-layers"]);
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("--aov-layers"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
