@@ -656,27 +656,7 @@ fn render_command(args: RenderArgs) -> Result<()> {
         }
     };
     let load_s = load.elapsed().as_secs_f64();
-    settings.width = args.width.unwrap_or(settings.width);
-    settings.height = args.height.unwrap_or(settings.height);
-    settings.spp = args.spp.unwrap_or(settings.spp);
-    settings.max_depth = args.depth.unwrap_or(settings.max_depth);
-    if args.mode == ModeArg::Direct {
-        if args.depth.is_some_and(|d| d != 2) {
-            anyhow::bail!("--mode direct is --depth 2; give one or the other");
-        }
-        settings.max_depth = 2;
-    }
-    settings.seed = args.seed.unwrap_or(settings.seed);
-    if let Some(lod) = args.lod {
-        settings.lod = lod == OnOff::On;
-    }
-    match args.filter {
-        Some(FilterArg::Box) => settings.filter = drawloom_render::Filter::Box,
-        Some(FilterArg::Gaussian) => {
-            settings.filter = drawloom_render::Filter::Gaussian { sigma: 0.5 }
-        }
-        None => {}
-    }
+    apply_overrides(&args, &mut settings)?;
     let (width, height) = (settings.width, settings.height);
     drawloom_render::limits::IMAGE_PIXELS
         .check((width * height) as u64)
@@ -779,6 +759,32 @@ fn render_command(args: RenderArgs) -> Result<()> {
         "wrote {} ({width}×{height}, {spp} spp)",
         output_path.display()
     ));
+    Ok(())
+}
+
+/// `render`'s flags over the scene's (or the demo's) settings.
+fn apply_overrides(args: &RenderArgs, settings: &mut drawloom_render::Settings) -> Result<()> {
+    settings.width = args.width.unwrap_or(settings.width);
+    settings.height = args.height.unwrap_or(settings.height);
+    settings.spp = args.spp.unwrap_or(settings.spp);
+    settings.max_depth = args.depth.unwrap_or(settings.max_depth);
+    if args.mode == ModeArg::Direct {
+        if args.depth.is_some_and(|d| d != 2) {
+            anyhow::bail!("--mode direct is --depth 2; give one or the other");
+        }
+        settings.max_depth = 2;
+    }
+    settings.seed = args.seed.unwrap_or(settings.seed);
+    if let Some(lod) = args.lod {
+        settings.lod = lod == OnOff::On;
+    }
+    match args.filter {
+        Some(FilterArg::Box) => settings.filter = drawloom_render::Filter::Box,
+        Some(FilterArg::Gaussian) => {
+            settings.filter = drawloom_render::Filter::Gaussian { sigma: 0.5 }
+        }
+        None => {}
+    }
     Ok(())
 }
 
