@@ -37,6 +37,7 @@
 
 #![warn(missing_docs)]
 
+pub mod bake;
 mod closeup;
 mod distant;
 mod material;

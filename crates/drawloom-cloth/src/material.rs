@@ -563,6 +563,33 @@ impl ClothMaterial {
         (*self.fibres).as_ref().map_or(0.0, |m| m.cover(side, x, y))
     }
 
+    /// The yarn's tilted normal at fabric point `(x, y)` mm on `side`, in the local frame (`z`
+    /// out of the face, `x` along the warp), or the cloth's own in a gap: the close-up
+    /// geometry a normal map holds. The stray fibres are left out: they lie on the yarn, are
+    /// not its shape, and do not repeat with the weave.
+    pub fn thread_normal(&self, side: Side, x: f32, y: f32) -> Vec3 {
+        let q = self.maps.query(side, x, y);
+        let Some(v) = q.visible else {
+            return Vec3::Z;
+        };
+        let sx = if side == Side::Front { 1.0 } else { -1.0 };
+        let (pop, axis, across) = match v.kind {
+            ThreadKind::Warp => (0, Vec3::X, Vec3::Y * sx),
+            ThreadKind::Weft => (1, Vec3::Y * sx, Vec3::X),
+        };
+        let single = matches!(q.region, Region::WarpOnly | Region::WeftOnly);
+        self.shape
+            .point(
+                v.segment,
+                pop,
+                v.across,
+                v.along_cell,
+                single,
+                [axis, across],
+            )
+            .frame[2]
+    }
+
     /// The close-up model at fabric point `(x, y)` mm on `side`.
     pub fn close_up(&self, side: Side, x: f32, y: f32) -> CloseUp<'_> {
         let p = &self.params;

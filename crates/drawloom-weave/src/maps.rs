@@ -571,6 +571,35 @@ impl SlotIndex {
         self.start[self.start.len() - 1]
     }
 
+    /// The slots `[a, b)` overlaps, each with the length it shares with it, in order; the
+    /// interval may pass the period's ends (the slots repeat). Walks slot by slot from `a`'s, so
+    /// the lengths sum to `b − a` without a lookup landing on a boundary twice.
+    fn spans(&self, a: f32, b: f32, out: &mut Vec<(usize, f32)>) {
+        out.clear();
+        let n = self.start.len() - 1;
+        // (Written so that a NaN bound is empty too.)
+        if b.partial_cmp(&a) != Some(std::cmp::Ordering::Greater) || n == 0 {
+            return;
+        }
+        let (mut i, xm) = self.find(a);
+        let mut pos = a;
+        let mut end = a + (self.start[i + 1] - xm);
+        // At most every slot of as many periods as the interval spans, and one more.
+        let limit = n * (((b - a) / self.period()).ceil() as usize + 2);
+        for _ in 0..limit {
+            let stop = end.min(b);
+            if stop > pos {
+                out.push((i, stop - pos));
+            }
+            if end >= b {
+                break;
+            }
+            pos = end;
+            i = (i + 1) % n;
+            end = pos + (self.start[i + 1] - self.start[i]);
+        }
+    }
+
     /// Wrap `x` into the period and find its slot.
     #[inline]
     fn find(&self, x: f32) -> (usize, f32) {
@@ -717,6 +746,28 @@ impl WeaveMaps {
     /// The geometric-mean cell size, mm.
     pub fn cell_mm(&self) -> f32 {
         self.cell_mm
+    }
+
+    /// The level-0 cells (`(end, pick)`) that the rectangle `[x0, x1) × [y0, y1)` mm overlaps,
+    /// each with the area it shares with it, mm²: the weights of the exact area mean of the
+    /// maps, or of anything linear in them, over the rectangle. The rectangle may pass the
+    /// repeat's edges (the maps tile). `out` is cleared first; `scratch` holds the spans.
+    pub fn cells_over(
+        &self,
+        [x0, y0]: [f32; 2],
+        [x1, y1]: [f32; 2],
+        scratch: &mut [Vec<(usize, f32)>; 2],
+        out: &mut Vec<(usize, usize, f32)>,
+    ) {
+        out.clear();
+        let [xs, ys] = scratch;
+        self.cols.spans(x0, x1, xs);
+        self.rows.spans(y0, y1, ys);
+        for &(r, h) in ys.iter() {
+            for &(c, w) in xs.iter() {
+                out.push((c, r, w * h));
+            }
+        }
     }
 
     /// The level (fractional) whose texels match a footprint of radius `radius_mm`.
@@ -951,4 +1002,29 @@ fn prefix(widths: &[f32]) -> Vec<f32> {
         out.push(acc as f32);
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The slots an interval overlaps share its whole length, across the period's ends too,
+    /// and each the part it holds.
+    #[test]
+    fn an_interval_is_shared_among_the_slots_it_overlaps() {
+        let axis = SlotIndex::new([1.0f32, 2.5, 0.5].into_iter());
+        let mut out = Vec::new();
+        axis.spans(0.5, 4.5, &mut out);
+        assert_eq!(out.len(), 4);
+        assert_eq!(out[0], (0, 0.5));
+        assert_eq!(out[1], (1, 2.5));
+        assert_eq!(out[2], (2, 0.5));
+        assert!((out[3].1 - 0.5).abs() < 1e-6 && out[3].0 == 0);
+        axis.spans(-0.25, 0.25, &mut out);
+        assert_eq!(out.iter().map(|s| s.0).collect::<Vec<_>>(), vec![2, 0]);
+        let total: f32 = out.iter().map(|s| s.1).sum();
+        assert!((total - 0.5).abs() < 1e-6);
+        axis.spans(1.0, 1.0, &mut out);
+        assert!(out.is_empty());
+    }
 }

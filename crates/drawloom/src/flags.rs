@@ -92,6 +92,56 @@ pub fn theta_degrees(text: &str) -> Result<f32, String> {
     )
 }
 
+/// `--repeats`: `N` or `NxM`, each 1 to 64.
+pub fn repeats(text: &str) -> Result<[u32; 2], String> {
+    let parts: Vec<&str> = text.split(['x', '×']).collect();
+    let one = |t: &str| -> Result<u32, String> {
+        match t.trim().parse::<u32>() {
+            Ok(n) if (1..=64).contains(&n) => Ok(n),
+            _ => Err(format!("`{t}`: a whole number of repeats, 1 to 64")),
+        }
+    };
+    match parts.as_slice() {
+        [n] => one(n).map(|n| [n, n]),
+        [a, b] => Ok([one(a)?, one(b)?]),
+        _ => Err(format!("`{text}`: give N or NxM")),
+    }
+}
+
+/// `--light`: `sky`, or a lamp's angle from the normal in degrees, 0 to 89.
+pub fn bake_light(text: &str) -> Result<drawloom_cloth::bake::BakeLight, String> {
+    if text.eq_ignore_ascii_case("sky") {
+        return Ok(drawloom_cloth::bake::BakeLight::Sky);
+    }
+    match text.trim().parse::<f32>() {
+        Ok(d) if (0.0..=89.0).contains(&d) => {
+            Ok(drawloom_cloth::bake::BakeLight::Lamp(d.to_radians()))
+        }
+        _ => Err(format!(
+            "`{text}`: `sky`, or a lamp's angle from the normal, 0 to 89 degrees"
+        )),
+    }
+}
+
+/// `--mm-per-uv`: 0.01 to 10⁶ millimetres.
+pub fn mm_per_uv(text: &str) -> Result<f32, String> {
+    match text.trim().parse::<f32>() {
+        Ok(v) if (0.01..=1e6).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "`{text}`: millimetres a unit of UV spans, 0.01 to 10⁶"
+        )),
+    }
+}
+
+/// `--depth` of a PNG: 8 or 16 bits a channel.
+pub fn png_depth(text: &str) -> Result<u8, String> {
+    match text.trim() {
+        "8" => Ok(8),
+        "16" => Ok(16),
+        _ => Err(format!("`{text}`: 8 or 16 bits a channel")),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

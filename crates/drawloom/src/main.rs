@@ -14,6 +14,7 @@ mod bsdf_tool;
 mod canvas;
 mod demo;
 mod draft_image;
+mod export;
 mod fabric;
 mod flags;
 mod font;
@@ -86,6 +87,14 @@ enum Command {
         drawloom fabric towel.wif --back --size 4in\n  \
         drawloom fabric towel.wif --size 20x10cm --width 1200 --height 600 --epi 24")]
     Fabric(FabricArgs),
+    /// Bake the cloth into a PBR texture set that tiles, with a glTF 2.0 material (sheen,
+    /// anisotropy, alpha, optionally transmission), a U3M material and a Blender script.
+    #[command(after_help = "Examples:\n  \
+        drawloom bake towel.wif                 # to towel-bake/: maps, towel.gltf, towel.u3m\n  \
+        drawloom bake towel.wif -o out --repeats 2 --size 2048 --depth 16 --exr\n  \
+        drawloom bake towel.wif --glb --mesh shirt.obj --mm-per-uv 500\n  \
+        drawloom bake towel.wif --light 45 --transmission --epi 24 --ppi 20")]
+    Bake(BakeArgs),
     /// The cloth BSDF of a draft, for material work and debugging.
     Bsdf {
         #[command(subcommand)]
@@ -286,6 +295,50 @@ impl SettArgs {
 
 /// The weave options of a draft at the sett asked for, the draft's own, or (where that is
 /// implausible) the fallback, saying so.
+/// `drawloom bake`'s arguments.
+#[derive(clap::Args)]
+struct BakeArgs {
+    /// The WIF file; the built-in example draft when left out.
+    file: Option<PathBuf>,
+    /// Output folder (FILE's name with `-bake` here, or `drawloom-bake`).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Repeats the texture covers: `N` each way, or `NxM` across and down (1 to 64).
+    #[arg(long, default_value = "1", value_parser = flags::repeats)]
+    repeats: [u32; 2],
+    /// Pixels along the texture's longer side, 16 to 8192 (the other side keeps the repeat's
+    /// proportions).
+    #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u16).range(16..=8192))]
+    size: u16,
+    /// Bits per PNG channel: 8 or 16.
+    #[arg(long, default_value_t = 8, value_parser = flags::png_depth)]
+    depth: u8,
+    /// Also write the colour, normal, roughness and sheen maps as float EXR.
+    #[arg(long)]
+    exr: bool,
+    /// One binary `.glb` with the images inside, instead of `.gltf` with files beside it.
+    #[arg(long)]
+    glb: bool,
+    /// Also write the light through the threads, as KHR_materials_transmission.
+    #[arg(long)]
+    transmission: bool,
+    /// The light the base colour is the albedo under: `sky` (uniform), or a lamp's angle from
+    /// the normal in degrees (0 to 89).
+    #[arg(long, default_value = "sky", value_parser = flags::bake_light)]
+    light: drawloom_cloth::bake::BakeLight,
+    /// A mesh (`.obj`, `.gltf`, `.glb`) to carry the material instead of the plane.
+    #[arg(long)]
+    mesh: Option<PathBuf>,
+    /// Millimetres of cloth a unit of the mesh's UVs spans (with --mesh).
+    #[arg(long = "mm-per-uv", default_value_t = 1000.0, value_parser = flags::mm_per_uv)]
+    mm_per_uv: f32,
+    /// A cloth parameter, `NAME=VALUE` (repeatable).
+    #[arg(long = "param", value_name = "NAME=VALUE")]
+    params: Vec<String>,
+    #[command(flatten)]
+    sett: SettArgs,
+}
+
 /// `drawloom fabric`'s arguments.
 #[derive(clap::Args)]
 struct FabricArgs {
@@ -823,6 +876,89 @@ fn title_of(read: &ReadDraft, file: Option<&Path>) -> String {
         .unwrap_or_else(|| "drawloom's example draft".into())
 }
 
+/// `drawloom bake`.
+fn bake_command(args: BakeArgs) -> Result<()> {
+    let dir = args.output.clone().unwrap_or_else(|| {
+        let stem = args
+            .file
+            .as_deref()
+            .and_then(|f| f.file_stem())
+            .map_or("drawloom".into(), |s| s.to_string_lossy().into_owned());
+        PathBuf::from(format!("{stem}-bake"))
+    });
+    let name = args
+        .file
+        .as_deref()
+        .and_then(|f| f.file_stem())
+        .map_or("drawloom".into(), |s| s.to_string_lossy().into_owned());
+    let mesh = match &args.mesh {
+        Some(p) => {
+            let budget = drawloom_render::limits::TRIANGLES.value();
+            let m = match p
+                .extension()
+                .and_then(|e| e.to_str())
+                .map(str::to_ascii_lowercase)
+                .as_deref()
+            {
+                Some("obj") => drawloom_render::Mesh::load_obj(p, budget),
+                Some("gltf") | Some("glb") => drawloom_render::Mesh::load_gltf(p, budget),
+                _ => anyhow::bail!("{}: --mesh takes an .obj, .gltf or .glb file", p.display()),
+            }
+            .with_context(|| format!("--mesh {}", p.display()))?;
+            Some((m, args.mm_per_uv))
+        }
+        None => None,
+    };
+    let read = load_warning(args.file.as_deref())?;
+    let weave = weave_of(&read.draft, &args.sett);
+    let params = bsdf_tool::params(&args.params)?;
+    let material = drawloom_cloth::ClothMaterial::new(&weave, params)?;
+    let (w_mm, h_mm) = (
+        material.maps().width_mm() * args.repeats[0] as f32,
+        material.maps().height_mm() * args.repeats[1] as f32,
+    );
+    let long = f32::from(args.size);
+    let (width, height) = if w_mm >= h_mm {
+        (
+            long as usize,
+            ((long * h_mm / w_mm).round() as usize).max(1),
+        )
+    } else {
+        (
+            ((long * w_mm / h_mm).round() as usize).max(1),
+            long as usize,
+        )
+    };
+    let options = drawloom_cloth::bake::BakeOptions {
+        width,
+        height,
+        repeats: args.repeats,
+        light: args.light,
+        normal_samples: 3,
+    };
+    let start = std::time::Instant::now();
+    let set = export::bake(&material, options);
+    let opts = export::ExportOptions {
+        depth: args.depth,
+        exr: args.exr,
+        glb: args.glb,
+        transmission: args.transmission,
+        mesh,
+    };
+    let written = export::write(&dir, &name, &set, &opts, &export::now_rfc3339())?;
+    output::note(&format!(
+        "baked {width}×{height} texels over {w_mm:.1} × {h_mm:.1} mm under {} in {:.1} s: {} files in {}; \
+         the lobes' GGX fit is off by {:.1} % RMS on average ({:.1} % at worst)",
+        export::light_name(args.light),
+        start.elapsed().as_secs_f64(),
+        written.len(),
+        dir.display(),
+        100.0 * set.fit.mean,
+        100.0 * set.fit.worst
+    ));
+    Ok(())
+}
+
 /// `drawloom fabric`.
 fn fabric_command(args: FabricArgs) -> Result<()> {
     let out = named_after(
@@ -1101,6 +1237,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Draft(args) => draft_command(args),
         Command::Render(args) => render_command(args),
         Command::Fabric(args) => fabric_command(args),
+        Command::Bake(args) => bake_command(args),
         Command::Bsdf { action } => bsdf_command(action),
         Command::Gallery {
             only,
