@@ -308,6 +308,7 @@ fn mesh_primitives(mesh: &drawloom_render::Mesh, m_per_uv: f32) -> Result<[Primi
     }
     let n = mesh.positions.len();
     let mut tangent = vec![glam::Vec3::ZERO; n];
+    let mut bitangent = vec![glam::Vec3::ZERO; n];
     let mut normal = vec![glam::Vec3::ZERO; n];
     for t in &mesh.triangles {
         let [a, b, c] = t.map(|v| v as usize);
@@ -322,6 +323,7 @@ fn mesh_primitives(mesh: &drawloom_render::Mesh, m_per_uv: f32) -> Result<[Primi
             normal[v] += fnorm;
             if det.abs() > 1e-12 {
                 tangent[v] += (e1 * d2.y - e2 * d1.y) / det;
+                bitangent[v] += (e2 * d1.x - e1 * d2.x) / det;
             }
         }
     }
@@ -333,9 +335,13 @@ fn mesh_primitives(mesh: &drawloom_render::Mesh, m_per_uv: f32) -> Result<[Primi
             let nn = normal[v].normalize_or(glam::Vec3::Z) * if flip { -1.0 } else { 1.0 };
             let t =
                 (tangent[v] - nn * nn.dot(tangent[v])).normalize_or(nn.any_orthonormal_vector());
-            // The image's top is `−v`; B = N × T · w must point there.
-            let dpdv_sign = if flip { -1.0 } else { 1.0 };
-            tan.push([t.x, t.y, t.z, -dpdv_sign]);
+            // B = N × T · w must point to the image's top, which is where `v` decreases.
+            let w = if nn.cross(t).dot(bitangent[v]) > 0.0 {
+                -1.0
+            } else {
+                1.0
+            };
+            tan.push([t.x, t.y, t.z, w]);
             nrm.push(nn.to_array());
         }
         let idx: Vec<u32> = if flip {
@@ -353,10 +359,11 @@ fn mesh_primitives(mesh: &drawloom_render::Mesh, m_per_uv: f32) -> Result<[Primi
             mesh.positions.iter().map(|p| p.to_array()).collect(),
             nrm,
             tan,
-            // Our UVs have `v` up the texture; glTF's run down it.
+            // The texture's rows run with fabric `y`, which is drawloom's `v`; glTF's `v` runs
+            // down the image, so the same `v` reads the same row.
             mesh.uvs
                 .iter()
-                .map(|u| [u.x * m_per_uv, -u.y * m_per_uv])
+                .map(|u| [u.x * m_per_uv, u.y * m_per_uv])
                 .collect(),
             idx,
         ));
