@@ -444,6 +444,10 @@ mod tests {
                 let far = Baker::look(&m, side, &top, BakeLight::Sky).base_color;
                 for c in 0..3 {
                     let rel = (mean[c] / far[c] - 1.0).abs();
+                    eprintln!(
+                        "{side:?} channel {c}: the mean is off the far albedo by {:.3} %",
+                        100.0 * rel
+                    );
                     assert!(
                         rel < 0.02,
                         "{side:?} channel {c}: baked {} far {}",

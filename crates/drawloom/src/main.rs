@@ -330,7 +330,7 @@ struct BakeArgs {
     #[arg(long)]
     mesh: Option<PathBuf>,
     /// Millimetres of cloth a unit of the mesh's UVs spans (with --mesh).
-    #[arg(long = "mm-per-uv", default_value_t = 1000.0, value_parser = flags::mm_per_uv)]
+    #[arg(long = "mm-per-uv", default_value_t = 1000.0, allow_negative_numbers = true, value_parser = flags::mm_per_uv)]
     mm_per_uv: f32,
     /// A cloth parameter, `NAME=VALUE` (repeatable).
     #[arg(long = "param", value_name = "NAME=VALUE")]

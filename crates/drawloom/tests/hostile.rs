@@ -1377,7 +1377,7 @@ fn draft_cases(cases: &mut Vec<Case>) {
             )
             .setup(|d| symlink("/dev/zero", &d.join("z.wif"))),
         );
-        for cmd in ["info", "draft", "maps", "render", "fabric"] {
+        for cmd in ["info", "draft", "maps", "render", "fabric", "bake"] {
             cases.push(
                 Case::new(
                     format!("wif: {cmd} of a FIFO"),
@@ -1404,7 +1404,7 @@ fn draft_cases(cases: &mut Vec<Case>) {
             );
         }
     }
-    for cmd in ["info", "draft", "maps", "render", "fabric"] {
+    for cmd in ["info", "draft", "maps", "render", "fabric", "bake"] {
         cases.push(Case::new(
             format!("wif: {cmd} of a missing file"),
             &[cmd, "none.wif"],
@@ -1470,6 +1470,40 @@ fn draft_cases(cases: &mut Vec<Case>) {
             err(&["--size", what]),
         ));
     }
+    for (flag, value, what) in [
+        ("--repeats", "0", "1 to 64"),
+        ("--repeats", "2x3x4", "NxM"),
+        ("--repeats", "65", "1 to 64"),
+        ("--depth", "12", "8 or 16"),
+        ("--light", "95", "0 to 89"),
+        ("--light", "moon", "sky"),
+        ("--size", "8", "--size"),
+        ("--mm-per-uv", "-1", "0.01"),
+    ] {
+        cases.push(Case::new(
+            format!("bake: {flag} {value}"),
+            &["bake", flag, value, "-o", "b"],
+            err(&[flag, what]),
+        ));
+    }
+    cases.push(Case::new(
+        "bake: --mesh that is not a mesh format",
+        &["bake", "--mesh", "m.txt", "-o", "b"],
+        err(&["m.txt", ".obj"]),
+    ));
+    cases.push(Case::new(
+        "bake: --mesh that is missing",
+        &["bake", "--mesh", "none.obj", "-o", "b"],
+        err(&["none.obj"]),
+    ));
+    cases.push(
+        Case::new(
+            "bake: the output folder is a file",
+            &["bake", "--size", "16", "-o", "b"],
+            err(&["b", "not a folder"]),
+        )
+        .file("b", b"x".to_vec()),
+    );
     cases.push(Case::new(
         "fabric: an area too tall for its picture",
         &[
