@@ -677,7 +677,8 @@ def material(face):
         links.new(tex("sheen", True).outputs["Color"], bsdf.inputs["Sheen Tint"])
     if "Sheen Roughness" in bsdf.inputs:
         bsdf.inputs["Sheen Roughness"].default_value = {sheen}
-    mat.blend_method = "BLEND" if hasattr(mat, "blend_method") else None
+    if hasattr(mat, "blend_method"):
+        mat.blend_method = "BLEND"
     return mat
 
 obj = bpy.context.active_object
