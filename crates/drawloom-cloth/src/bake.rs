@@ -24,7 +24,7 @@
 //!     KHR_materials_anisotropy's `α_t = mix(α, 1, strength²)` give back the larger `α`.
 //!   - The direction is the axis whose lobe is wider: along the warp (the texture's `v`) or the
 //!     weft (`u`).
-//!   - The fit's relative RMS error over each slice is kept, and [`Baked::fit`] reports its mean
+//!   - The fit's relative RMS error over each slice is kept, and [`Baker::fit`] reports its mean
 //!     and worst over the cells.
 //! - **Sheen**: the stray fibres' share of the reflection, `φ · k_r c (1 + c)/2` (eq. 4 as the
 //!   distant model takes it), as sheen colour. The fibres are diffuse, so the sheen roughness is

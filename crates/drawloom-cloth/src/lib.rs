@@ -34,6 +34,76 @@
 //!
 //! Models are built by value at each hit ([`ClothMaterial::bsdf`]) and borrow the material's
 //! tables; nothing is allocated per hit.
+//!
+//! ## Quick start: from WIF text to a sampled direction
+//!
+//! ```
+//! use drawloom_cloth::{ClothMaterial, ClothParams, Footprint, Side};
+//! use glam::Vec3;
+//!
+//! let wif = "[WIF]\nVersion=1.1\nDate=April 20, 1997\nDevelopers=wif@mhsoft.com\n\
+//!            Source Program=docs\n[WEAVING]\nShafts=2\nTreadles=2\nRising Shed=true\n\
+//!            [WARP]\nThreads=2\n[WEFT]\nThreads=2\n[THREADING]\n1=1\n2=2\n\
+//!            [TIEUP]\n1=1\n2=2\n[TREADLING]\n1=1\n2=2\n";
+//! let draft = drawloom_wif::read_str(wif, &drawloom_wif::Limits::default())?.draft;
+//! let weave = drawloom_weave::Weave::from_draft(&draft, &Default::default());
+//! // Once per material, shared by every thread:
+//! let cloth = ClothMaterial::new(&weave, ClothParams::default())?;
+//! // At a hit, by value: the front, at fabric point (0.3, 0.7) mm, a pixel 0.05 mm across.
+//! let bsdf = cloth.bsdf(Side::Front, 0.3, 0.7, Footprint::round(0.05));
+//! let wo = Vec3::new(0.0, 0.6, 0.8); // towards the viewer, in the local frame
+//! if let Some(s) = bsdf.sample(wo, 0.5, [0.25, 0.75]) {
+//!     assert!(s.pdf > 0.0 && s.f.min_element() >= 0.0);
+//!     let weight = s.f * s.wi.z.abs() / s.pdf; // the path's throughput factor
+//!     assert!(weight.is_finite());
+//! }
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! ## Coordinates and footprints
+//!
+//! - A point of the cloth is in **fabric millimetres**: `x` across the ends (end 1 at 0), `y`
+//!   across the picks. A renderer maps its UVs to them: `x = u · mm_per_uv`, `y = v ·
+//!   mm_per_uv`. The maps tile, so any `x`, `y` is valid.
+//! - Directions are in the local frame of the contract above: `x` along the warp (the
+//!   surface's `v` direction), `y` across it, `z` out of the side shaded.
+//! - The **footprint** is what a pixel covers on the cloth, in millimetres: two axes from ray
+//!   differentials ([`Footprint::a`], [`Footprint::b`]), or a radius
+//!   ([`Footprint::round`]). It chooses the mip level of the maps and the blend between the
+//!   close-up model (footprint below a thread) and the distant one (many threads). A
+//!   renderer without differentials can pass a fixed radius: 0 for close-ups, the size of a
+//!   pixel on the garment otherwise. Secondary bounces usually take a wide footprint.
+//!
+//! ## Cost: build once, share
+//!
+//! - [`ClothMaterial::new`] builds the class tables from the yarn's geometry: tens of
+//!   milliseconds for a new yarn. Tables are cached per yarn in the process, so a second draft
+//!   of the same yarn costs well under a millisecond.
+//! - Build one material per draft and parameter set, wrap it in an `Arc`, and share it.
+//! - [`ClothMaterial::bsdf`] at a hit is a few hundred nanoseconds and allocates nothing; the
+//!   [`Bsdf`] it returns borrows the material.
+//!
+//! ## Threads
+//!
+//! [`ClothMaterial`] is `Send + Sync` and immutable once built: any number of threads may call
+//! [`ClothMaterial::bsdf`] on one material at once. The [`Bsdf`] values are cheap, per-thread
+//! and short-lived.
+//!
+//! ## Light through the gaps, in renderer terms
+//!
+//! [`Bsdf::pass_through`] is a **delta transmission straight along `−wo`**: the share of light
+//! that passes the cloth through its gaps, unscattered. It is outside `eval`, `sample` and
+//! `pdf`.
+//! - Treat it as **stochastic alpha**. Continue the ray unchanged with probability `q =
+//!   luminance(pass_through(wo))` and weight `pass_through(wo) / q`. Otherwise scatter with the
+//!   BSDF and divide the throughput by `1 − q`.
+//! - Mitsuba calls this a **null lobe** (`BSDFFlags::Null`), and a `mask` BSDF does the same.
+//! - Shadow rays should let the same share through (the cloth is partly transparent to them).
+//!
+//! ## Testing your own BSDF
+//!
+//! The statistical tests in [`testing`] take any [`Scatter`]: `eval`, `pdf` and `sample` as the
+//! contract above has them.
 
 #![warn(missing_docs)]
 
@@ -41,7 +111,7 @@ pub mod bake;
 mod closeup;
 mod distant;
 mod material;
-pub mod microfacet;
+mod microfacet;
 mod params;
 pub mod sampling;
 pub mod testing;
@@ -303,6 +373,32 @@ impl Bsdf<'_> {
             Bsdf::CloseUp(b) => b.pass_through(wo),
             Bsdf::Blend(b) => b.pass_through(wo),
         }
+    }
+}
+
+/// The three calls of the BSDF contract (see the crate's documentation), for any BSDF: what the
+/// statistical tests in [`testing`] take, so that a renderer author can run them on a model of
+/// their own, or on a wrapper of ours.
+pub trait Scatter {
+    /// The BSDF value, without the cosine.
+    fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb;
+    /// The solid-angle density with which [`Scatter::sample`] draws `wi`.
+    fn pdf(&self, wo: Vec3, wi: Vec3) -> f32;
+    /// Draw `wi` with three uniform numbers; `None` where the draw carries nothing.
+    fn sample(&self, wo: Vec3, u_lobe: f32, u: [f32; 2]) -> Option<BsdfSample>;
+}
+
+impl Scatter for Bsdf<'_> {
+    fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {
+        Bsdf::eval(self, wo, wi)
+    }
+
+    fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        Bsdf::pdf(self, wo, wi)
+    }
+
+    fn sample(&self, wo: Vec3, u_lobe: f32, u: [f32; 2]) -> Option<BsdfSample> {
+        Bsdf::sample(self, wo, u_lobe, u)
     }
 }
 

@@ -127,8 +127,6 @@ pub struct HemiPoint {
     fc: f32,
     /// `|w.y| / |w_xy|`: the azimuth sine to the `x` axis.
     pub sin_y: f32,
-    /// `|w.x| / |w_xy|`: the azimuth sine to the `y` axis.
-    pub sin_x: f32,
 }
 
 impl HemiPoint {
@@ -137,18 +135,12 @@ impl HemiPoint {
     pub fn of(w: Vec3) -> HemiPoint {
         let (c0, fc) = split(w.z.clamp(0.0, 1.0) * (TAB_COS - 1) as f32, TAB_COS);
         let h2 = w.x * w.x + w.y * w.y;
-        let (sin_y, sin_x) = if h2 > 1e-24 {
-            let inv = 1.0 / h2.sqrt();
-            (w.y.abs() * inv, w.x.abs() * inv)
+        let sin_y = if h2 > 1e-24 {
+            w.y.abs() / h2.sqrt()
         } else {
-            (0.0, 0.0)
+            0.0
         };
-        HemiPoint {
-            c0,
-            fc,
-            sin_y,
-            sin_x,
-        }
+        HemiPoint { c0, fc, sin_y }
     }
 }
 
@@ -273,8 +265,9 @@ impl Population {
         out
     }
 
-    /// `D(h)` for `h` in the population's frame (axis, across, normal), exactly.
-    #[inline]
+    /// `D(h)` for `h` in the population's frame (axis, across, normal), exactly: what the
+    /// tables are checked against.
+    #[cfg(test)]
     pub fn d_exact(&self, h: Vec3) -> f32 {
         if h.z <= 0.0 {
             return 0.0;
@@ -320,12 +313,6 @@ impl Population {
     pub fn ct_albedo(&self, w: Vec3, f0: Vec3) -> Vec3 {
         let [e1, e5] = self.ct.at(w);
         (f0 * (e1 - e5) + Vec3::splat(e5)).min(Vec3::ONE)
-    }
-
-    /// Cosine-weighted mean of [`Population::ct_albedo`].
-    #[inline]
-    pub fn ct_mean_albedo(&self, f0: Vec3) -> Vec3 {
-        (f0 * (self.ct_mean.0 - self.ct_mean.1) + Vec3::splat(self.ct_mean.1)).min(Vec3::ONE)
     }
 
     /// Sample a half vector (population frame) from two uniform numbers.

@@ -448,32 +448,32 @@ impl Yarn {
     /// A yarn of a common fibre, from published fits of cloth models to measured fabrics.
     ///
     /// Sources:
-    /// - **[IM12]** P. Irawan, S. Marschner, "Specular reflection from woven cloth", ACM TOG
+    /// - **\[IM12\]** P. Irawan, S. Marschner, "Specular reflection from woven cloth", ACM TOG
     ///   31(1), 2012: the fitted yarn tables of their six fabrics (cotton denim and twill,
     ///   wool gabardine, silk charmeuse and shantung, polyester lining), as distributed with
     ///   Mitsuba 0.6 and LuxCoreRender. Their fibre twist angle `ψ`: ±30° for the spun cotton
     ///   and wool (of opposite signs), 0° for the filament silk and polyester.
-    /// - **[S13]** I. Sadeghi, O. Bisker, J. De Deken, H. W. Jensen, "A practical
+    /// - **\[S13\]** I. Sadeghi, O. Bisker, J. De Deken, H. W. Jensen, "A practical
     ///   microcylinder appearance model for cloth rendering", ACM TOG 32(2), 2013, Table 2,
     ///   fitted to their gonioreflectometer measurements: refractive index `η` (linen 1.46,
     ///   silk 1.345, polyester 1.539) and specular lobe width `γ_s` (linen 12°, silk filament
     ///   5°, polyester filament 2.5°; twisted threads 18° silk, 30° polyester); linen's
     ///   thread tangent offsets ±25°.
-    /// - **[MH08]** W. E. Morton, J. W. S. Hearle, "Physical properties of textile fibres",
+    /// - **\[MH08\]** W. E. Morton, J. W. S. Hearle, "Physical properties of textile fibres",
     ///   4th ed., 2008: the refractive index of wool keratin, about 1.55.
     ///
     /// How they map onto this model:
     /// - `specular` is five single-interface reflectances `((η − 1)/(η + 1))²` (a yarn shows
     ///   several fibre surfaces; five keeps the default's 0.2 for `η` 1.55): linen and cotton
-    ///   0.175 ([S13] `η` 1.46, cotton being cellulose like linen), silk 0.109, polyester
-    ///   0.226 ([S13]), wool 0.233 ([MH08]).
+    ///   0.175 (\[S13\] `η` 1.46, cotton being cellulose like linen), silk 0.109, polyester
+    ///   0.226 (\[S13\]), wool 0.233 (\[MH08\]).
     /// - `fibre_sigma` is `γ_s` in radians: linen 0.21 (12°), silk 0.087 (5°), polyester
-    ///   0.044 (2.5°) ([S13]). [S13] fits no cotton or wool: cotton takes linen's 12° (both
-    ///   spun cellulose staple), wool [S13]'s broadest spun lobe, 30° (0.52), for its scaly,
+    ///   0.044 (2.5°) (\[S13\]). \[S13\] fits no cotton or wool: cotton takes linen's 12° (both
+    ///   spun cellulose staple), wool \[S13\]'s broadest spun lobe, 30° (0.52), for its scaly,
     ///   crimped fibres.
-    /// - `twist_angle_deg` is [IM12]'s `|ψ|`: cotton and wool 30°, silk and polyester 0°;
-    ///   linen 25°, [S13]'s tangent offset (no twist is published for it). `twist`: cotton Z,
-    ///   wool S, following [IM12]'s opposite signs (that their negative is Z is our reading).
+    /// - `twist_angle_deg` is \[IM12\]'s `|ψ|`: cotton and wool 30°, silk and polyester 0°;
+    ///   linen 25°, \[S13\]'s tangent offset (no twist is published for it). `twist`: cotton Z,
+    ///   wool S, following \[IM12\]'s opposite signs (that their negative is Z is our reading).
     /// - `flatness`, `tau`, `density` and `specular_tint` keep their defaults: none of these
     ///   sources fits them.
     pub fn preset(name: &str) -> Option<Yarn> {

@@ -7,7 +7,7 @@ use std::f64::consts::PI;
 
 use glam::Vec3;
 
-use crate::{Bsdf, Rgb};
+use crate::{Rgb, Scatter};
 
 pub use crate::sampling::Pcg;
 
@@ -22,7 +22,7 @@ pub fn dir(theta: f32, phi: f32) -> Vec3 {
 
 /// `∫ eval(wo, wi) |cos θi| dωi` over the whole sphere, by a stratified midpoint rule in
 /// `(cos θ, φ)` with `n × 2n` cells per hemisphere: reflection and transmission.
-pub fn albedo(bsdf: &Bsdf<'_>, wo: Vec3, n: usize) -> (Rgb, Rgb) {
+pub fn albedo(bsdf: &impl Scatter, wo: Vec3, n: usize) -> (Rgb, Rgb) {
     let (mut r, mut t) = (Rgb::ZERO, Rgb::ZERO);
     let dphi = 2.0 * std::f32::consts::PI / (2 * n) as f32;
     let dmu = 1.0 / n as f32;
@@ -130,7 +130,7 @@ pub struct Chi2 {
 /// χ² goodness of fit of `sample` against `pdf` for one `wo`, over `theta_bins × 2·theta_bins`
 /// cells of the whole sphere (in `cos θ` and `φ`), with `samples` draws. Cells whose expected
 /// count is below 5 are pooled.
-pub fn chi2(bsdf: &Bsdf<'_>, wo: Vec3, samples: usize, theta_bins: usize, seed: u64) -> Chi2 {
+pub fn chi2(bsdf: &impl Scatter, wo: Vec3, samples: usize, theta_bins: usize, seed: u64) -> Chi2 {
     let (nt, np) = (theta_bins, 2 * theta_bins);
     let cell = |w: Vec3| -> usize {
         let t = (((1.0 - w.z.clamp(-1.0, 1.0)) * 0.5) * nt as f32) as usize;
