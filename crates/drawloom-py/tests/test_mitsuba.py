@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 mi = pytest.importorskip("mitsuba")
+dr = pytest.importorskip("drjit")
 
 import drawloom  # noqa: E402
 
@@ -96,3 +97,30 @@ def test_light_through_the_gaps_in_mitsuba_matches_drawloom():
     print(f"{v}: gaps mean ratio {mean_ratio:.4f}, 16×16 block RMSE {100 * rmse:.2f} % of the mean")
     assert abs(mean_ratio - 1) <= 0.02
     assert rmse <= 0.03
+
+
+def test_the_bsdf_loads_from_xml_and_evaluates_like_the_batched_call():
+    variant()
+    import drawloom.mitsuba
+
+    drawloom.mitsuba.register()
+    wif = ROOT / "tests" / "fixtures" / "twill22.wif"
+    bsdf = mi.load_string(
+        f"""<bsdf version="3.0.0" type="drawloom_cloth">
+              <string name="filename" value="{wif}"/>
+              <float name="mm_per_uv" value="10"/>
+              <string name="warp" value="silk"/>
+            </bsdf>"""
+    )
+    si = dr.zeros(mi.SurfaceInteraction3f)
+    si.uv = mi.Point2f(0.03, 0.07)
+    # Mitsuba's frame (s, t, n): the viewer at 40° in the (t, n) plane, the light opposite.
+    si.wi = mi.Vector3f(0.0, 0.6428, 0.7660)
+    wo = mi.Vector3f(0.0, -0.6428, 0.7660)
+    value = np.array(bsdf.eval(mi.BSDFContext(), si, wo)).reshape(-1)[:3]
+    cloth = drawloom.Cloth(drawloom.Draft.read(wif), warp="silk")
+    # drawloom's (x, y, z) is Mitsuba's (t, s, n); its eval has no cosine.
+    want = cloth.eval(
+        np.float32([[0.3, 0.7]]), np.float32([[-0.6428, 0.0, 0.7660]]), np.float32([[0.6428, 0.0, 0.7660]])
+    )[0] * 0.7660
+    assert np.allclose(value, want, rtol=1e-4, atol=1e-6), (value, want)

@@ -56,6 +56,15 @@ def _np(x, n=None):
     return a
 
 
+def _has(props, name):
+    # Mitsuba 3.6 and later: `name in props`; before, `has_property`.
+    return name in props if hasattr(props, "keys") else props.has_property(name)
+
+
+def _names(props):
+    return list(props.keys()) if hasattr(props, "keys") else props.property_names()
+
+
 def register():
     """Register ``drawloom_cloth`` with Mitsuba (call after ``mi.set_variant``)."""
     global _registered
@@ -75,9 +84,9 @@ def register():
             mi.BSDF.__init__(self, props)
             params = {}
             self.filename = str(props["filename"])
-            self.mm_per_uv = float(props["mm_per_uv"]) if props.has_property("mm_per_uv") else 100.0
-            self.footprint = float(props["footprint"]) if props.has_property("footprint") else 0.0
-            for name in props.property_names():
+            self.mm_per_uv = float(props["mm_per_uv"]) if _has(props, "mm_per_uv") else 100.0
+            self.footprint = float(props["footprint"]) if _has(props, "footprint") else 0.0
+            for name in _names(props):
                 if name in ("filename", "mm_per_uv", "footprint"):
                     continue
                 params[name] = props[name]
