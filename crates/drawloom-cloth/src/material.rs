@@ -572,11 +572,7 @@ impl ClothMaterial {
         let Some(v) = q.visible else {
             return Vec3::Z;
         };
-        let sx = if side == Side::Front { 1.0 } else { -1.0 };
-        let (pop, axis, across) = match v.kind {
-            ThreadKind::Warp => (0, Vec3::X, Vec3::Y * sx),
-            ThreadKind::Weft => (1, Vec3::Y * sx, Vec3::X),
-        };
+        let (pop, axis, across) = thread_axes(side, v.kind);
         let single = matches!(q.region, Region::WarpOnly | Region::WeftOnly);
         self.shape
             .point(
@@ -627,13 +623,7 @@ impl ClothMaterial {
                 ..base
             };
         }
-        // Directions of increasing `along` and `across` in the local frame (see the contract:
-        // x is the warp, y = t_warp × n, which is fabric +x on the front and −x on the back).
-        let sx = if side == Side::Front { 1.0 } else { -1.0 };
-        let (pop, axis, across) = match v.kind {
-            ThreadKind::Warp => (0, Vec3::X, Vec3::Y * sx),
-            ThreadKind::Weft => (1, Vec3::Y * sx, Vec3::X),
-        };
+        let (pop, axis, across) = thread_axes(side, v.kind);
         let single = matches!(q.region, Region::WarpOnly | Region::WeftOnly);
         let pt = self.shape.point(
             v.segment,
@@ -678,6 +668,16 @@ impl ClothMaterial {
             hiding,
             ..base
         }
+    }
+}
+
+/// A thread's population, and the local directions of increasing `along` and `across` (see the
+/// contract: `x` is the warp, `y = t_warp × n`, fabric `+x` on the front and `−x` on the back).
+fn thread_axes(side: Side, kind: ThreadKind) -> (usize, Vec3, Vec3) {
+    let sx = if side == Side::Front { 1.0 } else { -1.0 };
+    match kind {
+        ThreadKind::Warp => (0, Vec3::X, Vec3::Y * sx),
+        ThreadKind::Weft => (1, Vec3::Y * sx, Vec3::X),
     }
 }
 

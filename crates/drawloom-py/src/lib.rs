@@ -80,6 +80,19 @@ fn bools(rows: usize, cols: usize, on: impl Fn(usize, usize) -> bool) -> Array2<
     Array2::from_shape_fn((rows, cols), |(r, c)| on(r, c))
 }
 
+/// A draft section of sets (each row lists members from 1) as `bool[rows, members]`.
+fn membership<'py>(
+    py: Python<'py>,
+    sets: &drawloom_wif::Rows,
+    rows: usize,
+    members: usize,
+) -> Bound<'py, PyArray2<bool>> {
+    bools(rows, members, |r, m| {
+        sets.get(r).is_some_and(|s| s.contains(&(m as u32 + 1)))
+    })
+    .into_pyarray(py)
+}
+
 #[pymethods]
 impl PyDraft {
     /// Read a WIF file.
@@ -151,22 +164,14 @@ impl PyDraft {
     #[getter]
     fn threading<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<bool>> {
         let d = &self.draft;
-        bools(d.ends(), d.shafts as usize, |e, s| {
-            d.threading
-                .get(e)
-                .is_some_and(|t| t.contains(&(s as u32 + 1)))
-        })
-        .into_pyarray(py)
+        membership(py, &d.threading, d.ends(), d.shafts as usize)
     }
 
     /// `bool[treadles, shafts]`: true where the treadle is tied to the shaft.
     #[getter]
     fn tieup<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<bool>> {
         let d = &self.draft;
-        bools(d.treadles as usize, d.shafts as usize, |t, s| {
-            d.tieup.get(t).is_some_and(|r| r.contains(&(s as u32 + 1)))
-        })
-        .into_pyarray(py)
+        membership(py, &d.tieup, d.treadles as usize, d.shafts as usize)
     }
 
     /// `bool[picks, treadles]`, or `None` for a lift-plan draft.
@@ -177,12 +182,7 @@ impl PyDraft {
             .treadling
             .as_ref()
             .filter(|_| d.lifting == Lifting::TieupTreadling)?;
-        Some(
-            bools(d.picks(), d.treadles as usize, |p, t| {
-                rows.get(p).is_some_and(|r| r.contains(&(t as u32 + 1)))
-            })
-            .into_pyarray(py),
-        )
+        Some(membership(py, rows, d.picks(), d.treadles as usize))
     }
 
     /// `bool[picks, shafts]`, or `None` for a tie-up-and-treadling draft.
@@ -193,12 +193,7 @@ impl PyDraft {
             .liftplan
             .as_ref()
             .filter(|_| d.lifting == Lifting::Liftplan)?;
-        Some(
-            bools(d.picks(), d.shafts as usize, |p, s| {
-                rows.get(p).is_some_and(|r| r.contains(&(s as u32 + 1)))
-            })
-            .into_pyarray(py),
-        )
+        Some(membership(py, rows, d.picks(), d.shafts as usize))
     }
 
     /// `bool[picks, ends]`: true where the warp is up, on the front.

@@ -796,18 +796,7 @@ impl<'a> Plan<'a> {
             Vertical::Bottom => band_y + 1,
         };
         // Numbered from thread 1 outward, so that thread 1's number is never the one left out.
-        let mut ends_numbered: Vec<(usize, String)> = (0..ends_on_page.len())
-            .filter(|&col| {
-                let n = ends_on_page[col] + 1;
-                n == 1 || n % self.end_step == 0
-            })
-            .map(|col| {
-                (
-                    (xs[col] + xs[col + 1]) / 2,
-                    (ends_on_page[col] + 1).to_string(),
-                )
-            })
-            .collect();
+        let mut ends_numbered = numbered(&ends_on_page, &xs, self.end_step);
         ends_numbered.sort_by_key(|(x, _)| {
             if self.ends_reversed() {
                 usize::MAX - x
@@ -829,18 +818,7 @@ impl<'a> Plan<'a> {
             Horizontal::Right => band_x + 3,
             Horizontal::Left => band_x + band_w - 3 - 5,
         };
-        let mut picks_numbered: Vec<(usize, String)> = (0..picks_on_page.len())
-            .filter(|&row| {
-                let n = picks_on_page[row] + 1;
-                n == 1 || n % self.pick_step == 0
-            })
-            .map(|row| {
-                (
-                    (ys[row] + ys[row + 1]) / 2,
-                    (picks_on_page[row] + 1).to_string(),
-                )
-            })
-            .collect();
+        let mut picks_numbered = numbered(&picks_on_page, &ys, self.pick_step);
         if layout.threading == Vertical::Bottom {
             picks_numbered.reverse();
         }
@@ -959,6 +937,17 @@ impl<'a> Plan<'a> {
             }
         }
     }
+}
+
+/// The numbers of `threads` (from 0, in display order, bounded by `edges`) that are labelled:
+/// thread 1 and every `step`-th, each at its centre.
+fn numbered(threads: &[usize], edges: &[usize], step: usize) -> Vec<(usize, String)> {
+    threads
+        .iter()
+        .enumerate()
+        .filter(|&(_, &t)| t == 0 || (t + 1) % step == 0)
+        .map(|(k, &t)| ((edges[k] + edges[k + 1]) / 2, (t + 1).to_string()))
+        .collect()
 }
 
 /// Numbers centred on `(x, y)` for each `(x, text)`, in priority order, each left out where it

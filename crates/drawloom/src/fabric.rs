@@ -192,7 +192,15 @@ const PAPER: [u8; 3] = [255, 255, 255];
 pub fn framed(cloth: &Image, mm_per_px: f32, lines: &[String]) -> Image {
     let left = MARGIN + RULER;
     let top = MARGIN + HEADER;
-    let width = left + cloth.width + MARGIN;
+    // Wide enough for the header, however narrow the picture.
+    let header_w = lines
+        .iter()
+        .take(3)
+        .enumerate()
+        .map(|(k, l)| font::width(l, if k == 0 { 2 } else { 1 }))
+        .max()
+        .unwrap_or(0);
+    let width = (left + cloth.width + MARGIN).max(header_w + 2 * MARGIN);
     let height = top + cloth.height + 2 * RULER + MARGIN;
     let mut img = Image::new(width, height, PAPER);
     for (k, line) in lines.iter().take(3).enumerate() {
@@ -217,28 +225,13 @@ pub fn framed(cloth: &Image, mm_per_px: f32, lines: &[String]) -> Image {
     let base = top + cloth.height;
     img.rect(left, base, cloth.width, 1, INK);
     let cm_label_every = label_every(10.0 * px_per_mm, font::width("100", 1) + 6);
-    let mm_ticks = px_per_mm >= 3.0;
-    let total_mm = (cloth.width as f32 * mm_per_px).floor() as usize;
-    for mm in 0..=total_mm {
-        let x = left + (mm as f32 * px_per_mm).round() as usize;
-        if x >= left + cloth.width {
-            break;
-        }
-        let len = if mm % 10 == 0 {
-            10
-        } else if mm % 5 == 0 {
-            6
-        } else if mm_ticks {
-            3
-        } else {
-            continue;
-        };
-        img.rect(x, base, 1, len, INK);
-        if mm % 10 == 0 && (mm / 10) % cm_label_every == 0 {
+    for (at, len, label) in cm_ticks(cloth.width, px_per_mm, cm_label_every) {
+        img.rect(left + at, base, 1, len, INK);
+        if let Some(cm) = label {
             img.text(
-                x,
+                left + at,
                 base + 11,
-                &(mm / 10).to_string(),
+                &cm.to_string(),
                 1,
                 LABEL,
                 Anchor::Middle,
@@ -284,27 +277,13 @@ pub fn framed(cloth: &Image, mm_per_px: f32, lines: &[String]) -> Image {
     // Centimetres down the left, from the cloth's top edge.
     let edge = left - 1;
     img.rect(edge, top, 1, cloth.height, INK);
-    let total_mm = (cloth.height as f32 * mm_per_px).floor() as usize;
-    for mm in 0..=total_mm {
-        let y = top + (mm as f32 * px_per_mm).round() as usize;
-        if y >= top + cloth.height {
-            break;
-        }
-        let len = if mm % 10 == 0 {
-            10
-        } else if mm % 5 == 0 {
-            6
-        } else if mm_ticks {
-            3
-        } else {
-            continue;
-        };
-        img.rect(edge + 1 - len, y, len, 1, INK);
-        if mm % 10 == 0 && mm > 0 && (mm / 10) % cm_label_every == 0 {
+    for (at, len, label) in cm_ticks(cloth.height, px_per_mm, cm_label_every) {
+        img.rect(edge + 1 - len, top + at, len, 1, INK);
+        if let Some(cm) = label.filter(|&cm| cm > 0) {
             img.text(
                 edge - 11,
-                y.saturating_sub(3),
-                &(mm / 10).to_string(),
+                (top + at).saturating_sub(3),
+                &cm.to_string(),
                 1,
                 LABEL,
                 Anchor::End,
@@ -312,6 +291,33 @@ pub fn framed(cloth: &Image, mm_per_px: f32, lines: &[String]) -> Image {
         }
     }
     img
+}
+
+/// The millimetre ticks of a centimetre ruler `length_px` long: each tick's offset in pixels,
+/// its length, and the centimetre it labels (every `label_every` cm).
+fn cm_ticks(
+    length_px: usize,
+    px_per_mm: f32,
+    label_every: usize,
+) -> Vec<(usize, usize, Option<usize>)> {
+    let mm_ticks = px_per_mm >= 3.0;
+    let total_mm = (length_px as f32 / px_per_mm).floor() as usize;
+    (0..=total_mm)
+        .filter_map(|mm| {
+            let at = (mm as f32 * px_per_mm).round() as usize;
+            let len = if mm % 10 == 0 {
+                10
+            } else if mm % 5 == 0 {
+                6
+            } else if mm_ticks {
+                3
+            } else {
+                return None;
+            };
+            let label = (mm % 10 == 0 && (mm / 10) % label_every == 0).then_some(mm / 10);
+            (at < length_px).then_some((at, len, label))
+        })
+        .collect()
 }
 
 /// The smallest of 1, 2, 5, 10, … units between labels that leaves `need` pixels for each.
