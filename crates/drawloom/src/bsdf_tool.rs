@@ -18,9 +18,10 @@ use drawloom_cloth::{Bsdf, ClothMaterial, ClothParams, Footprint, Side, luminanc
 use drawloom_weave::Texel;
 use glam::Vec3;
 
-use crate::canvas::{Anchor, Canvas};
-use crate::font;
 use crate::output::Image;
+use crate::output::ImageFile;
+use drawloom_draw::canvas::{Anchor, Canvas};
+use drawloom_draw::font;
 
 /// A direction from polar angle and azimuth (from the warp).
 pub fn dir(theta: f32, phi: f32) -> Vec3 {

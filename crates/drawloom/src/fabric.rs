@@ -26,9 +26,9 @@ use drawloom_render::{Camera, Light, Material, Mesh, Object, Scene};
 use drawloom_weave::{Side, Weave};
 use glam::{Affine3A, Vec2, Vec3};
 
-use crate::canvas::{Anchor, Canvas};
-use crate::font;
 use crate::output::Image;
+use drawloom_draw::canvas::{Anchor, Canvas};
+use drawloom_draw::font;
 
 /// The area a fabric view shows, in millimetres.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -355,6 +355,7 @@ pub fn area_mm(area: Area, width_px: usize, height_px: usize) -> Result<Vec2> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::output::ImageFile;
 
     #[test]
     fn areas_read_as_weavers_write_them() {

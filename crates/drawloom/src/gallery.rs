@@ -26,6 +26,7 @@ use std::f32::consts::PI;
 use glam::{Vec2, Vec3};
 
 use crate::output;
+use crate::output::ImageFile;
 use crate::thresholds::*;
 
 /// The capabilities, in the order of the paper's list.

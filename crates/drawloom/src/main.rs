@@ -11,13 +11,10 @@
 //!   every mip level, and a contact sheet of them all.
 
 mod bsdf_tool;
-mod canvas;
 mod demo;
-mod draft_image;
 mod export;
 mod fabric;
 mod flags;
-mod font;
 mod gallery;
 mod info;
 mod maps_image;
@@ -31,6 +28,7 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use drawloom_weave::{Side, Weave, WeaveOptions};
 use drawloom_wif::{Limits, ReadDraft};
+use output::ImageFile;
 
 /// The built-in example draft: an 8-shaft snowflake twill in four colours, written for
 /// drawloom.
@@ -564,6 +562,7 @@ fn info_command(file: &Path, json: bool, sett: &SettArgs) -> Result<()> {
 /// (`NAME-page1.png`, …).
 fn draft_command(args: DraftArgs) -> Result<()> {
     use draft_image::{Horizontal, Vertical};
+    use drawloom_draw::draft as draft_image;
     let out = named_after(
         args.output.clone(),
         args.file.as_deref(),
@@ -599,7 +598,18 @@ fn draft_command(args: DraftArgs) -> Result<()> {
         number_every: args.number_every.map(usize::from),
         title,
     };
-    let plan = draft_image::Plan::new(&read.draft, &weave, &style)?;
+    let plan = draft_image::Plan::new(
+        &read.draft,
+        &weave,
+        &style,
+        drawloom_render::limits::DRAWING_PIXELS.value(),
+    )
+    .map_err(|e| {
+        let cap = drawloom_render::limits::DRAWING_PIXELS
+            .check(e.pixels)
+            .unwrap_err();
+        anyhow::Error::new(cap).context(format!("{e} (--cell)"))
+    })?;
     let pages = plan.pages();
     let path_of = |k: usize| {
         if pages.len() == 1 {
@@ -617,7 +627,8 @@ fn draft_command(args: DraftArgs) -> Result<()> {
         let path = path_of(k);
         match format {
             output::Format::Svg => {
-                let mut svg = canvas::Svg::new(page.width, page.height, draft_image::PAPER);
+                let mut svg =
+                    drawloom_draw::canvas::Svg::new(page.width, page.height, draft_image::PAPER);
                 plan.draw(k, &mut svg);
                 output::write_atomic(&path, svg.finish().as_bytes())?;
             }

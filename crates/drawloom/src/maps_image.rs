@@ -18,9 +18,10 @@ use anyhow::Result;
 use drawloom_weave::color::linear_to_srgb8;
 use drawloom_weave::{Side, Texel, WeaveMaps};
 
-use crate::canvas::{Anchor, Canvas};
-use crate::font;
 use crate::output::Image;
+use crate::output::ImageFile;
+use drawloom_draw::canvas::{Anchor, Canvas};
+use drawloom_draw::font;
 
 /// The four views of a texel, in the contact sheet's row order.
 const VIEWS: [&str; 4] = ["front", "back", "grammar", "gaps"];

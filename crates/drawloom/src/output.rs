@@ -216,25 +216,31 @@ pub fn create_folder(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))
 }
 
-/// An 8-bit RGB image.
-pub struct Image {
-    pub width: usize,
-    pub height: usize,
-    pub pixels: Vec<[u8; 3]>,
-}
+/// An 8-bit RGB image (drawloom-draw's raster, which the labels draw on).
+pub use drawloom_draw::Raster as Image;
 
-impl Image {
-    pub fn new(width: usize, height: usize, fill: [u8; 3]) -> Image {
-        Image {
-            width,
-            height,
-            pixels: vec![fill; width * height],
-        }
-    }
-
+/// What the command does with a picture besides drawing on it: make one from radiance, and
+/// encode it as PNG.
+pub trait ImageFile: Sized {
     /// Linear radiance, scaled by `scale` (the exposure), tone-mapped by `tonemap`, encoded
     /// as 8-bit sRGB.
-    pub fn from_radiance(
+    fn from_radiance(
+        width: usize,
+        height: usize,
+        pixels: &[[f32; 3]],
+        scale: f32,
+        tonemap: Tonemap,
+    ) -> Self;
+
+    /// Encode as an sRGB PNG.
+    fn to_png(&self) -> Result<Vec<u8>>;
+
+    /// Write as an sRGB PNG, atomically.
+    fn save_png(&self, path: &Path) -> Result<()>;
+}
+
+impl ImageFile for Image {
+    fn from_radiance(
         width: usize,
         height: usize,
         pixels: &[[f32; 3]],
@@ -254,17 +260,7 @@ impl Image {
         }
     }
 
-    pub fn fill_rect(&mut self, x: usize, y: usize, w: usize, h: usize, c: [u8; 3]) {
-        for yy in y..(y + h).min(self.height) {
-            let row = &mut self.pixels[yy * self.width..(yy + 1) * self.width];
-            for px in &mut row[x.min(self.width)..(x + w).min(self.width)] {
-                *px = c;
-            }
-        }
-    }
-
-    /// Encode as an sRGB PNG.
-    pub fn to_png(&self) -> Result<Vec<u8>> {
+    fn to_png(&self) -> Result<Vec<u8>> {
         let mut out = Vec::new();
         {
             let mut enc = png::Encoder::new(&mut out, self.width as u32, self.height as u32);
@@ -278,7 +274,7 @@ impl Image {
         Ok(out)
     }
 
-    pub fn save_png(&self, path: &Path) -> Result<()> {
+    fn save_png(&self, path: &Path) -> Result<()> {
         format_of(path, &[Format::Png])?;
         write_atomic(path, &self.to_png()?)
     }

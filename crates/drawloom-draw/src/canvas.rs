@@ -4,14 +4,17 @@
 //! Coordinates are whole pixels from the top left; in SVG a pixel is a user unit, so the two
 //! outputs agree in layout exactly, and only the glyphs differ.
 
+use crate::Raster as Image;
 use crate::font;
-use crate::output::Image;
 
 /// Where a text's `x` stands along it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Anchor {
+    /// `x` is the text's left end.
     Start,
+    /// `x` is its middle.
     Middle,
+    /// `x` is its right end.
     End,
 }
 

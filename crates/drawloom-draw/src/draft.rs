@@ -28,8 +28,8 @@
 //! - **Long drafts stay legible.** Cells are at least [`MIN_LEGIBLE_CELL`] pixels when chosen
 //!   automatically; a drawing larger than [`PAGE_PIXELS`] on a side is cut into pages that each
 //!   repeat the threading and tie-up of their ends and picks, and name their range. The pages
-//!   together are refused past [`drawloom_render::limits::DRAWING_PIXELS`] before anything is
-//!   allocated.
+//!   together are refused past the caller's cap (`max_pixels`; the `drawloom` command's is its
+//!   `DRAWING_PIXELS` limit) before anything is allocated.
 //!
 //! `--back` draws the draft of the back of the cloth as the weaver sees it after turning the
 //! cloth over left to right: ends in mirror order, every crossing showing the other thread,
@@ -43,6 +43,7 @@ use drawloom_wif::{Draft, Lifting};
 use crate::canvas::{Anchor, Canvas};
 use crate::font;
 
+/// The drawing's background.
 pub const PAPER: [u8; 3] = [255, 255, 255];
 const GRID: [u8; 3] = [190, 190, 190];
 const GRID_BOLD: [u8; 3] = [90, 90, 90];
@@ -62,14 +63,18 @@ const TITLE_CHARS: usize = 80;
 /// Which way one side of the draft goes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Vertical {
+    /// Above the drawdown.
     Top,
+    /// Below the drawdown.
     Bottom,
 }
 
 /// Which way one side of the draft goes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Horizontal {
+    /// At the left.
     Left,
+    /// At the right.
     Right,
 }
 
@@ -114,7 +119,9 @@ pub struct DraftStyle {
     pub cell: Option<usize>,
     /// Draw the back of the cloth.
     pub side: Side,
+    /// Where the parts stand.
     pub layout: Layout,
+    /// How wide each end and pick is drawn.
     pub cells: Cells,
     /// Number every this many threads; `None`: every 10 on drafts of more than 40 threads,
     /// every 4 on smaller ones.
@@ -123,13 +130,35 @@ pub struct DraftStyle {
     pub title: String,
 }
 
+/// A drawing larger than the cap it was given, at the smallest cell tried.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "a drawing of {pixels} pixels in {pages} page(s) ({ends} ends × {picks} picks at {cell} px a \
+     cell) is too large; give a smaller cell"
+)]
+pub struct TooLarge {
+    /// Pixels of all the pages together.
+    pub pixels: u64,
+    /// Pages.
+    pub pages: usize,
+    /// The draft's ends.
+    pub ends: usize,
+    /// The draft's picks.
+    pub picks: usize,
+    /// Pixels a cell.
+    pub cell: usize,
+}
+
 /// One page: the drawdown's display columns and rows it shows.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Page {
+    /// The drawdown's display columns on the page.
     pub cols: Range<usize>,
+    /// The drawdown's display rows on the page.
     pub rows: Range<usize>,
-    /// The page's size in pixels.
+    /// The page's width in pixels.
     pub width: usize,
+    /// The page's height in pixels.
     pub height: usize,
 }
 
@@ -236,13 +265,14 @@ enum Fill {
 }
 
 impl<'a> Plan<'a> {
-    /// Lay out `draft` (woven as `weave`). A drawing whose pages together pass
-    /// [`drawloom_render::limits::DRAWING_PIXELS`] is refused before anything is drawn.
+    /// Lay out `draft` (woven as `weave`). A drawing whose pages together pass `max_pixels` is
+    /// refused before anything is drawn.
     pub fn new(
         draft: &'a Draft,
         weave: &'a Weave,
         style: &'a DraftStyle,
-    ) -> anyhow::Result<Plan<'a>> {
+        max_pixels: u64,
+    ) -> Result<Plan<'a>, TooLarge> {
         let (ends, picks) = (weave.ends(), weave.picks());
         let shafts = draft.shafts as usize;
         let lifting_cols = match draft.lifting {
@@ -294,7 +324,6 @@ impl<'a> Plan<'a> {
             header: Vec::new(),
             pages: Vec::new(),
         };
-        let limit = drawloom_render::limits::DRAWING_PIXELS;
         let longest = (ends + lifting_cols + 3).max(picks + shafts + 3);
         let candidates: Vec<usize> = match style.cell {
             Some(c) => vec![c.max(1)],
@@ -314,17 +343,17 @@ impl<'a> Plan<'a> {
                 .map(|p| p.width as u64 * p.height as u64)
                 .sum();
             last_total = total;
-            if limit.check(total).is_ok() {
+            if total <= max_pixels {
                 return Ok(plan);
             }
         }
-        let c = plan.cell;
-        let e = limit.check(last_total).unwrap_err();
-        Err(anyhow::Error::new(e).context(format!(
-            "a drawing of {last_total} pixels in {} page(s) ({ends} ends × {picks} picks at \
-             {c} px a cell) is too large; give a smaller --cell",
-            plan.pages.len()
-        )))
+        Err(TooLarge {
+            pixels: last_total,
+            pages: plan.pages.len(),
+            ends,
+            picks,
+            cell: plan.cell,
+        })
     }
 
     /// The pages, in reading order (across, then down).
@@ -465,7 +494,7 @@ impl<'a> Plan<'a> {
                     self.weave.ends(),
                     self.weave.picks(),
                     d.shafts,
-                    crate::info::sett_text(self.weave)
+                    crate::sett_text(self.weave)
                 ),
                 1,
             ),
@@ -1054,7 +1083,7 @@ impl Plan<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::output::Image;
+    use crate::Raster as Image;
 
     fn read(wif: &str) -> (Draft, Weave) {
         let draft = drawloom_wif::read_str(wif, &drawloom_wif::Limits::default())
@@ -1112,11 +1141,11 @@ mod tests {
     /// shaft 1 nearest the drawdown.
     #[test]
     fn every_layout_draws_each_cell_where_it_belongs() {
-        let (draft, weave) = read(crate::EXAMPLE_WIF);
+        let (draft, weave) = read(include_str!("../../drawloom/src/drafts/snowflake.wif"));
         for layout in layouts() {
             for side in [Side::Front, Side::Back] {
                 let st = style(8, side, layout);
-                let plan = Plan::new(&draft, &weave, &st).unwrap();
+                let plan = Plan::new(&draft, &weave, &st, u64::MAX).unwrap();
                 assert_eq!(plan.pages().len(), 1);
                 let img = page(&plan, 0);
                 let at = |(x, y): (usize, usize)| img.pixels[y * img.width + x];
@@ -1157,7 +1186,7 @@ mod tests {
         for (text, hollow) in [(sinking, true), (rising.as_str(), false)] {
             let (draft, weave) = read(text);
             let st = style(12, Side::Front, Layout::default());
-            let plan = Plan::new(&draft, &weave, &st).unwrap();
+            let plan = Plan::new(&draft, &weave, &st, u64::MAX).unwrap();
             let img = page(&plan, 0);
             let (t, s) = (1..=draft.treadles as usize)
                 .flat_map(|t| (1..=draft.shafts as usize).map(move |s| (t, s)))
@@ -1186,7 +1215,7 @@ mod tests {
     fn a_thick_and_thin_sett_draws_proportional_cells() {
         let (draft, weave) = read(include_str!("../../../tests/fixtures/thick_thin.wif"));
         let st = style(8, Side::Front, Layout::default());
-        let plan = Plan::new(&draft, &weave, &st).unwrap();
+        let plan = Plan::new(&draft, &weave, &st, u64::MAX).unwrap();
         // Ends 1–4 are 2.5 mm apart, ends 5–8 1 mm.
         let ratio = plan.col_w[0] as f32 / plan.col_w[4] as f32;
         assert!((ratio - 2.5).abs() < 0.35, "{:?}", &plan.col_w[..8]);
@@ -1196,7 +1225,7 @@ mod tests {
             cells: Cells::Square,
             ..st.clone()
         };
-        let plan = Plan::new(&draft, &weave, &square).unwrap();
+        let plan = Plan::new(&draft, &weave, &square, u64::MAX).unwrap();
         assert!(plan.col_w.iter().chain(&plan.row_h).all(|&w| w == 8));
     }
 
@@ -1212,7 +1241,7 @@ mod tests {
             cell: None,
             ..style(1, Side::Front, Layout::default())
         };
-        let plan = Plan::new(&draft, &weave, &st).unwrap();
+        let plan = Plan::new(&draft, &weave, &st, u64::MAX).unwrap();
         assert!(plan.cell >= MIN_LEGIBLE_CELL);
         let pages = plan.pages();
         assert!(pages.len() >= 2, "{}", pages.len());
@@ -1237,9 +1266,9 @@ mod tests {
     /// The SVG carries the numbers as text: ends every 10, shafts and treadles, picks.
     #[test]
     fn the_svg_numbers_threads_shafts_and_treadles() {
-        let (draft, weave) = read(crate::EXAMPLE_WIF);
+        let (draft, weave) = read(include_str!("../../drawloom/src/drafts/snowflake.wif"));
         let st = style(12, Side::Front, Layout::default());
-        let plan = Plan::new(&draft, &weave, &st).unwrap();
+        let plan = Plan::new(&draft, &weave, &st, u64::MAX).unwrap();
         let mut svg = crate::canvas::Svg::new(plan.pages()[0].width, plan.pages()[0].height, PAPER);
         plan.draw(0, &mut svg);
         let doc = svg.finish();

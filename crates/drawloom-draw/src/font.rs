@@ -7,10 +7,11 @@
 //! the scale; g, p, q and y hang into those two rows. A character outside the set is drawn as a hollow box, so that nothing is silently
 //! dropped.
 
-use crate::output::Image;
+use crate::Raster as Image;
 
-/// Pixels a glyph is wide and tall, at scale 1, without spacing.
+/// Pixels a glyph is wide, at scale 1, without spacing.
 pub const GLYPH_W: usize = 5;
+/// Pixels a glyph is tall, at scale 1, without spacing.
 pub const GLYPH_H: usize = 7;
 /// Pixels from one glyph to the next, at scale 1.
 pub const ADVANCE: usize = GLYPH_W + 1;
