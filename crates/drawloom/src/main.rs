@@ -19,6 +19,7 @@ mod gallery;
 mod info;
 mod maps_image;
 mod output;
+mod serve;
 mod thresholds;
 
 use std::path::{Path, PathBuf};
@@ -93,6 +94,21 @@ enum Command {
         drawloom bake towel.wif --glb --mesh shirt.obj --mm-per-uv 500\n  \
         drawloom bake towel.wif --light 45 --transmission --epi 24 --ppi 20")]
     Bake(BakeArgs),
+    /// Serve the web viewer on localhost (build it first with `bash web/build.sh`), with
+    /// FILE.wif opened in it.
+    #[command(after_help = "Examples:\n  \
+        drawloom serve                          # the built-in draft, on a free port\n  \
+        drawloom serve towel.wif --port 8080")]
+    Serve {
+        /// A WIF draft for the page to open first.
+        file: Option<PathBuf>,
+        /// The port on 127.0.0.1 (a free one when left out).
+        #[arg(long, default_value_t = 0)]
+        port: u16,
+        /// The viewer's folder (the repository's `web/` when left out).
+        #[arg(long)]
+        root: Option<PathBuf>,
+    },
     /// The cloth BSDF of a draft, for material work and debugging.
     Bsdf {
         #[command(subcommand)]
@@ -1249,6 +1265,21 @@ fn run(cli: Cli) -> Result<()> {
         Command::Render(args) => render_command(args),
         Command::Fabric(args) => fabric_command(args),
         Command::Bake(args) => bake_command(args),
+        Command::Serve { file, port, root } => {
+            let root = serve::root(root.as_deref())?;
+            let initial = match file {
+                Some(f) => {
+                    // Read as every command reads a draft, so a bad one is refused here too.
+                    load_warning(Some(&f))?;
+                    Some(
+                        std::fs::read(&f)
+                            .with_context(|| format!("{}: cannot read", f.display()))?,
+                    )
+                }
+                None => None,
+            };
+            serve::serve(root, port, initial)
+        }
         Command::Bsdf { action } => bsdf_command(action),
         Command::Gallery {
             only,

@@ -1487,6 +1487,16 @@ fn draft_cases(cases: &mut Vec<Case>) {
         ));
     }
     cases.push(Case::new(
+        "serve: a root with no page",
+        &["serve", "--root", "nowhere"],
+        err(&["nowhere", "index.html"]),
+    ));
+    cases.push(Case::new(
+        "serve: --port 70000",
+        &["serve", "--port", "70000"],
+        err(&["--port"]),
+    ));
+    cases.push(Case::new(
         "bake: --mesh that is not a mesh format",
         &["bake", "--mesh", "m.txt", "-o", "b"],
         err(&["m.txt", ".obj"]),
