@@ -456,6 +456,9 @@ mod tests {
                 })
                 .collect();
             let r = crate::gallery::pearson(&pairs);
+            eprintln!(
+                "{side:?}: the fabric view's cells correlate {r:.3} with the drawdown's colours"
+            );
             assert!(
                 r >= 0.9,
                 "{side:?}: cell colours correlate {r:.3} with the drawdown's"
