@@ -572,18 +572,27 @@ impl ClothMaterial {
         let Some(v) = q.visible else {
             return Vec3::Z;
         };
+        self.yarn_point(side, &q, &v).1.frame[2]
+    }
+
+    /// The yarn's shape where the point query `q` sees thread `v`: its population and point.
+    fn yarn_point(
+        &self,
+        side: Side,
+        q: &drawloom_weave::PointQuery,
+        v: &drawloom_weave::Visible,
+    ) -> (usize, crate::yarn::YarnPoint) {
         let (pop, axis, across) = thread_axes(side, v.kind);
         let single = matches!(q.region, Region::WarpOnly | Region::WeftOnly);
-        self.shape
-            .point(
-                v.segment,
-                pop,
-                v.across,
-                v.along_cell,
-                single,
-                [axis, across],
-            )
-            .frame[2]
+        let pt = self.shape.point(
+            v.segment,
+            pop,
+            v.across,
+            v.along_cell,
+            single,
+            [axis, across],
+        );
+        (pop, pt)
     }
 
     /// The close-up model at fabric point `(x, y)` mm on `side`.
@@ -623,16 +632,7 @@ impl ClothMaterial {
                 ..base
             };
         }
-        let (pop, axis, across) = thread_axes(side, v.kind);
-        let single = matches!(q.region, Region::WarpOnly | Region::WeftOnly);
-        let pt = self.shape.point(
-            v.segment,
-            pop,
-            v.across,
-            v.along_cell,
-            single,
-            [axis, across],
-        );
+        let (pop, pt) = self.yarn_point(side, &q, &v);
         let below = q.beneath.map(|b| color * Rgb::from(b).min(Rgb::ONE));
         let x_body = body_factors(pt.mask, pt.t, below.is_some());
         let cross = below.unwrap_or(Rgb::ZERO);

@@ -680,6 +680,15 @@ impl<'a> Plan<'a> {
             Horizontal::Right => t - 1,
             Horizontal::Left => lc - t,
         };
+        // Their inverses: the shaft (from 1) a threading row shows, the treadle a column.
+        let shaft_at = |row: usize| match layout.threading {
+            Vertical::Top => shafts - row,
+            Vertical::Bottom => row + 1,
+        };
+        let treadle_at = |col: usize| match layout.tie_up {
+            Horizontal::Right => col + 1,
+            Horizontal::Left => lc - col,
+        };
         let bold_col = |k: usize| {
             let global = page.cols.start + k;
             let left = if self.ends_reversed() {
@@ -715,10 +724,7 @@ impl<'a> Plan<'a> {
             &xs,
             &thr_ys,
             &|col, row| {
-                let s = match layout.threading {
-                    Vertical::Top => shafts - row,
-                    Vertical::Bottom => row + 1,
-                };
+                let s = shaft_at(row);
                 let on = self
                     .draft
                     .threading
@@ -738,14 +744,8 @@ impl<'a> Plan<'a> {
             &side_xs,
             &thr_ys,
             &|col, row| {
-                let t = match layout.tie_up {
-                    Horizontal::Right => col + 1,
-                    Horizontal::Left => lc - col,
-                };
-                let s = match layout.threading {
-                    Vertical::Top => shafts - row,
-                    Vertical::Bottom => row + 1,
-                };
+                let t = treadle_at(col);
+                let s = shaft_at(row);
                 let tied = match self.draft.lifting {
                     Lifting::TieupTreadling => self
                         .draft
@@ -791,10 +791,7 @@ impl<'a> Plan<'a> {
             &side_xs,
             &ys,
             &|col, row| {
-                let t = match layout.tie_up {
-                    Horizontal::Right => col + 1,
-                    Horizontal::Left => lc - col,
-                };
+                let t = treadle_at(col);
                 let pressed = lifting_rows
                     .and_then(|r| r.get(picks_on_page[row]))
                     .unwrap_or(&[]);

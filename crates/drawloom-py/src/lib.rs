@@ -392,24 +392,9 @@ impl PyCloth {
         wo: PyReadonlyArray2<f32>,
         footprint: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let (uv, wi, wo) = (
-            rows::<2>(&uv, "uv")?,
-            rows::<3>(&wi, "wi")?,
-            rows::<3>(&wo, "wo")?,
-        );
-        same_length(&[uv.len(), wi.len(), wo.len()])?;
-        let fp = self.footprint_of(footprint, uv.len())?;
-        let m = &self.material;
-        let out: Vec<[f32; 3]> = py.allow_threads(|| {
-            (0..uv.len())
-                .into_par_iter()
-                .map(|k| {
-                    let (side, o, i) = facing(Vec3::from(wo[k]), Vec3::from(wi[k]));
-                    let b = m.bsdf(side, uv[k][0], uv[k][1], Footprint::round(fp[k]));
-                    b.eval(o, i).to_array()
-                })
-                .collect()
-        });
+        let out = self.pairs(py, &uv, &wi, &wo, footprint, |b, o, i| {
+            b.eval(o, i).to_array()
+        })?;
         Ok(to_array2(py, out))
     }
 
@@ -423,24 +408,7 @@ impl PyCloth {
         wo: PyReadonlyArray2<f32>,
         footprint: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f32>>> {
-        let (uv, wi, wo) = (
-            rows::<2>(&uv, "uv")?,
-            rows::<3>(&wi, "wi")?,
-            rows::<3>(&wo, "wo")?,
-        );
-        same_length(&[uv.len(), wi.len(), wo.len()])?;
-        let fp = self.footprint_of(footprint, uv.len())?;
-        let m = &self.material;
-        let out: Vec<f32> = py.allow_threads(|| {
-            (0..uv.len())
-                .into_par_iter()
-                .map(|k| {
-                    let (side, o, i) = facing(Vec3::from(wo[k]), Vec3::from(wi[k]));
-                    m.bsdf(side, uv[k][0], uv[k][1], Footprint::round(fp[k]))
-                        .pdf(o, i)
-                })
-                .collect()
-        });
+        let out = self.pairs(py, &uv, &wi, &wo, footprint, |b, o, i| b.pdf(o, i))?;
         Ok(PyArray1::from_vec(py, out))
     }
 
@@ -529,6 +497,40 @@ impl PyCloth {
 }
 
 impl PyCloth {
+    /// `f(bsdf, wo, wi)` for each row, in each `wo`'s face and frame, on rayon's threads with
+    /// the GIL released.
+    fn pairs<T: Send>(
+        &self,
+        py: Python<'_>,
+        uv: &PyReadonlyArray2<f32>,
+        wi: &PyReadonlyArray2<f32>,
+        wo: &PyReadonlyArray2<f32>,
+        footprint: Option<&Bound<'_, PyAny>>,
+        f: impl Fn(&drawloom_cloth::Bsdf<'_>, Vec3, Vec3) -> T + Sync,
+    ) -> PyResult<Vec<T>> {
+        let (uv, wi, wo) = (
+            rows::<2>(uv, "uv")?,
+            rows::<3>(wi, "wi")?,
+            rows::<3>(wo, "wo")?,
+        );
+        same_length(&[uv.len(), wi.len(), wo.len()])?;
+        let fp = self.footprint_of(footprint, uv.len())?;
+        let m = &self.material;
+        Ok(py.allow_threads(|| {
+            (0..uv.len())
+                .into_par_iter()
+                .map(|k| {
+                    let (side, o, i) = facing(Vec3::from(wo[k]), Vec3::from(wi[k]));
+                    f(
+                        &m.bsdf(side, uv[k][0], uv[k][1], Footprint::round(fp[k])),
+                        o,
+                        i,
+                    )
+                })
+                .collect()
+        }))
+    }
+
     fn footprint_of(&self, f: Option<&Bound<'_, PyAny>>, n: usize) -> PyResult<Vec<f32>> {
         match f {
             Some(f) => footprints(f, n),
