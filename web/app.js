@@ -83,6 +83,30 @@ for (const id of ["epi", "ppi"]) {
     showFabric();
   });
 }
+// Export: the draft as SVG or PNG, the fabric as PNG, named after the draft.
+function download(blob, name) {
+  const a = document.createElement("a");
+  a.href = URL.createObjectURL(blob);
+  a.download = name;
+  a.click();
+  setTimeout(() => URL.revokeObjectURL(a.href), 1000);
+}
+const stem = () => draft.title().replace(/[^\w.-]+/g, "_").replace(/\.wif$/i, "");
+$("save-draft-svg").addEventListener("click", () =>
+  download(new Blob([draft.draft_svg($("draft-back").checked)], { type: "image/svg+xml" }), `${stem()}-draft.svg`));
+$("save-draft-png").addEventListener("click", async () => {
+  const svg = draft.draft_svg($("draft-back").checked);
+  const img = new Image();
+  img.src = URL.createObjectURL(new Blob([svg], { type: "image/svg+xml" }));
+  await img.decode();
+  const c = document.createElement("canvas");
+  [c.width, c.height] = [img.naturalWidth, img.naturalHeight];
+  c.getContext("2d").drawImage(img, 0, 0);
+  c.toBlob((b) => download(b, `${stem()}-draft.png`), "image/png");
+});
+$("save-fabric").addEventListener("click", () =>
+  $("fabric").toBlob((b) => download(b, `${stem()}-fabric.png`), "image/png"));
+
 const given = await fetch("initial.wif").then((r) => (r.ok ? r.arrayBuffer() : null)).catch(() => null);
 if (given) {
   openText(new TextDecoder("windows-1252").decode(new Uint8Array(given)), "initial.wif");

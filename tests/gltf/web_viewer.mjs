@@ -97,6 +97,14 @@ try {
   result.sett_changes_fabric = (await fabricStats()).hash !== beforeSett.hash;
   result.sett_text = await page.textContent("#sett");
 
+  // Export: the fabric as a PNG download.
+  await page.click("button[data-view=fabric-view]");
+  const [download] = await Promise.all([page.waitForEvent("download"), page.click("#save-fabric")]);
+  result.export_name = download.suggestedFilename();
+  const saved = await download.path();
+  const { readFile } = await import("node:fs/promises");
+  result.export_png = (await readFile(saved)).subarray(1, 4).toString() === "PNG";
+
   // A broken WIF.
   const b2 = await page.evaluate(() => window.drawloomReady);
   await page.setInputFiles("#file", join(repo, "tests/fixtures/bad/not_a_number.wif"));

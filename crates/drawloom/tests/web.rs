@@ -60,6 +60,7 @@ fn the_web_viewer_opens_drafts_and_shows_their_errors() {
         "fabric cells against the drawdown's colours: r = {corr}"
     );
     assert_eq!(r["sett_changes_fabric"], true, "{r}");
+    assert_eq!(r["export_png"], true, "the fabric saves as a PNG: {r}");
     let error = r["error"].as_str().unwrap();
     assert!(error.contains("not_a_number.wif:4:"), "{error}");
     assert_eq!(r["page_errors"], Value::Array(vec![]), "{r}");
