@@ -43,12 +43,15 @@ impl Raster {
     }
 }
 
+/// Threads per inch at the mean spacing of `threads` (0 for none).
+pub fn per_inch(threads: &[drawloom_weave::Thread]) -> f64 {
+    let mean =
+        threads.iter().map(|t| f64::from(t.spacing_mm)).sum::<f64>() / threads.len().max(1) as f64;
+    if mean > 0.0 { 25.4 / mean } else { 0.0 }
+}
+
 /// The sett of `weave` as weavers write it: `24 epi × 20 ppi (9.5 × 8 per cm)`.
 pub fn sett_text(weave: &drawloom_weave::Weave) -> String {
-    let per_inch = |t: &[drawloom_weave::Thread]| {
-        let mean = t.iter().map(|t| f64::from(t.spacing_mm)).sum::<f64>() / t.len().max(1) as f64;
-        if mean > 0.0 { 25.4 / mean } else { 0.0 }
-    };
     let w = drawloom_weave::sett::as_weavers_write;
     let (epi, ppi) = (per_inch(&weave.warp), per_inch(&weave.weft));
     format!(

@@ -58,6 +58,9 @@ struct PyDraft {
     draft: Draft,
     warnings: Vec<String>,
     sett: drawloom_weave::Sett,
+    /// The draft woven at `sett`: built once, for every array and every map or cloth made
+    /// from it.
+    weave: Weave,
 }
 
 fn from_read(read: drawloom_wif::ReadDraft, name: &str) -> PyDraft {
@@ -68,10 +71,12 @@ fn from_read(read: drawloom_wif::ReadDraft, name: &str) -> PyDraft {
         .map(|w| format!("{name}: {w}"))
         .collect();
     warnings.extend(sett.warnings.iter().cloned());
+    let weave = Weave::from_draft(&read.draft, &sett.options);
     PyDraft {
         draft: read.draft,
         warnings,
         sett,
+        weave,
     }
 }
 
@@ -199,7 +204,7 @@ impl PyDraft {
     /// `bool[picks, ends]`: true where the warp is up, on the front.
     #[getter]
     fn drawdown<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<bool>> {
-        let weave = self.weave();
+        let weave = &self.weave;
         bools(weave.picks(), weave.ends(), |j, i| {
             weave.warp_on_top(Side::Front, i, j)
         })
@@ -209,14 +214,14 @@ impl PyDraft {
     /// `uint8[ends, 3]`: each end's sRGB colour.
     #[getter]
     fn warp_colors<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<u8>> {
-        let weave = self.weave();
+        let weave = &self.weave;
         Array2::from_shape_fn((weave.ends(), 3), |(i, k)| weave.warp[i].rgb8.0[k]).into_pyarray(py)
     }
 
     /// `uint8[picks, 3]`: each pick's sRGB colour.
     #[getter]
     fn weft_colors<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<u8>> {
-        let weave = self.weave();
+        let weave = &self.weave;
         Array2::from_shape_fn((weave.picks(), 3), |(j, k)| weave.weft[j].rgb8.0[k]).into_pyarray(py)
     }
 
@@ -236,12 +241,6 @@ impl PyDraft {
     }
 }
 
-impl PyDraft {
-    fn weave(&self) -> Weave {
-        Weave::from_draft(&self.draft, &self.sett.options)
-    }
-}
-
 /// The weave maps of a draft: colour (front and back), grammar and gaps, at every mip level.
 #[pyclass(module = "drawloom", name = "WeaveMaps", frozen)]
 struct PyMaps {
@@ -253,7 +252,7 @@ impl PyMaps {
     #[new]
     fn new(draft: &PyDraft) -> PyMaps {
         PyMaps {
-            maps: WeaveMaps::new(&draft.weave()),
+            maps: WeaveMaps::new(&draft.weave),
         }
     }
 
@@ -375,8 +374,8 @@ impl PyCloth {
         }
         p.validate()
             .map_err(|e| ParamError::new_err(e.to_string()))?;
-        let material = ClothMaterial::new(&draft.weave(), p)
-            .map_err(|e| ParamError::new_err(e.to_string()))?;
+        let material =
+            ClothMaterial::new(&draft.weave, p).map_err(|e| ParamError::new_err(e.to_string()))?;
         Ok(PyCloth {
             material: Arc::new(material),
         })

@@ -73,6 +73,19 @@ pub enum MeshError {
     TooLarge(#[source] crate::limits::LimitError),
 }
 
+/// `(∂p/∂u, ∂p/∂v)` of a triangle from its edges `e1`, `e2` and their UV edges `d1`, `d2`, or
+/// `None` where the UVs are degenerate: the one place the renderer, the demo's true scale and
+/// the glTF export's tangents get them from.
+#[inline]
+pub fn uv_derivatives(e1: Vec3, e2: Vec3, d1: Vec2, d2: Vec2) -> Option<(Vec3, Vec3)> {
+    let det = d1.x * d2.y - d1.y * d2.x;
+    if det.abs() <= 1e-12 {
+        return None;
+    }
+    let inv = 1.0 / det;
+    Some(((e1 * d2.y - e2 * d1.y) * inv, (e2 * d1.x - e1 * d2.x) * inv))
+}
+
 impl Mesh {
     /// Check the mesh; compute face normals where it has none. A mesh may have no UVs at
     /// all (`uvs` empty: what needs none, a diffuse material, takes it), but not some.

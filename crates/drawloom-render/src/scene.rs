@@ -343,19 +343,11 @@ impl Scene {
         let (t0, t1, t2) = (uv(i0), uv(i1), uv(i2));
         let uv = b0 * t0 + b1 * t1 + b2 * t2;
         // ∂p/∂u, ∂p/∂v from the UV edges.
-        let (duv1, duv2) = (t1 - t0, t2 - t0);
-        let (e1, e2) = (p1 - p0, p2 - p0);
-        let det = duv1.x * duv2.y - duv1.y * duv2.x;
-        let (dpdu, dpdv) = if det.abs() > 1e-12 {
-            let inv = 1.0 / det;
-            (
-                (e1 * duv2.y - e2 * duv1.y) * inv,
-                (e2 * duv1.x - e1 * duv2.x) * inv,
-            )
-        } else {
-            let t = ng.any_orthonormal_vector();
-            (t, ng.cross(t))
-        };
+        let (dpdu, dpdv) = crate::mesh::uv_derivatives(p1 - p0, p2 - p0, t1 - t0, t2 - t0)
+            .unwrap_or_else(|| {
+                let t = ng.any_orthonormal_vector();
+                (t, ng.cross(t))
+            });
         Hit {
             t: h.t,
             p,

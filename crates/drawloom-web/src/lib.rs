@@ -5,7 +5,7 @@
 //! The same functions run natively, so `cargo test` checks them without a browser.
 
 use drawloom_draw::draft::{Cells, DraftStyle, Layout, PAPER, Plan};
-use drawloom_weave::{SettOverrides, Side, Weave};
+use drawloom_weave::{SettOverrides, Side, Weave, WeaveMaps};
 use drawloom_wif::{Draft, Limits};
 use wasm_bindgen::prelude::*;
 
@@ -23,6 +23,8 @@ pub struct WebDraft {
     warnings: Vec<String>,
     overrides: SettOverrides,
     weave: Weave,
+    /// The weave's maps, for the fabric view: rebuilt with the sett, not with each redraw.
+    maps: WeaveMaps,
     sett_warnings: Vec<String>,
 }
 
@@ -82,6 +84,7 @@ impl WebDraft {
             thickness: None,
         };
         let (weave, warnings) = woven(&self.draft, &self.overrides);
+        self.maps = WeaveMaps::new(&weave);
         self.weave = weave;
         self.sett_warnings = warnings;
     }
@@ -150,7 +153,7 @@ impl WebDraft {
     /// thread's colour, shaded across the thread's width as a round yarn is, and the gaps as
     /// a dark table behind the cloth.
     pub fn fabric_rgba(&self, width: usize, height: usize, mm_per_px: f32, back: bool) -> Vec<u8> {
-        let maps = drawloom_weave::WeaveMaps::new(&self.weave);
+        let maps = &self.maps;
         let side = if back { Side::Back } else { Side::Front };
         let (width, height) = (width.min(4096), height.min(4096));
         let mut out = Vec::with_capacity(width * height * 4);
@@ -198,6 +201,7 @@ impl WebDraft {
             draft: read.draft,
             name: name.to_string(),
             overrides,
+            maps: WeaveMaps::new(&weave),
             weave,
             sett_warnings,
         })

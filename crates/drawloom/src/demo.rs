@@ -87,12 +87,10 @@ fn surface_per_uv(mesh: &Mesh) -> Vec2 {
             mesh.positions[c] - mesh.positions[a],
         );
         let (d1, d2) = (mesh.uvs[b] - mesh.uvs[a], mesh.uvs[c] - mesh.uvs[a]);
-        let det = d1.x * d2.y - d1.y * d2.x;
-        if det.abs() < 1e-12 {
+        let Some((dpdu, dpdv)) = drawloom_render::mesh::uv_derivatives(e1, e2, d1, d2) else {
             continue;
-        }
-        let dpdu = (e1 * d2.y - e2 * d1.y) / det;
-        let dpdv = (e2 * d1.x - e1 * d2.x) / det;
+        };
+        let det = d1.perp_dot(d2);
         let w = 0.5 * det.abs();
         sum += Vec2::new(dpdu.length(), dpdv.length()) * w;
         area += w;

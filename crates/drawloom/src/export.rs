@@ -317,13 +317,13 @@ fn mesh_primitives(mesh: &drawloom_render::Mesh, m_per_uv: f32) -> Result<[Primi
             mesh.positions[c] - mesh.positions[a],
         );
         let (d1, d2) = (mesh.uvs[b] - mesh.uvs[a], mesh.uvs[c] - mesh.uvs[a]);
-        let det = d1.x * d2.y - d1.y * d2.x;
+        let derivatives = drawloom_render::mesh::uv_derivatives(e1, e2, d1, d2);
         let fnorm = e1.cross(e2);
         for &v in &[a, b, c] {
             normal[v] += fnorm;
-            if det.abs() > 1e-12 {
-                tangent[v] += (e1 * d2.y - e2 * d1.y) / det;
-                bitangent[v] += (e2 * d1.x - e1 * d2.x) / det;
+            if let Some((dpdu, dpdv)) = derivatives {
+                tangent[v] += dpdu;
+                bitangent[v] += dpdv;
             }
         }
     }

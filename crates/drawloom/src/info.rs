@@ -85,11 +85,7 @@ struct JsonSett {
 
 impl JsonSett {
     fn of(weave: &Weave) -> JsonSett {
-        let per_inch = |t: &[drawloom_weave::Thread]| {
-            let mean =
-                t.iter().map(|t| f64::from(t.spacing_mm)).sum::<f64>() / t.len().max(1) as f64;
-            if mean > 0.0 { 25.4 / mean } else { 0.0 }
-        };
+        let per_inch = drawloom_draw::per_inch;
         let (epi, ppi) = (per_inch(&weave.warp), per_inch(&weave.weft));
         // As weavers write them: whole numbers from 10 up, halves below.
         let round = |x: f64| {
@@ -104,22 +100,6 @@ impl JsonSett {
             picks_per_cm: round(ppi / 2.54),
         }
     }
-
-    fn text(&self) -> String {
-        let w = drawloom_weave::sett::as_weavers_write;
-        format!(
-            "{} epi × {} ppi ({} × {} per cm)",
-            w(self.epi),
-            w(self.ppi),
-            w(self.ends_per_cm),
-            w(self.picks_per_cm)
-        )
-    }
-}
-
-/// The sett of `weave` as weavers write it: `24 epi × 20 ppi (9.5 × 8 per cm)`.
-pub fn sett_text(weave: &Weave) -> String {
-    JsonSett::of(weave).text()
 }
 
 fn rows(r: &drawloom_wif::Rows, n: usize) -> Vec<Vec<u32>> {
@@ -260,7 +240,7 @@ pub fn text(read: &ReadDraft, weave: &Weave) -> String {
     let _ = writeln!(
         s,
         "sett:      {} (as woven here)",
-        JsonSett::of(weave).text()
+        drawloom_draw::sett_text(weave)
     );
     let woven = woven_ends(d);
     for side in [Side::Front, Side::Back] {

@@ -1035,7 +1035,7 @@ fn fabric_command(args: FabricArgs) -> Result<()> {
         title,
         format!(
             "{face} · {} · {:.1} × {:.1} cm shown ({:.2} mm a pixel)",
-            info::sett_text(&weave),
+            drawloom_draw::sett_text(&weave),
             area.x / 10.0,
             area.y / 10.0,
             area.x / width as f32

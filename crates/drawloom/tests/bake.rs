@@ -7,9 +7,8 @@ use std::process::Command;
 
 use serde_json::Value;
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+mod common;
+use common::repo;
 
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("drawloom-bake-{}-{name}", std::process::id()));
@@ -47,14 +46,7 @@ fn bake(dir: &Path, extra: &[&str]) {
 /// The glTF files pass Khronos's validator with no error and no warning.
 fn validate(files: &[PathBuf]) {
     let tools = repo().join("tests/gltf");
-    let have = tools.join("node_modules/gltf-validator").is_dir()
-        && Command::new("node").arg("--version").output().is_ok();
-    if !have {
-        assert!(
-            std::env::var_os("DRAWLOOM_REQUIRE_NODE_TOOLS").is_none(),
-            "the glTF validator is required here: run `npm ci` in tests/gltf"
-        );
-        eprintln!("skipping the glTF validator: no Node.js or no tests/gltf/node_modules");
+    if !common::node_tools("the glTF validator", &["gltf-validator"], false, &[]) {
         return;
     }
     let out = Command::new("node")

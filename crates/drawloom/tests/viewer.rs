@@ -3,28 +3,21 @@
 //! where Chromium, Node.js and `tests/gltf/node_modules` are there, and always in CI, which
 //! installs them.
 
-use std::path::Path;
+mod common;
+
 use std::process::Command;
 
 use serde_json::Value;
 
 #[test]
 fn the_baked_gltf_in_three_js_matches_drawloom() {
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let tools = repo.join("tests/gltf");
-    let chromium = std::env::var("CHROMIUM").unwrap_or_else(|_| "/usr/bin/chromium".into());
-    let have = tools.join("node_modules/three").is_dir()
-        && tools.join("node_modules/playwright-core").is_dir()
-        && Path::new(&chromium).exists()
-        && Command::new("node").arg("--version").output().is_ok();
-    if !have {
-        assert!(
-            std::env::var_os("DRAWLOOM_REQUIRE_NODE_TOOLS").is_none(),
-            "the side-by-side check is required here: Chromium, Node.js and `npm ci` in tests/gltf"
-        );
-        eprintln!(
-            "skipping the side-by-side check: no Chromium, Node.js or tests/gltf/node_modules"
-        );
+    let tools = common::repo().join("tests/gltf");
+    if !common::node_tools(
+        "the side-by-side check",
+        &["three", "playwright-core"],
+        true,
+        &[],
+    ) {
         return;
     }
     let out_dir = std::env::temp_dir().join(format!("drawloom-viewer-{}", std::process::id()));

@@ -4,27 +4,17 @@
 //! Chromium, Node.js and `tests/gltf/node_modules` are there; always in CI, which builds and
 //! installs them.
 
-use std::path::Path;
+mod common;
+
 use std::process::Command;
 
 use serde_json::Value;
 
 #[test]
 fn the_web_viewer_opens_drafts_and_shows_their_errors() {
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let tools = repo.join("tests/gltf");
-    let chromium = std::env::var("CHROMIUM").unwrap_or_else(|_| "/usr/bin/chromium".into());
-    let have = repo.join("web/pkg/drawloom_web_bg.wasm").is_file()
-        && tools.join("node_modules/playwright-core").is_dir()
-        && Path::new(&chromium).exists()
-        && Command::new("node").arg("--version").output().is_ok();
-    if !have {
-        assert!(
-            std::env::var_os("DRAWLOOM_REQUIRE_NODE_TOOLS").is_none(),
-            "the web viewer check is required here: `bash web/build.sh`, Chromium, Node.js and \
-             `npm ci` in tests/gltf"
-        );
-        eprintln!("skipping the web viewer check: web/pkg, Chromium or the Node tools are missing");
+    let tools = common::repo().join("tests/gltf");
+    let pkg = "web/pkg/drawloom_web_bg.wasm";
+    if !common::node_tools("the web viewer check", &["playwright-core"], true, &[pkg]) {
         return;
     }
     let out_dir = std::env::temp_dir().join(format!("drawloom-web-{}", std::process::id()));
