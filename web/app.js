@@ -1,7 +1,9 @@
 // The page: open a draft (built-in, dropped, picked, or the one `drawloom serve FILE` gives),
 // show the reader's warnings and errors with their lines, the draft as `drawloom draft` draws
-// it, and the fabric at true scale with a sett control.
-import init, { WebDraft } from "./pkg/drawloom_web.js";
+// it, the fabric at true scale with a sett control, and the cloth in 3-D, lit and turning, with
+// drawloom's own model in its shaders (view3d.js, cloth.glsl).
+import init, { WebCloth, WebDraft } from "./pkg/drawloom_web.js";
+import { ClothView } from "./view3d.js";
 
 const $ = (id) => document.getElementById(id);
 let draft = null;
@@ -33,6 +35,45 @@ function showFabric() {
   window.drawloomFabric = { mmPerPx, back: $("fabric-back").checked };
 }
 
+// ---- the 3-D view ----
+let view = null;
+let viewError = null;
+let frameRequested = false;
+
+function redraw() {
+  if (!view || frameRequested) return;
+  frameRequested = true;
+  requestAnimationFrame(() => {
+    frameRequested = false;
+    view.render();
+  });
+}
+
+function showCloth() {
+  if (!view) return;
+  try {
+    view.setCloth(new WebCloth(draft));
+    viewError = null;
+    $("cloth-info").textContent = `${draft.sett_text()} · repeat ${draft.repeat_mm().map((v) => v.toFixed(1)).join(" × ")} mm`;
+  } catch (e) {
+    viewError = String(e.message ?? e);
+    $("cloth-info").textContent = viewError;
+  }
+  redraw();
+}
+
+function controls() {
+  const s = view.state;
+  if (s.mesh !== $("mesh").value) s.distance = $("mesh").value === "drape" ? 1800 : 400;
+  s.mesh = $("mesh").value;
+  s.sunAzimuth = (Number($("sun-azimuth").value) * Math.PI) / 180;
+  s.sunElevation = (Number($("sun-elevation").value) * Math.PI) / 180;
+  s.back = $("cloth-back").checked;
+  s.backlight = $("backlight").checked;
+  s.exposure = 2 ** Number($("exposure").value);
+  redraw();
+}
+
 function open(next) {
   draft = next;
   $("title").textContent = draft.title();
@@ -41,6 +82,7 @@ function open(next) {
   messages([], draft.warnings());
   showDraft();
   showFabric();
+  showCloth();
   window.drawloomReady = (window.drawloomReady ?? 0) + 1;
 }
 
@@ -81,6 +123,7 @@ for (const id of ["epi", "ppi"]) {
   $(id).addEventListener("change", () => {
     draft.set_sett(Number($("epi").value) || 0, Number($("ppi").value) || 0);
     showFabric();
+    showCloth();
   });
 }
 // Export: the draft as SVG or PNG, the fabric as PNG, named after the draft.
@@ -107,10 +150,49 @@ $("save-draft-png").addEventListener("click", async () => {
 $("save-fabric").addEventListener("click", () =>
   $("fabric").toBlob((b) => download(b, `${stem()}-fabric.png`), "image/png"));
 
+$("save-cloth").addEventListener("click", () => {
+  view.render();
+  $("cloth").toBlob((b) => download(b, `${stem()}-3d.png`), "image/png");
+});
+
+try {
+  const glsl = await fetch("cloth.glsl").then((r) => r.text());
+  view = new ClothView($("cloth"), glsl);
+} catch (e) {
+  viewError = String(e.message ?? e);
+  $("cloth-info").textContent = `3-D view unavailable: ${viewError}`;
+}
+if (view) {
+  for (const id of ["mesh", "sun-azimuth", "sun-elevation", "cloth-back", "backlight", "exposure"]) {
+    $(id).addEventListener("input", controls);
+  }
+  const canvas = $("cloth");
+  let drag = null;
+  canvas.addEventListener("pointerdown", (e) => { drag = [e.clientX, e.clientY]; canvas.setPointerCapture(e.pointerId); });
+  canvas.addEventListener("pointerup", () => { drag = null; });
+  canvas.addEventListener("pointermove", (e) => {
+    if (!drag) return;
+    const s = view.state;
+    s.azimuth -= (e.clientX - drag[0]) * 0.01;
+    s.elevation = Math.min(1.55, Math.max(-1.55, s.elevation + (e.clientY - drag[1]) * 0.01));
+    drag = [e.clientX, e.clientY];
+    redraw();
+  });
+  canvas.addEventListener("wheel", (e) => {
+    e.preventDefault();
+    view.state.distance = Math.min(8000, Math.max(2, view.state.distance * Math.exp(e.deltaY * 0.001)));
+    redraw();
+  }, { passive: false });
+  $("zoom-far").addEventListener("click", () => { view.state.distance = view.state.mesh === "drape" ? 4000 : 1200; redraw(); });
+  $("zoom-near").addEventListener("click", () => { view.state.distance = 8; redraw(); });
+  for (const b of document.querySelectorAll(".tabs button")) b.addEventListener("click", redraw);
+  controls();
+}
+
 const given = await fetch("initial.wif").then((r) => (r.ok ? r.arrayBuffer() : null)).catch(() => null);
 if (given) {
   openText(new TextDecoder("windows-1252").decode(new Uint8Array(given)), "initial.wif");
 } else {
   open(WebDraft.example());
 }
-window.drawloom = { get draft() { return draft; } };
+window.drawloom = { get draft() { return draft; }, get view() { return view; }, get viewError() { return viewError; }, WebCloth };

@@ -110,6 +110,7 @@
 pub mod bake;
 mod closeup;
 mod distant;
+pub mod gpu;
 mod material;
 mod microfacet;
 mod params;

@@ -99,32 +99,32 @@ impl Blend<'_> {
 /// A woven cloth material: the weave's maps, the parameters, and the tables built from them.
 #[derive(Clone, Debug)]
 pub struct ClothMaterial {
-    params: ClothParams,
+    pub(crate) params: ClothParams,
     /// The weave the maps were made from (for callers that check a render against it).
-    weave: Weave,
-    maps: WeaveMaps,
-    shape: YarnShape,
+    pub(crate) weave: Weave,
+    pub(crate) maps: WeaveMaps,
+    pub(crate) shape: YarnShape,
     /// The class tables of the distant model (shared between materials of the same yarn).
-    tables: Arc<ClassTables>,
+    pub(crate) tables: Arc<ClassTables>,
     /// Each yarn's fibre facets, `[warp, weft]`.
-    fibre_pops: [Arc<Population>; 2],
-    hg: TwoLobeHg,
-    hg_norm: f32,
+    pub(crate) fibre_pops: [Arc<Population>; 2],
+    pub(crate) hg: TwoLobeHg,
+    pub(crate) hg_norm: f32,
     /// Thread transmittance averaged over the cross-section and the twist.
-    t_mean: f32,
+    pub(crate) t_mean: f32,
     /// Slanted paths through the yarn layer, for both models: the layer's mean transmittance
     /// decides how much a slant stops (the same in both, so they agree where they blend).
-    slant: crate::Slant,
-    depth_mm: f32,
+    pub(crate) slant: crate::Slant,
+    pub(crate) depth_mm: f32,
     /// How far the warp lies below the weft, in pick spacings (`δ` of the shot colour).
-    warp_depth: f32,
+    pub(crate) warp_depth: f32,
     /// The step at which a line of sight through a gap is checked: half the thinnest
     /// thread, so no thread can lie between two steps unseen.
-    probe_step_mm: f32,
+    pub(crate) probe_step_mm: f32,
     /// The stray fibres, when there are any.
     fibres: Arc<Option<FibreMask>>,
     /// The fraction of each side they cover.
-    fibre_cover: [f32; 2],
+    pub(crate) fibre_cover: [f32; 2],
 }
 
 #[inline]
@@ -547,6 +547,25 @@ impl ClothMaterial {
             gap_side: t.gap.max(0.0).sqrt(),
             depth_cells: self.depth_mm / self.maps.cell_mm(),
         }
+    }
+
+    /// The stray-fibre layer as bytes (0 or 255 per mask cell, row by row, `[front, back]`),
+    /// its cells across one period and the period in mm; `None` without fibres.
+    pub(crate) fn fibre_layer(&self) -> Option<(usize, f32, [Vec<u8>; 2])> {
+        let m = (*self.fibres).as_ref()?;
+        let n = m.res * m.res;
+        let bytes = |bits: &[u64]| -> Vec<u8> {
+            (0..n)
+                .map(|k| {
+                    if bits[k / 64] >> (k % 64) & 1 != 0 {
+                        255
+                    } else {
+                        0
+                    }
+                })
+                .collect()
+        };
+        Some((m.res, m.period_mm, [bytes(&m.bits[0]), bytes(&m.bits[1])]))
     }
 
     /// Whether a stray fibre covers `(x, y)` on `side` (at least half of it).

@@ -315,6 +315,13 @@ impl Population {
         (f0 * (e1 - e5) + Vec3::splat(e5)).min(Vec3::ONE)
     }
 
+    /// `D` over `|h·axis|` at `D_TABLE + 1` even steps from 0 to 1, what [`Population::d`]
+    /// interpolates; and the lobe-albedo table `[e1, e5]` over (`cos θ` × azimuth sine), with
+    /// its grid: what a shader needs to evaluate the facets as the crate does.
+    pub(crate) fn tables(&self) -> (&[f32], &[[f32; 2]], [usize; 2]) {
+        (&self.d_table[..], &self.ct.v, [TAB_COS, TAB_PHI])
+    }
+
     /// Sample a half vector (population frame) from two uniform numbers.
     pub fn sample_h(&self, u: [f32; 2]) -> Vec3 {
         let x = u[0].clamp(0.0, 1.0 - f32::EPSILON);

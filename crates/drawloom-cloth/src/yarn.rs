@@ -198,6 +198,37 @@ impl YarnShape {
         }
     }
 
+    /// The shape's numbers for a shader (`crate::gpu`): `[flatness × 2, crimp, shadow, cos ψ ×
+    /// 2, ±sin ψ × 2, turns × 2, τ × 2, density × 2, 0, 0]`, each pair `[warp, weft]`.
+    pub(crate) fn gpu_constants(&self) -> [f32; 16] {
+        let [f, c, l, t, tau, d] = [
+            self.flatness,
+            self.cos_psi,
+            self.lean_sin_psi,
+            self.turns,
+            self.tau,
+            self.density,
+        ];
+        [
+            f[0],
+            f[1],
+            self.crimp,
+            self.shadow,
+            c[0],
+            c[1],
+            l[0],
+            l[1],
+            t[0],
+            t[1],
+            tau[0],
+            tau[1],
+            d[0],
+            d[1],
+            0.0,
+            0.0,
+        ]
+    }
+
     /// The transmittance of yarn `pop` averaged over its cross-section and the helix.
     pub(crate) fn mean_transmittance(&self, pop: usize) -> f32 {
         let n = 64;
@@ -480,6 +511,11 @@ impl<const N: usize> DiskTable<N> {
         DiskTable { g, v }
     }
 
+    /// The grid's side and its nodes, row by row (`v` rows of `u`, each from −1 to 1).
+    pub(crate) fn nodes(&self) -> (usize, &[[f32; N]]) {
+        (self.g, &self.v)
+    }
+
     /// The value for direction `w` (upper hemisphere).
     #[inline(always)]
     pub(crate) fn at_dir(&self, w: Vec3) -> [f32; N] {
@@ -655,7 +691,13 @@ pub(crate) struct SideTables {
 /// The index, in population `p`'s class table on a `g × g` grid, of node `(i, j)` of `side`'s
 /// local grid: the quarter turn of [`crate::distant::to_table`], which maps the square grid's
 /// nodes onto nodes (the equal-area map turns with the directions).
-fn rotated_node(side: drawloom_weave::Side, p: usize, g: usize, i: usize, j: usize) -> usize {
+pub(crate) fn rotated_node(
+    side: drawloom_weave::Side,
+    p: usize,
+    g: usize,
+    i: usize,
+    j: usize,
+) -> usize {
     use drawloom_weave::Side;
     let (i2, j2) = match (p, side) {
         (0, _) => (i, j),

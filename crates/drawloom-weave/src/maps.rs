@@ -396,6 +396,16 @@ impl Bits {
 }
 
 impl Level {
+    /// Where each column starts, mm, and where the last ends (`width + 1` values).
+    pub fn col_start(&self) -> &[f32] {
+        &self.col_start
+    }
+
+    /// Where each row starts, mm, and where the last ends (`height + 1` values).
+    pub fn row_start(&self) -> &[f32] {
+        &self.row_start
+    }
+
     /// Texel `(c, r)` of `side`.
     #[inline(always)]
     pub fn texel(&self, side: Side, c: usize, r: usize) -> Texel {

@@ -1,12 +1,16 @@
 //! drawloom in the browser (`web/`): the WIF reader with its line-numbered warnings and errors,
-//! the draft as `drawloom draft` draws it (SVG), and the fabric view at true scale, compiled to
+//! the draft as `drawloom draft` draws it (SVG), the fabric view at true scale, and the cloth
+//! model's tables for the 3-D view's shaders ([`WebCloth`], `drawloom_cloth::gpu`), compiled to
 //! WebAssembly through wasm-bindgen (`web/build.sh`).
 //!
 //! The same functions run natively, so `cargo test` checks them without a browser.
 
+use drawloom_cloth::gpu::{GpuMaps, GpuTables, GpuThreads};
+use drawloom_cloth::{ClothMaterial, ClothParams, Footprint};
 use drawloom_draw::draft::{Cells, DraftStyle, Layout, PAPER, Plan};
 use drawloom_weave::{SettOverrides, Side, Weave, WeaveMaps};
 use drawloom_wif::{Draft, Limits};
+use glam::Vec3;
 use wasm_bindgen::prelude::*;
 
 /// The built-in example draft, as the command has it.
@@ -176,6 +180,186 @@ impl WebDraft {
     }
 }
 
+/// The cloth model of a draft, for the 3-D view: the tables its shaders read, and the crate's
+/// own evaluation of the same directions, which the browser test holds the shaders to.
+#[wasm_bindgen]
+pub struct WebCloth {
+    material: ClothMaterial,
+    tables: GpuTables,
+    maps: GpuMaps,
+    threads: GpuThreads,
+}
+
+#[wasm_bindgen]
+impl WebCloth {
+    /// The cloth of `draft` at its sett, with the default parameters.
+    #[wasm_bindgen(constructor)]
+    pub fn new(draft: &WebDraft) -> Result<WebCloth, JsError> {
+        let material = ClothMaterial::new(&draft.weave, ClothParams::default())
+            .map_err(|e| JsError::new(&e.to_string()))?;
+        Ok(WebCloth {
+            tables: material.gpu_tables(),
+            maps: GpuMaps::new(material.maps()),
+            threads: material.gpu_threads(),
+            material,
+        })
+    }
+
+    /// The constants, in `drawloom_cloth::gpu::CONSTANT_NAMES` order.
+    pub fn constants(&self) -> Vec<f32> {
+        self.tables.constants.clone()
+    }
+
+    /// `[d_nodes, dir_nodes, albedo cos nodes, albedo sine nodes]`.
+    pub fn table_sizes(&self) -> Vec<u32> {
+        let t = &self.tables;
+        [t.d_nodes, t.dir_nodes, t.albedo_grid[0], t.albedo_grid[1]]
+            .map(|n| n as u32)
+            .to_vec()
+    }
+
+    /// The half-vector class tables, both sides.
+    pub fn class_d(&self) -> Vec<f32> {
+        self.tables.class_d.clone()
+    }
+
+    /// The direction class tables, both sides.
+    pub fn class_dir(&self) -> Vec<f32> {
+        self.tables.class_dir.clone()
+    }
+
+    /// Each class's coupling and body means, both sides.
+    pub fn class_consts(&self) -> Vec<f32> {
+        self.tables.class_consts.clone()
+    }
+
+    /// The flat weft's half-vector table, both sides.
+    pub fn flat_weft_d(&self) -> Vec<f32> {
+        self.tables.flat_weft_d.clone()
+    }
+
+    /// The facet distributions of both yarns.
+    pub fn facet_d(&self) -> Vec<f32> {
+        self.tables.facet_d.clone()
+    }
+
+    /// The facet lobes' albedo tables of both yarns.
+    pub fn facet_albedo(&self) -> Vec<f32> {
+        self.tables.facet_albedo.clone()
+    }
+
+    /// Cells across one period of the stray-fibre layer (0 without fibres).
+    pub fn fibre_res(&self) -> usize {
+        self.tables.fibres.as_ref().map_or(0, |f| f.res)
+    }
+
+    /// The stray-fibre layer of one side, a byte per cell.
+    pub fn fibre_cells(&self, back: bool) -> Vec<u8> {
+        self.tables
+            .fibres
+            .as_ref()
+            .map_or_else(Vec::new, |f| f.cells[usize::from(back)].clone())
+    }
+
+    /// How many levels the maps have.
+    pub fn levels(&self) -> usize {
+        self.maps.levels.len()
+    }
+
+    /// `[width, height]` of a level.
+    pub fn level_size(&self, level: usize) -> Vec<u32> {
+        let l = &self.maps.levels[level.min(self.maps.levels.len() - 1)];
+        vec![l.width as u32, l.height as u32]
+    }
+
+    /// Where a level's columns start, mm, and where the last ends.
+    pub fn level_col_start(&self, level: usize) -> Vec<f32> {
+        self.maps.levels[level.min(self.maps.levels.len() - 1)]
+            .col_start
+            .clone()
+    }
+
+    /// Where a level's rows start, mm, and where the last ends.
+    pub fn level_row_start(&self, level: usize) -> Vec<f32> {
+        self.maps.levels[level.min(self.maps.levels.len() - 1)]
+            .row_start
+            .clone()
+    }
+
+    /// A level's texels of one side.
+    pub fn level_texels(&self, level: usize, back: bool) -> Vec<f32> {
+        self.maps.levels[level.min(self.maps.levels.len() - 1)].texels[usize::from(back)].clone()
+    }
+
+    /// The yarn's shape, sixteen numbers.
+    pub fn shape(&self) -> Vec<f32> {
+        self.tables.shape.to_vec()
+    }
+
+    /// Each end's centre, half thickness and colour (`drawloom_cloth::gpu::THREAD_FLOATS` each).
+    pub fn warp_threads(&self) -> Vec<f32> {
+        self.threads.warp.clone()
+    }
+
+    /// Each pick's, as [`WebCloth::warp_threads`].
+    pub fn weft_threads(&self) -> Vec<f32> {
+        self.threads.weft.clone()
+    }
+
+    /// The drawdown, `ends × picks` bytes row by row, 255 where the end is up.
+    pub fn drawdown_up(&self) -> Vec<u8> {
+        self.threads.up.clone()
+    }
+
+    /// The distant model at `(x, y)` mm for a round footprint of `radius_mm`, for each pair
+    /// `(wo, wi)` of `dirs` (six numbers a pair, local frame): RGB, three numbers a pair.
+    pub fn eval_distant(
+        &self,
+        back: bool,
+        x: f32,
+        y: f32,
+        radius_mm: f32,
+        dirs: &[f32],
+    ) -> Vec<f32> {
+        let d = self
+            .material
+            .distant(side_of(back), x, y, Footprint::round(radius_mm));
+        eval_pairs(dirs, |wo, wi| d.eval(wo, wi))
+    }
+
+    /// The close-up model at `(x, y)` mm, as [`WebCloth::eval_distant`].
+    pub fn eval_close_up(&self, back: bool, x: f32, y: f32, dirs: &[f32]) -> Vec<f32> {
+        let c = self.material.close_up(side_of(back), x, y);
+        eval_pairs(dirs, |wo, wi| c.eval(wo, wi))
+    }
+
+    /// The blended model for a round footprint of `radius_mm`, as [`WebCloth::eval_distant`].
+    pub fn eval_blend(&self, back: bool, x: f32, y: f32, radius_mm: f32, dirs: &[f32]) -> Vec<f32> {
+        let b = self
+            .material
+            .bsdf(side_of(back), x, y, Footprint::round(radius_mm));
+        eval_pairs(dirs, |wo, wi| b.eval(wo, wi))
+    }
+
+    /// The distant model's weight in the blend for a footprint of `radius_mm`.
+    pub fn far_weight(&self, radius_mm: f32) -> f32 {
+        self.material.far_weight(radius_mm)
+    }
+}
+
+fn side_of(back: bool) -> Side {
+    if back { Side::Back } else { Side::Front }
+}
+
+fn eval_pairs(dirs: &[f32], f: impl Fn(Vec3, Vec3) -> drawloom_cloth::Rgb) -> Vec<f32> {
+    dirs.chunks_exact(6)
+        .flat_map(|p| {
+            let v = f(Vec3::new(p[0], p[1], p[2]), Vec3::new(p[3], p[4], p[5]));
+            [v.x, v.y, v.z]
+        })
+        .collect()
+}
+
 fn edges(threads: &[drawloom_weave::Thread]) -> Vec<f32> {
     let mut out: Vec<f32> = threads.iter().map(|t| t.start_mm).collect();
     out.push(threads.last().map_or(0.0, |t| t.start_mm + t.spacing_mm));
@@ -226,6 +410,19 @@ mod tests {
             px.chunks(4).any(|p| p[0] > 150 && p[2] < 100),
             "red ends show"
         );
+    }
+
+    #[test]
+    fn the_cloth_exports_its_tables_and_evaluates_as_the_crate() {
+        let d = WebDraft::example();
+        let c = WebCloth::new(&d).unwrap();
+        assert_eq!(c.drawdown_up().len(), d.ends() * d.picks());
+        assert_eq!(c.shape().len(), 16);
+        let dirs = [0.3, 0.1, 0.95, -0.2, 0.4, 0.89];
+        let rgb = c.eval_distant(false, 1.0, 1.0, 10.0, &dirs);
+        assert_eq!(rgb.len(), 3);
+        assert!(rgb.iter().all(|v| v.is_finite() && *v > 0.0));
+        assert_eq!(c.eval_blend(false, 1.0, 1.0, 10.0, &dirs), rgb);
     }
 
     #[test]

@@ -43,6 +43,7 @@ fn content_type(path: &Path) -> &'static str {
         Some("svg") => "image/svg+xml",
         Some("png") => "image/png",
         Some("json") => "application/json",
+        Some("glsl") => "text/plain; charset=utf-8",
         _ => "application/octet-stream",
     }
 }

@@ -56,3 +56,61 @@ fn the_web_viewer_opens_drafts_and_shows_their_errors() {
     assert_eq!(r["page_errors"], Value::Array(vec![]), "{r}");
     let _ = std::fs::remove_dir_all(&out_dir);
 }
+
+/// The 3-D view in headless Chromium (`tests/gltf/web_3d.mjs`): its shaders are the crate's
+/// model, every view draws, and the light, the back and the backlight change what it shows.
+#[test]
+fn the_3d_view_runs_the_crates_model_in_its_shaders() {
+    let tools = common::repo().join("tests/gltf");
+    let pkg = "web/pkg/drawloom_web_bg.wasm";
+    if !common::node_tools("the 3-D view check", &["playwright-core"], true, &[pkg]) {
+        return;
+    }
+    let out_dir = std::env::temp_dir().join(format!("drawloom-web3d-{}", std::process::id()));
+    let out = Command::new("node")
+        .arg(tools.join("web_3d.mjs"))
+        .arg(env!("CARGO_BIN_EXE_drawloom"))
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r: Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
+    assert_eq!(r["view_error"], Value::Null, "{r}");
+    // The shaders against WASM: every case within 2 % RMS, and 99 % of its values within 2 %.
+    let mut cases = 0;
+    for (draft, list) in r["agreement"].as_object().unwrap() {
+        for c in list.as_array().unwrap() {
+            cases += 1;
+            let (rms, within) = (c["rms"].as_f64().unwrap(), c["within"].as_f64().unwrap());
+            println!(
+                "{draft} {} side {} at {}: RMS {rms:.2e}, {:.2} % within 2 %",
+                c["model"],
+                c["side"],
+                c["xy"],
+                100.0 * within
+            );
+            assert!(rms <= 0.02 && within >= 0.99, "{draft}: {c}");
+        }
+    }
+    assert_eq!(cases, 44, "{r}");
+    for (name, v) in r["views"].as_object().unwrap() {
+        println!(
+            "{name}: {:.0} ms a frame at 1280 × 720 (SwiftShader)",
+            v["ms"]
+        );
+        assert!(
+            v["sd"].as_f64().unwrap() > 2.0,
+            "the {name} view is not blank: {v}"
+        );
+    }
+    for (what, d) in r["changes"].as_object().unwrap() {
+        assert!(d.as_f64().unwrap() > 1.0, "{what} changes the view: {r}");
+    }
+    assert_eq!(r["page_errors"], Value::Array(vec![]), "{r}");
+    let _ = std::fs::remove_dir_all(&out_dir);
+}
