@@ -4,9 +4,14 @@
 // drawloom's own model in its shaders (view3d.js, cloth.glsl).
 import init, { WebCloth, WebDraft } from "./pkg/drawloom_web.js";
 import { ClothView } from "./view3d.js";
+import { zip } from "./zip.js";
 
 const $ = (id) => document.getElementById(id);
 let draft = null;
+// The opened draft's text and name (null for the built-in one), and the sett the user set (0:
+// the draft's own), for the still's worker, which reads the draft again.
+let opened = { text: null, name: "" };
+let settOverride = [0, 0];
 
 function messages(errors, warnings) {
   const box = $("messages");
@@ -88,7 +93,10 @@ function open(next) {
 
 function openText(text, name) {
   try {
-    open(new WebDraft(text, name));
+    const next = new WebDraft(text, name);
+    opened = { text, name };
+    settOverride = [0, 0];
+    open(next);
   } catch (e) {
     messages([String(e.message ?? e)], []);
     window.drawloomReady = (window.drawloomReady ?? 0) + 1;
@@ -121,7 +129,8 @@ $("draft-back").addEventListener("change", showDraft);
 for (const id of ["area-cm", "fabric-back"]) $(id).addEventListener("change", showFabric);
 for (const id of ["epi", "ppi"]) {
   $(id).addEventListener("change", () => {
-    draft.set_sett(Number($("epi").value) || 0, Number($("ppi").value) || 0);
+    settOverride = [Number($("epi").value) || 0, Number($("ppi").value) || 0];
+    draft.set_sett(...settOverride);
     showFabric();
     showCloth();
   });
@@ -149,6 +158,56 @@ $("save-draft-png").addEventListener("click", async () => {
 });
 $("save-fabric").addEventListener("click", () =>
   $("fabric").toBlob((b) => download(b, `${stem()}-fabric.png`), "image/png"));
+
+// The path-traced still, in a worker.
+const worker = new Worker("render-worker.js", { type: "module" });
+let stillId = 0;
+window.drawloomStill = { spp: 0, noise: null, error: null };
+worker.onmessage = (e) => {
+  const m = e.data;
+  if (m.id !== stillId) return;
+  if (m.type === "error") {
+    $("still-info").textContent = `the still failed: ${m.message}`;
+    window.drawloomStill.error = m.message;
+    return;
+  }
+  const c = $("still");
+  [c.width, c.height] = [m.width, m.height];
+  c.getContext("2d").putImageData(new ImageData(new Uint8ClampedArray(m.rgba), m.width, m.height), 0, 0);
+  $("still-info").textContent = `${m.spp} samples a pixel · noise ${(100 * m.noise).toFixed(1)} % · ${m.seconds.toFixed(1)} s`;
+  Object.assign(window.drawloomStill, { spp: m.spp, noise: m.noise, seconds: m.seconds });
+};
+$("render-still").addEventListener("click", () => {
+  if (!view) return;
+  stillId++;
+  window.drawloomStill = { spp: 0, noise: null, error: null };
+  const c = $("cloth");
+  const req = view.stillRequest(c.width / 2, c.height / 2);
+  worker.postMessage({ type: "start", id: stillId, text: opened.text, name: opened.name, sett: settOverride, maxSpp: 1024, ...req });
+  $("still-info").textContent = "rendering…";
+});
+$("stop-still").addEventListener("click", () => { stillId++; worker.postMessage({ type: "stop", id: stillId }); });
+$("save-still").addEventListener("click", () =>
+  $("still").toBlob((b) => download(b, `${stem()}-still.png`), "image/png"));
+
+// The baked texture set of one repeat, both faces, as PNGs in one ZIP.
+$("save-bake").addEventListener("click", async () => {
+  $("cloth-info").textContent = "baking…";
+  await new Promise((r) => setTimeout(r, 0));
+  const bake = new WebCloth(draft).bake(Number($("bake-size").value) || 512);
+  const c = document.createElement("canvas");
+  [c.width, c.height] = [bake.width(), bake.height()];
+  const files = [];
+  for (let k = 0; k < bake.count(); k++) {
+    const px = new Uint8ClampedArray(bake.rgba(k));
+    c.getContext("2d").putImageData(new ImageData(px, c.width, c.height), 0, 0);
+    const blob = await new Promise((r) => c.toBlob(r, "image/png"));
+    files.push({ name: `${stem()}-${bake.name(k)}.png`, bytes: new Uint8Array(await blob.arrayBuffer()) });
+  }
+  bake.free();
+  download(zip(files), `${stem()}-textures.zip`);
+  $("cloth-info").textContent = `baked ${files.length} maps of ${c.width} × ${c.height}`;
+});
 
 $("save-cloth").addEventListener("click", () => {
   view.render();

@@ -13,6 +13,8 @@
 // sides) is kept under 120 MB.
 const MAX_TEXTURE = 4096;
 const MAX_ATLAS_TEXELS = 1 << 19;
+// The camera's vertical field of view, radians.
+const FOV = 0.6;
 
 const VERTEX = `#version 300 es
 precision highp float;
@@ -32,7 +34,7 @@ uniform vec3 uSunDir;       // towards the sun
 uniform vec3 uSun;          // its irradiance (radiance × solid angle)
 uniform vec3 uSky;          // the sky's radiance
 uniform vec3 uPanel;        // the backlight panel's radiance (0 when off)
-uniform vec3 uBackground;   // what is seen through the gaps when the panel is off
+uniform vec3 uBackground;   // what is seen through the gaps when the panel is off: the sky
 uniform float uExposure;
 uniform bool uSwapSides;    // show the back where the front would be
 out vec4 outColor;
@@ -98,6 +100,16 @@ void main() {
   else v = clothEval(c, wo, wi);
   outColor = vec4(v, 1.0);
 }`;
+
+// The page's tone curve and sRGB encoding, as the shader and `drawloom render` have them.
+function filmic(x) {
+  const s = 0.6;
+  return x <= s ? x : s + (1 - s) * (1 - Math.exp(-(x - s) / (1 - s)));
+}
+function toSrgb(x) {
+  x = Math.min(Math.max(x, 0), 1);
+  return x <= 0.0031308 ? 12.92 * x : 1.055 * x ** (1 / 2.4) - 0.055;
+}
 
 function compile(gl, type, source) {
   const s = gl.createShader(type);
@@ -370,7 +382,10 @@ export class ClothView {
     // A swatch 20 cm square, and a cloth 80 cm square over a ball; their UVs span the cloth, at
     // true scale.
     for (const [name, make, size] of [["swatch", swatch, 200], ["drape", drape, 800]]) {
-      if (!this.meshes[name]) this.meshes[name] = { ...this.upload(make(size)), size };
+      if (!this.meshes[name]) {
+        const mesh = make(size);
+        this.meshes[name] = { ...this.upload(mesh), size, mesh };
+      }
     }
   }
 
@@ -406,6 +421,32 @@ export class ClothView {
     return [target[0] + d * ce * Math.sin(s.azimuth), target[1] - d * ce * Math.cos(s.azimuth), target[2] + d * Math.sin(s.elevation)];
   }
 
+  // The light of the current state: the sun (towards it, and its irradiance), the sky's
+  // radiance, and the backlight panel's (black when off). In backlight the sun is below.
+  lighting() {
+    const s = this.state;
+    const ce = Math.cos(s.sunElevation);
+    const sun = [ce * Math.cos(s.sunAzimuth), ce * Math.sin(s.sunAzimuth), Math.sin(s.sunElevation)];
+    return {
+      sunDir: s.backlight ? [sun[0], sun[1], -sun[2]] : sun,
+      sun: s.backlight ? [0.6, 0.6, 0.6] : [2.2, 2.1, 2.0],
+      sky: s.backlight ? [0.04, 0.045, 0.05] : [0.22, 0.24, 0.28],
+      panel: s.backlight ? [1.6, 1.55, 1.5] : [0, 0, 0],
+    };
+  }
+
+  // What the path-traced still of this view needs (render-worker.js), at `width × height`.
+  stillRequest(width, height) {
+    const s = this.state;
+    const m = this.meshes[s.mesh];
+    const l = this.lighting();
+    return {
+      mesh: { pos: m.mesh.pos, nor: m.mesh.nor, uv: m.mesh.uv, idx: m.mesh.idx, size: m.size },
+      eye: this.eye(), target: this.target(), fovDeg: (FOV * 180) / Math.PI, width, height,
+      light: [...l.sunDir, ...l.sun, ...l.sky, ...l.panel], exposure: s.exposure,
+    };
+  }
+
   render() {
     const gl = this.gl;
     if (!this.textures) return;
@@ -413,7 +454,11 @@ export class ClothView {
     const [w, h] = [this.canvas.width, this.canvas.height];
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
     gl.viewport(0, 0, w, h);
-    gl.clearColor(0.16, 0.17, 0.2, 1);
+    // The background is what lies behind the cloth: the sky, or the lit panel.
+    const light = this.lighting();
+    const behind = s.backlight ? light.panel : light.sky;
+    const shown = behind.map((x) => toSrgb(filmic(x * s.exposure)));
+    gl.clearColor(shown[0], shown[1], shown[2], 1);
     gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
     gl.enable(gl.DEPTH_TEST);
     gl.disable(gl.CULL_FACE);
@@ -422,19 +467,17 @@ export class ClothView {
     const eye = this.eye();
     const target = this.target();
     const view = lookAt(eye, target, [0, 0, 1]);
-    const proj = perspective(0.6, w / h, Math.max(0.05, s.distance * 0.01), s.distance * 10 + 500);
+    const proj = perspective(FOV, w / h, Math.max(0.05, s.distance * 0.01), s.distance * 10 + 500);
     const u = (n) => gl.getUniformLocation(this.prog, n);
     gl.uniformMatrix4fv(u("uViewProj"), false, multiply(proj, view));
     const m = this.meshes[s.mesh];
     gl.uniform2fv(u("uMmPerUv"), [m.size, m.size]);
     gl.uniform3fv(u("uEye"), eye);
-    const ce = Math.cos(s.sunElevation);
-    const sun = [ce * Math.cos(s.sunAzimuth), ce * Math.sin(s.sunAzimuth), Math.sin(s.sunElevation)];
-    gl.uniform3fv(u("uSunDir"), s.backlight ? sun.map((x, i) => (i === 2 ? -x : x)) : sun);
-    gl.uniform3fv(u("uSun"), s.backlight ? [0.6, 0.6, 0.6] : [2.2, 2.1, 2.0]);
-    gl.uniform3fv(u("uSky"), s.backlight ? [0.04, 0.045, 0.05] : [0.22, 0.24, 0.28]);
-    gl.uniform3fv(u("uPanel"), s.backlight ? [1.6, 1.55, 1.5] : [0, 0, 0]);
-    gl.uniform3fv(u("uBackground"), [0.02, 0.02, 0.025]);
+    gl.uniform3fv(u("uSunDir"), light.sunDir);
+    gl.uniform3fv(u("uSun"), light.sun);
+    gl.uniform3fv(u("uSky"), light.sky);
+    gl.uniform3fv(u("uPanel"), light.panel);
+    gl.uniform3fv(u("uBackground"), light.sky);
     gl.uniform1f(u("uExposure"), s.exposure);
     gl.uniform1i(u("uSwapSides"), s.back ? 1 : 0);
     gl.bindVertexArray(m.vao);

@@ -144,6 +144,43 @@ try {
     backlight: await page.evaluate(change, { back: false, backlight: true }),
   };
 
+  // The path-traced still, in its worker: progressive, and not blank.
+  await page.click("#render-still");
+  await page.waitForFunction(() => window.drawloomStill.spp >= 2 || window.drawloomStill.error, null, { timeout: 300000 });
+  const first = await page.evaluate(() => ({ ...window.drawloomStill }));
+  await page.waitForFunction((n) => window.drawloomStill.spp >= n + 4 || window.drawloomStill.error, first.spp, { timeout: 300000 });
+  const later = await page.evaluate(() => ({ ...window.drawloomStill }));
+  await page.click("#stop-still");
+  result.still = {
+    first, later,
+    ...(await page.evaluate(() => {
+      const c = document.getElementById("still");
+      const px = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+      let sum = 0, sum2 = 0;
+      for (let i = 0; i < px.length; i += 4) { const l = px[i] + px[i + 1] + px[i + 2]; sum += l; sum2 += l * l; }
+      const n = px.length / 4;
+      return { width: c.width, height: c.height, sd: Math.sqrt(sum2 / n - (sum / n) ** 2) / 3 };
+    })),
+  };
+  await page.locator("#still").screenshot({ path: join(outDir, "3d-still.png") });
+
+  // The baked texture set, as a ZIP of PNGs.
+  await page.fill("#bake-size", "64");
+  const [download] = await Promise.all([page.waitForEvent("download", { timeout: 300000 }), page.click("#save-bake")]);
+  const { readFile } = await import("node:fs/promises");
+  const bytes = await readFile(await download.path());
+  const names = [];
+  for (let i = 0; i + 30 < bytes.length; i++) {
+    if (bytes.readUInt32LE(i) === 0x04034b50) {
+      const size = bytes.readUInt32LE(i + 18), len = bytes.readUInt16LE(i + 26);
+      const name = bytes.subarray(i + 30, i + 30 + len).toString();
+      const data = bytes.subarray(i + 30 + len, i + 30 + len + size);
+      names.push({ name, png: data.subarray(1, 4).toString() === "PNG" });
+      i += 29 + len + size;
+    }
+  }
+  result.bake = { file: download.suggestedFilename(), maps: names };
+
   // An uneven sett through the file picker.
   const before = await page.evaluate(() => window.drawloomReady);
   await page.setInputFiles("#file", join(repo, "tests/fixtures/thick_thin.wif"));

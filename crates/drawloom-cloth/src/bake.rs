@@ -393,6 +393,157 @@ impl<'a> Baker<'a> {
     }
 }
 
+/// One texture map of a baked face, as image files take it: its file stem, channels, whether
+/// it is a colour (its values then sRGB-encoded), and its values in `[0, 1]`, row by row.
+#[derive(Clone, Debug)]
+pub struct TextureMap {
+    /// The file stem: `basecolor`, `normal`, `roughness`, ….
+    pub name: &'static str,
+    /// 1, 3 or 4.
+    pub channels: usize,
+    /// Whether the values are sRGB-encoded colours.
+    pub srgb: bool,
+    /// The values, `channels` a texel.
+    pub values: Vec<f32>,
+    /// The linear values for EXR (RGB), where the map has a meaning as a float image.
+    pub linear: Option<Vec<[f32; 3]>>,
+}
+
+/// Every map of one baked face (`texels`, row by row), with the transmission map when
+/// `transmission`: what `drawloom bake` writes as PNG and EXR, and the web viewer as PNG.
+/// Normal and anisotropy maps take tangent space's `y` towards the image's top (`−v`).
+pub fn texture_maps(texels: &[BakedTexel], transmission: bool) -> Vec<TextureMap> {
+    let encode = |v: f32| {
+        // sRGB at full precision (the 8-bit table would cap a 16-bit PNG at 8 bits).
+        let v = v.clamp(0.0, 1.0);
+        if v <= 0.003_130_8 {
+            12.92 * v
+        } else {
+            1.055 * v.powf(1.0 / 2.4) - 0.055
+        }
+    };
+    let mut maps = vec![
+        TextureMap {
+            name: "basecolor",
+            channels: 4,
+            srgb: true,
+            values: texels
+                .iter()
+                .flat_map(|t| {
+                    [
+                        encode(t.base_color[0]),
+                        encode(t.base_color[1]),
+                        encode(t.base_color[2]),
+                        t.alpha,
+                    ]
+                })
+                .collect(),
+            linear: Some(texels.iter().map(|t| t.base_color).collect()),
+        },
+        TextureMap {
+            name: "normal",
+            channels: 3,
+            srgb: false,
+            // Green towards the image's top, which is `−v`.
+            values: texels
+                .iter()
+                .flat_map(|t| {
+                    [
+                        0.5 + 0.5 * t.normal[0],
+                        0.5 - 0.5 * t.normal[1],
+                        0.5 + 0.5 * t.normal[2],
+                    ]
+                })
+                .collect(),
+            linear: Some(
+                texels
+                    .iter()
+                    .map(|t| [t.normal[0], -t.normal[1], t.normal[2]])
+                    .collect(),
+            ),
+        },
+        TextureMap {
+            name: "roughness",
+            channels: 1,
+            srgb: false,
+            values: texels.iter().map(|t| t.roughness).collect(),
+            linear: Some(texels.iter().map(|t| [t.roughness; 3]).collect()),
+        },
+        TextureMap {
+            name: "metallic-roughness",
+            channels: 3,
+            srgb: false,
+            values: texels
+                .iter()
+                .flat_map(|t| [0.0, t.roughness, 0.0])
+                .collect(),
+            linear: None,
+        },
+        TextureMap {
+            name: "anisotropy",
+            channels: 3,
+            srgb: false,
+            values: texels
+                .iter()
+                .flat_map(|t| {
+                    let [du, dv] = t.anisotropy_direction;
+                    // Tangent space's y is `−v` (see the normal map).
+                    [0.5 + 0.5 * du, 0.5 - 0.5 * dv, t.anisotropy]
+                })
+                .collect(),
+            linear: None,
+        },
+        TextureMap {
+            name: "anisotropy-strength",
+            channels: 1,
+            srgb: false,
+            values: texels.iter().map(|t| t.anisotropy).collect(),
+            linear: None,
+        },
+        TextureMap {
+            name: "anisotropy-rotation",
+            channels: 1,
+            srgb: false,
+            // A share of a full turn from `u`: 0 along the weft, a quarter along the warp.
+            values: texels
+                .iter()
+                .map(|t| {
+                    if t.anisotropy_direction[1].abs() > 0.5 {
+                        0.25
+                    } else {
+                        0.0
+                    }
+                })
+                .collect(),
+            linear: None,
+        },
+        TextureMap {
+            name: "sheen",
+            channels: 3,
+            srgb: true,
+            values: texels.iter().flat_map(|t| t.sheen.map(encode)).collect(),
+            linear: Some(texels.iter().map(|t| t.sheen).collect()),
+        },
+        TextureMap {
+            name: "alpha",
+            channels: 1,
+            srgb: false,
+            values: texels.iter().map(|t| t.alpha).collect(),
+            linear: None,
+        },
+    ];
+    if transmission {
+        maps.push(TextureMap {
+            name: "transmission",
+            channels: 1,
+            srgb: false,
+            values: texels.iter().map(|t| t.transmission).collect(),
+            linear: None,
+        });
+    }
+    maps
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

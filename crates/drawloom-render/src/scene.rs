@@ -264,6 +264,8 @@ impl Scene {
         lights: Vec<Light>,
         environment: Rgb,
     ) -> Scene {
+        // The browser's wasm32 has no clock in std (its `Instant::now` panics).
+        #[cfg(not(target_family = "wasm"))]
         let start = std::time::Instant::now();
         let mut tris = Vec::new();
         for (k, o) in objects.iter().enumerate() {
@@ -292,7 +294,10 @@ impl Scene {
             environment,
             environment_map: None,
             bvh,
+            #[cfg(not(target_family = "wasm"))]
             bvh_seconds: start.elapsed().as_secs_f64(),
+            #[cfg(target_family = "wasm")]
+            bvh_seconds: 0.0,
         }
     }
 

@@ -341,9 +341,247 @@ impl WebCloth {
         eval_pairs(dirs, |wo, wi| b.eval(wo, wi))
     }
 
+    /// The baked texture set of one repeat, both faces, `size` texels along its longer side
+    /// (the maps `drawloom bake` writes, without its glTF and U3M files).
+    pub fn bake(&self, size: usize) -> WebBake {
+        use drawloom_cloth::bake::{BakeLight, BakeOptions, Baker, texture_maps};
+        let (w_mm, h_mm) = (
+            self.material.maps().width_mm(),
+            self.material.maps().height_mm(),
+        );
+        let long = size.clamp(16, 2048) as f32;
+        let (width, height) = if w_mm >= h_mm {
+            (
+                long as usize,
+                ((long * h_mm / w_mm).round() as usize).max(1),
+            )
+        } else {
+            (
+                ((long * w_mm / h_mm).round() as usize).max(1),
+                long as usize,
+            )
+        };
+        let options = BakeOptions {
+            width,
+            height,
+            repeats: [1, 1],
+            light: BakeLight::Sky,
+            normal_samples: 3,
+        };
+        let baker = Baker::new(&self.material, options);
+        let mut maps = Vec::new();
+        for (side, face) in [(Side::Front, "front"), (Side::Back, "back")] {
+            let texels: Vec<_> = (0..height).flat_map(|y| baker.row(side, y)).collect();
+            maps.extend(texture_maps(&texels, true).into_iter().map(|m| (face, m)));
+        }
+        WebBake {
+            width,
+            height,
+            maps,
+        }
+    }
+
     /// The distant model's weight in the blend for a footprint of `radius_mm`.
     pub fn far_weight(&self, radius_mm: f32) -> f32 {
         self.material.far_weight(radius_mm)
+    }
+}
+
+/// A baked texture set ([`WebCloth::bake`]): its maps, each as RGBA bytes for a canvas.
+#[wasm_bindgen]
+pub struct WebBake {
+    width: usize,
+    height: usize,
+    maps: Vec<(&'static str, drawloom_cloth::bake::TextureMap)>,
+}
+
+#[wasm_bindgen]
+impl WebBake {
+    /// Texels across.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Texels down.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// How many maps.
+    pub fn count(&self) -> usize {
+        self.maps.len()
+    }
+
+    /// Map `k`'s name, `FACE-MAP` (`front-basecolor`, …).
+    pub fn name(&self, k: usize) -> String {
+        self.maps
+            .get(k)
+            .map_or_else(String::new, |(face, m)| format!("{face}-{}", m.name))
+    }
+
+    /// Map `k` as RGBA bytes, rows from the top: grey maps in all three colours, opaque where
+    /// the map has no alpha.
+    pub fn rgba(&self, k: usize) -> Vec<u8> {
+        let Some((_, m)) = self.maps.get(k) else {
+            return Vec::new();
+        };
+        let byte = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
+        m.values
+            .chunks_exact(m.channels)
+            .flat_map(|v| match v {
+                [g] => [byte(*g), byte(*g), byte(*g), 255],
+                [r, g, b] => [byte(*r), byte(*g), byte(*b), 255],
+                [r, g, b, a, ..] => [byte(*r), byte(*g), byte(*b), byte(*a)],
+                _ => [0, 0, 0, 255],
+            })
+            .collect()
+    }
+}
+
+/// A path-traced still of the 3-D view's scene, rendered in passes (the page runs it in a Web
+/// Worker and shows each pass): drawloom's own path tracer on the same cloth, mesh, camera and
+/// light as the real-time view, with what the real-time view leaves out: shadows, light between
+/// the folds, the sky from every direction and the backlight panel as an area light.
+#[wasm_bindgen]
+pub struct WebStill {
+    scene: drawloom_render::Scene,
+    camera: drawloom_render::Camera,
+    settings: drawloom_render::Settings,
+    acc: drawloom_render::Accumulator,
+}
+
+/// The most pixels a still may have.
+const MAX_STILL_PIXELS: usize = 1 << 21;
+
+#[wasm_bindgen]
+impl WebStill {
+    /// The still of `draft`'s cloth laid on a mesh (`positions` and `normals` in mm, three
+    /// numbers a vertex; `uvs` two; `triangles` three indices), its UVs spanning `mesh_mm` of
+    /// fabric; seen from `eye` towards `target` (mm) with a vertical field of view of `fov_deg`,
+    /// `width × height` pixels; lit by a sun from `sun_dir` (unit, towards it) of irradiance
+    /// `sun`, a uniform sky of radiance `sky`, and, when `panel` is not black, a square panel of
+    /// that radiance behind the cloth as the camera sees it.
+    #[wasm_bindgen(constructor)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        draft: &WebDraft,
+        positions: &[f32],
+        normals: &[f32],
+        uvs: &[f32],
+        triangles: &[u32],
+        mesh_mm: f32,
+        eye: &[f32],
+        target: &[f32],
+        fov_deg: f32,
+        width: usize,
+        height: usize,
+        light: &[f32],
+    ) -> Result<WebStill, JsError> {
+        use drawloom_render::{Camera, Light, Material, Mesh, Object, Scene, Settings};
+        use glam::Vec2;
+        let bad = |what: &str| JsError::new(&format!("the still's {what} is malformed"));
+        let n = positions.len() / 3;
+        if n == 0 || normals.len() != 3 * n || uvs.len() != 2 * n || triangles.len() % 3 != 0 {
+            return Err(bad("mesh"));
+        }
+        if triangles.iter().any(|&t| t as usize >= n) {
+            return Err(bad("mesh's triangles"));
+        }
+        if eye.len() != 3 || target.len() != 3 || light.len() != 12 {
+            return Err(bad("camera or light"));
+        }
+        if width == 0 || height == 0 || width * height > MAX_STILL_PIXELS {
+            return Err(bad("size"));
+        }
+        let v3 = |v: &[f32]| Vec3::new(v[0], v[1], v[2]);
+        let mesh = Mesh {
+            positions: positions.chunks_exact(3).map(|p| v3(p) / 1000.0).collect(),
+            normals: normals
+                .chunks_exact(3)
+                .map(|p| v3(p).normalize_or(Vec3::Z))
+                .collect(),
+            uvs: uvs.chunks_exact(2).map(|p| Vec2::new(p[0], p[1])).collect(),
+            triangles: triangles
+                .chunks_exact(3)
+                .map(|t| [t[0], t[1], t[2]])
+                .collect(),
+        };
+        let cloth = ClothMaterial::new(&draft.weave, ClothParams::default())
+            .map_err(|e| JsError::new(&e.to_string()))?;
+        let (sun_dir, sun, sky, panel) = (
+            v3(&light[0..3]),
+            v3(&light[3..6]),
+            v3(&light[6..9]),
+            v3(&light[9..12]),
+        );
+        let (eye, target) = (v3(eye) / 1000.0, v3(target) / 1000.0);
+        let mut lights = vec![Light::Directional {
+            direction: sun_dir.normalize_or(Vec3::Z),
+            irradiance: sun,
+        }];
+        if panel.max_element() > 0.0 {
+            // A square twice the mesh's size, as far behind the target as the mesh is wide,
+            // facing the camera.
+            let size = 2.0 * mesh_mm / 1000.0;
+            let toward = (eye - target).normalize_or(Vec3::Z);
+            let centre = target - toward * (0.5 * size);
+            let u = toward.any_orthonormal_vector();
+            let v = toward.cross(u);
+            lights.push(Light::Rect {
+                corner: centre - 0.5 * size * (u + v),
+                edge_u: u * size,
+                edge_v: v * size,
+                radiance: panel,
+            });
+        }
+        let scene = Scene::new(
+            vec![Object { mesh, material: 0 }],
+            vec![Material::Cloth {
+                cloth: std::sync::Arc::new(cloth),
+                mm_per_uv: Vec2::splat(mesh_mm),
+            }],
+            lights,
+            sky,
+        );
+        let settings = Settings {
+            width,
+            height,
+            spp: 1,
+            max_depth: 4,
+            ..Settings::default()
+        };
+        let camera = Camera::look_at(eye, target, Vec3::Z, fov_deg, width as f32 / height as f32);
+        Ok(WebStill {
+            scene,
+            camera,
+            settings,
+            acc: drawloom_render::Accumulator::new(width, height),
+        })
+    }
+
+    /// Add one sample per pixel; the samples so far.
+    pub fn pass(&mut self) -> u32 {
+        let tracer = drawloom_render::PathTracer::new(&self.scene, self.camera, self.settings);
+        tracer.add_samples(&mut self.acc, 1, &|| {});
+        self.acc.samples
+    }
+
+    /// The estimated noise: the pixels' standard error as a share of the mean.
+    pub fn noise(&self) -> f32 {
+        self.acc.relative_noise()
+    }
+
+    /// The still so far, RGBA, row by row from the top, tone-mapped (filmic) at `exposure`.
+    pub fn rgba(&self, exposure: f32) -> Vec<u8> {
+        let film = self.acc.film();
+        let px: Vec<[f32; 3]> = film.pixels.iter().map(|p| p.to_array()).collect();
+        let mut out = Vec::with_capacity(px.len() * 4);
+        for p in px {
+            let c = p.map(|v| drawloom_render::Tonemap::Filmic.curve(v * exposure));
+            let s = drawloom_weave::color::linear_to_srgb8(c);
+            out.extend_from_slice(&[s[0], s[1], s[2], 255]);
+        }
+        out
     }
 }
 
@@ -423,6 +661,56 @@ mod tests {
         assert_eq!(rgb.len(), 3);
         assert!(rgb.iter().all(|v| v.is_finite() && *v > 0.0));
         assert_eq!(c.eval_blend(false, 1.0, 1.0, 10.0, &dirs), rgb);
+    }
+
+    #[test]
+    fn the_bake_has_every_map_of_both_faces() {
+        let c = WebCloth::new(&WebDraft::example()).unwrap();
+        let b = c.bake(32);
+        assert_eq!((b.width(), b.height()), (32, 32));
+        let names: Vec<String> = (0..b.count()).map(|k| b.name(k)).collect();
+        for want in [
+            "front-basecolor",
+            "front-normal",
+            "back-roughness",
+            "back-transmission",
+        ] {
+            assert!(names.iter().any(|n| n == want), "{names:?}");
+        }
+        assert!((0..b.count()).all(|k| b.rgba(k).len() == 32 * 32 * 4));
+    }
+
+    #[test]
+    fn a_still_renders_in_passes() {
+        let d = WebDraft::example();
+        let s = 100.0;
+        let positions = [-s, -s, 0.0, s, -s, 0.0, s, s, 0.0, -s, s, 0.0];
+        let normals = [0.0, 0.0, 1.0].repeat(4);
+        let uvs = [0.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0];
+        let light = [0.3, -0.3, 0.9, 2.0, 2.0, 2.0, 0.2, 0.2, 0.2, 0.0, 0.0, 0.0];
+        let mut still = WebStill::new(
+            &d,
+            &positions,
+            &normals,
+            &uvs,
+            &[0, 1, 2, 0, 2, 3],
+            200.0,
+            &[0.0, -150.0, 250.0],
+            &[0.0, 0.0, 0.0],
+            35.0,
+            32,
+            24,
+            &light,
+        )
+        .unwrap();
+        assert_eq!(still.pass(), 1);
+        assert_eq!(still.pass(), 2);
+        let px = still.rgba(1.0);
+        assert_eq!(px.len(), 32 * 24 * 4);
+        let lum: Vec<f32> = px.chunks(4).map(|p| f32::from(p[1])).collect();
+        let mean = lum.iter().sum::<f32>() / lum.len() as f32;
+        assert!(mean > 20.0, "the cloth is lit: {mean}");
+        assert!(still.noise().is_finite());
     }
 
     #[test]

@@ -29,7 +29,9 @@
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
-use drawloom_cloth::bake::{BakeLight, BakeOptions, BakedTexel, Baker, SHEEN_ROUGHNESS};
+use drawloom_cloth::bake::{
+    BakeLight, BakeOptions, BakedTexel, Baker, SHEEN_ROUGHNESS, texture_maps,
+};
 use drawloom_cloth::{ClothMaterial, Side};
 use rayon::prelude::*;
 use serde_json::{Value, json};
@@ -117,149 +119,6 @@ fn png_bytes(
         w.write_image_data(&data).context("PNG data")?;
     }
     Ok(out)
-}
-
-/// One map of one face: its file stem, channels, whether it is a colour, and its values.
-struct Map {
-    name: &'static str,
-    channels: usize,
-    srgb: bool,
-    values: Vec<f32>,
-    /// The linear values for EXR (RGB), where the map has a meaning as a float image.
-    linear: Option<Vec<[f32; 3]>>,
-}
-
-/// Every map of one face.
-fn maps_of(texels: &[BakedTexel], transmission: bool) -> Vec<Map> {
-    let encode = |v: f32| {
-        // sRGB at full precision (the 8-bit table would cap a 16-bit PNG at 8 bits).
-        let v = v.clamp(0.0, 1.0);
-        if v <= 0.003_130_8 {
-            12.92 * v
-        } else {
-            1.055 * v.powf(1.0 / 2.4) - 0.055
-        }
-    };
-    let mut maps = vec![
-        Map {
-            name: "basecolor",
-            channels: 4,
-            srgb: true,
-            values: texels
-                .iter()
-                .flat_map(|t| {
-                    [
-                        encode(t.base_color[0]),
-                        encode(t.base_color[1]),
-                        encode(t.base_color[2]),
-                        t.alpha,
-                    ]
-                })
-                .collect(),
-            linear: Some(texels.iter().map(|t| t.base_color).collect()),
-        },
-        Map {
-            name: "normal",
-            channels: 3,
-            srgb: false,
-            // Green towards the image's top, which is `−v`.
-            values: texels
-                .iter()
-                .flat_map(|t| {
-                    [
-                        0.5 + 0.5 * t.normal[0],
-                        0.5 - 0.5 * t.normal[1],
-                        0.5 + 0.5 * t.normal[2],
-                    ]
-                })
-                .collect(),
-            linear: Some(
-                texels
-                    .iter()
-                    .map(|t| [t.normal[0], -t.normal[1], t.normal[2]])
-                    .collect(),
-            ),
-        },
-        Map {
-            name: "roughness",
-            channels: 1,
-            srgb: false,
-            values: texels.iter().map(|t| t.roughness).collect(),
-            linear: Some(texels.iter().map(|t| [t.roughness; 3]).collect()),
-        },
-        Map {
-            name: "metallic-roughness",
-            channels: 3,
-            srgb: false,
-            values: texels
-                .iter()
-                .flat_map(|t| [0.0, t.roughness, 0.0])
-                .collect(),
-            linear: None,
-        },
-        Map {
-            name: "anisotropy",
-            channels: 3,
-            srgb: false,
-            values: texels
-                .iter()
-                .flat_map(|t| {
-                    let [du, dv] = t.anisotropy_direction;
-                    // Tangent space's y is `−v` (see the normal map).
-                    [0.5 + 0.5 * du, 0.5 - 0.5 * dv, t.anisotropy]
-                })
-                .collect(),
-            linear: None,
-        },
-        Map {
-            name: "anisotropy-strength",
-            channels: 1,
-            srgb: false,
-            values: texels.iter().map(|t| t.anisotropy).collect(),
-            linear: None,
-        },
-        Map {
-            name: "anisotropy-rotation",
-            channels: 1,
-            srgb: false,
-            // A share of a full turn from `u`: 0 along the weft, a quarter along the warp.
-            values: texels
-                .iter()
-                .map(|t| {
-                    if t.anisotropy_direction[1].abs() > 0.5 {
-                        0.25
-                    } else {
-                        0.0
-                    }
-                })
-                .collect(),
-            linear: None,
-        },
-        Map {
-            name: "sheen",
-            channels: 3,
-            srgb: true,
-            values: texels.iter().flat_map(|t| t.sheen.map(encode)).collect(),
-            linear: Some(texels.iter().map(|t| t.sheen).collect()),
-        },
-        Map {
-            name: "alpha",
-            channels: 1,
-            srgb: false,
-            values: texels.iter().map(|t| t.alpha).collect(),
-            linear: None,
-        },
-    ];
-    if transmission {
-        maps.push(Map {
-            name: "transmission",
-            channels: 1,
-            srgb: false,
-            values: texels.iter().map(|t| t.transmission).collect(),
-            linear: None,
-        });
-    }
-    maps
 }
 
 /// Little-endian bytes of `f32`s and `u32`s, for the glTF buffer.
@@ -709,7 +568,7 @@ pub fn write(
     let mut written = Vec::new();
     let mut pngs: Vec<(String, Vec<u8>)> = Vec::new();
     for (k, (_, face)) in FACES.iter().enumerate() {
-        for map in maps_of(&set.faces[k], opts.transmission) {
+        for map in texture_maps(&set.faces[k], opts.transmission) {
             let file = format!("{name}-{face}-{}.png", map.name);
             let bytes = png_bytes(
                 set.width,

@@ -111,6 +111,22 @@ fn the_3d_view_runs_the_crates_model_in_its_shaders() {
     for (what, d) in r["changes"].as_object().unwrap() {
         assert!(d.as_f64().unwrap() > 1.0, "{what} changes the view: {r}");
     }
+    // The still: its passes land one by one, and the noise falls as they do.
+    let still = &r["still"];
+    let (first, later) = (&still["first"], &still["later"]);
+    assert!(
+        later["spp"].as_u64() > first["spp"].as_u64()
+            && later["noise"].as_f64() < first["noise"].as_f64(),
+        "the still is progressive: {still}"
+    );
+    assert!(
+        still["sd"].as_f64().unwrap() > 2.0,
+        "the still is not blank: {still}"
+    );
+    // The baked set: every map of both faces, each a PNG.
+    let maps = r["bake"]["maps"].as_array().unwrap();
+    assert_eq!(maps.len(), 20, "{r}");
+    assert!(maps.iter().all(|m| m["png"] == true), "{r}");
     assert_eq!(r["page_errors"], Value::Array(vec![]), "{r}");
     let _ = std::fs::remove_dir_all(&out_dir);
 }
