@@ -98,7 +98,14 @@ Cell diskCell(vec3 w, int g) {
   return Cell(ij, f - vec2(ij));
 }
 
+// Bilinear between the four nodes about a cell point: the texture unit's filter where float
+// textures filter (FILTERED_TABLES: one fetch, its weights to the unit's sub-texel precision),
+// else four fetches mixed here as the crate mixes them.
 vec4 bilinear(sampler2DArray tex, Cell c, int layer) {
+#ifdef FILTERED_TABLES
+  vec2 uv = (vec2(c.ij) + c.t + 0.5) / vec2(textureSize(tex, 0).xy);
+  return texture(tex, vec3(uv, float(layer)));
+#endif
   vec4 a = texelFetch(tex, ivec3(c.ij, layer), 0);
   vec4 b = texelFetch(tex, ivec3(c.ij + ivec2(1, 0), layer), 0);
   vec4 d = texelFetch(tex, ivec3(c.ij + ivec2(0, 1), layer), 0);

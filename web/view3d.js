@@ -170,13 +170,20 @@ function texture2d(gl, format, internal, type, width, height, data) {
 
 // Everything one cloth's shaders read, on the GPU.
 export class ClothTextures {
-  constructor(gl, cloth) {
+  constructor(gl, cloth, filtered) {
     this.gl = gl;
     const [dNodes, dirNodes, nCos, nSin] = cloth.table_sizes();
     this.sizes = [dNodes, dirNodes, nCos, nSin];
     this.classD = quadArray(gl, dNodes, dNodes, cloth.class_d(), 32);
     this.classDir = quadArray(gl, dirNodes, dirNodes, cloth.class_dir(), 16);
     this.flatWeftD = quadArray(gl, dNodes, dNodes, cloth.flat_weft_d(), 4);
+    if (filtered) {
+      for (const t of [this.classD, this.classDir, this.flatWeftD]) {
+        gl.bindTexture(gl.TEXTURE_2D_ARRAY, t);
+        gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_MIN_FILTER, gl.LINEAR);
+        gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
+      }
+    }
     this.classConsts = cloth.class_consts();
     this.constants = cloth.constants();
     this.facetD = texture2d(gl, gl.RED, gl.R32F, gl.FLOAT, 1025, 2, cloth.facet_d());
@@ -364,8 +371,11 @@ export class ClothView {
     this.gl = gl;
     this.canvas = canvas;
     this.floatTargets = !!gl.getExtension("EXT_color_buffer_float");
-    this.prog = program(gl, VERTEX, `#version 300 es\n${glsl}\n${FRAGMENT_MAIN}`);
-    this.checkProg = program(gl, CHECK_VERTEX, `#version 300 es\n${glsl}\n${CHECK_MAIN}`);
+    // Where float textures filter, the class tables are looked up with one filtered fetch.
+    this.filtered = !!gl.getExtension("OES_texture_float_linear");
+    const defines = this.filtered ? "#define FILTERED_TABLES\n" : "";
+    this.prog = program(gl, VERTEX, `#version 300 es\n${defines}${glsl}\n${FRAGMENT_MAIN}`);
+    this.checkProg = program(gl, CHECK_VERTEX, `#version 300 es\n${defines}${glsl}\n${CHECK_MAIN}`);
     this.state = {
       mesh: "swatch", azimuth: 0.6, elevation: 0.9, distance: 400,
       sunAzimuth: -0.5, sunElevation: 0.7, back: false, backlight: false, exposure: 1.0,
@@ -376,7 +386,7 @@ export class ClothView {
   }
 
   setCloth(cloth) {
-    this.textures = new ClothTextures(this.gl, cloth);
+    this.textures = new ClothTextures(this.gl, cloth, this.filtered);
     const [w, h] = this.textures.repeatMm;
     this.repeat = [w, h];
     // A swatch 20 cm square, and a cloth 80 cm square over a ball; their UVs span the cloth, at
