@@ -8,28 +8,10 @@
 //  - each view not blank, and changed by turning the light, by the back and by the backlight;
 //  - the time of a frame at 1280 × 720 for each view.
 // Screenshots of each view go to OUT_DIR.
-import { spawn } from "node:child_process";
-import { mkdir } from "node:fs/promises";
-import { join, resolve } from "node:path";
-import { chromium } from "playwright-core";
+import { join } from "node:path";
+import { repo, withServedPage } from "./served.mjs";
 
 const [drawloom, outDir] = process.argv.slice(2);
-const repo = resolve(new URL("../..", import.meta.url).pathname);
-await mkdir(outDir, { recursive: true });
-const server = spawn(drawloom, ["serve", "--port", "0"], { stdio: ["ignore", "pipe", "inherit"] });
-const url = await new Promise((ok, fail) => {
-  server.stdout.on("data", (d) => {
-    const m = /http:\/\/[\d.:]+\//.exec(String(d));
-    if (m) ok(m[0]);
-  });
-  server.on("exit", (c) => fail(new Error(`drawloom serve exited ${c}`)));
-});
-const browser = await chromium.launch({
-  executablePath: process.env.CHROMIUM ?? "/usr/bin/chromium",
-  args: ["--use-angle=swiftshader", "--enable-unsafe-swiftshader"],
-});
-const result = {};
-let failed = null;
 
 // In the page: the shader against WASM over a grid of directions, per case.
 function compare() {
@@ -115,8 +97,7 @@ const VIEWS = {
   backlight: { mesh: "swatch", distance: 60, azimuth: 0.6, elevation: 0.9, back: false, backlight: true },
 };
 
-try {
-  const page = await browser.newPage({ viewport: { width: 1320, height: 900 } });
+await withServedPage(drawloom, outDir, { width: 1320, height: 900 }, async (page, url, result) => {
   const errors = [];
   page.on("pageerror", (e) => errors.push(String(e)));
   await page.goto(url);
@@ -187,14 +168,4 @@ try {
   await page.waitForFunction((b) => window.drawloomReady > b, before);
   result.agreement.thick_thin = await page.evaluate(compare);
   result.page_errors = errors;
-} catch (e) {
-  failed = e;
-} finally {
-  await browser.close();
-  server.kill();
-}
-console.log(JSON.stringify(result));
-if (failed) {
-  console.error(String(failed));
-  process.exit(1);
-}
+});

@@ -8,30 +8,11 @@
 //  - the sett control: a new ends-per-inch changes the fabric;
 //  - a broken WIF: its error on the page, with the file and the line.
 // Screenshots of each view go to OUT_DIR.
-import { spawn } from "node:child_process";
-import { mkdir } from "node:fs/promises";
-import { join, resolve } from "node:path";
-import { chromium } from "playwright-core";
+import { join } from "node:path";
+import { repo, withServedPage } from "./served.mjs";
 
 const [drawloom, outDir] = process.argv.slice(2);
-const repo = resolve(new URL("../..", import.meta.url).pathname);
-await mkdir(outDir, { recursive: true });
-const server = spawn(drawloom, ["serve", "--port", "0"], { stdio: ["ignore", "pipe", "inherit"] });
-const url = await new Promise((ok, fail) => {
-  server.stdout.on("data", (d) => {
-    const m = /http:\/\/[\d.:]+\//.exec(String(d));
-    if (m) ok(m[0]);
-  });
-  server.on("exit", (c) => fail(new Error(`drawloom serve exited ${c}`)));
-});
-const browser = await chromium.launch({
-  executablePath: process.env.CHROMIUM ?? "/usr/bin/chromium",
-  args: ["--use-angle=swiftshader", "--enable-unsafe-swiftshader"],
-});
-const result = {};
-let failed = null;
-try {
-  const page = await browser.newPage({ viewport: { width: 1200, height: 900 } });
+await withServedPage(drawloom, outDir, { width: 1200, height: 900 }, async (page, url, result) => {
   const errors = [];
   page.on("pageerror", (e) => errors.push(String(e)));
   await page.goto(url);
@@ -112,14 +93,4 @@ try {
   result.error = await page.textContent("#messages .error");
   await page.screenshot({ path: join(outDir, "error.png") });
   result.page_errors = errors;
-} catch (e) {
-  failed = e;
-} finally {
-  await browser.close();
-  server.kill();
-}
-console.log(JSON.stringify(result));
-if (failed) {
-  console.error(String(failed));
-  process.exit(1);
-}
+});

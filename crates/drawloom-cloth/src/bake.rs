@@ -77,6 +77,19 @@ pub struct BakeOptions {
     pub normal_samples: usize,
 }
 
+impl BakeOptions {
+    /// Texels across and down for an area of `w_mm × h_mm` baked `long` texels along its longer
+    /// side, the other side in proportion (at least one).
+    pub fn texture_size(w_mm: f32, h_mm: f32, long: usize) -> (usize, usize) {
+        let short = |a: f32, b: f32| ((long as f32 * a / b).round() as usize).max(1);
+        if w_mm >= h_mm {
+            (long, short(h_mm, w_mm))
+        } else {
+            (short(w_mm, h_mm), long)
+        }
+    }
+}
+
 /// What a cell (a level-0 texel) bakes to.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct CellLook {

@@ -349,18 +349,7 @@ impl WebCloth {
             self.material.maps().width_mm(),
             self.material.maps().height_mm(),
         );
-        let long = size.clamp(16, 2048) as f32;
-        let (width, height) = if w_mm >= h_mm {
-            (
-                long as usize,
-                ((long * h_mm / w_mm).round() as usize).max(1),
-            )
-        } else {
-            (
-                ((long * w_mm / h_mm).round() as usize).max(1),
-                long as usize,
-            )
-        };
+        let (width, height) = BakeOptions::texture_size(w_mm, h_mm, size.clamp(16, 2048));
         let options = BakeOptions {
             width,
             height,

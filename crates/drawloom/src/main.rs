@@ -944,18 +944,8 @@ fn bake_command(args: BakeArgs) -> Result<()> {
         material.maps().width_mm() * args.repeats[0] as f32,
         material.maps().height_mm() * args.repeats[1] as f32,
     );
-    let long = f32::from(args.size);
-    let (width, height) = if w_mm >= h_mm {
-        (
-            long as usize,
-            ((long * h_mm / w_mm).round() as usize).max(1),
-        )
-    } else {
-        (
-            ((long * w_mm / h_mm).round() as usize).max(1),
-            long as usize,
-        )
-    };
+    let (width, height) =
+        drawloom_cloth::bake::BakeOptions::texture_size(w_mm, h_mm, usize::from(args.size));
     let options = drawloom_cloth::bake::BakeOptions {
         width,
         height,

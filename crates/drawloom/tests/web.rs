@@ -1,8 +1,9 @@
-//! The web viewer in a real browser (`tests/gltf/web_viewer.mjs`): `drawloom serve`, headless
-//! Chromium, the draft and fabric views, a fixture opened through the file picker, the sett
-//! control and a broken WIF's error. Runs where `web/pkg` is built (`bash web/build.sh`) and
-//! Chromium, Node.js and `tests/gltf/node_modules` are there; always in CI, which builds and
-//! installs them.
+//! The web viewer in a real browser: `drawloom serve` and headless Chromium. The draft and
+//! fabric views, a fixture opened through the file picker, the sett control and a broken WIF's
+//! error (`tests/gltf/web_viewer.mjs`); the 3-D view, its shaders against the crate, the still
+//! and the baked set (`tests/gltf/web_3d.mjs`). Runs where `web/pkg` is built (`bash
+//! web/build.sh`) and Chromium, Node.js and `tests/gltf/node_modules` are there; always in CI,
+//! which builds and installs them.
 
 mod common;
 
@@ -10,16 +11,17 @@ use std::process::Command;
 
 use serde_json::Value;
 
-#[test]
-fn the_web_viewer_opens_drafts_and_shows_their_errors() {
+/// Run the page check `tests/gltf/SCRIPT` on the built `drawloom`: the JSON line it prints, or
+/// `None` where the tools it needs are missing (outside CI).
+fn page_check(what: &str, script: &str) -> Option<Value> {
     let tools = common::repo().join("tests/gltf");
     let pkg = "web/pkg/drawloom_web_bg.wasm";
-    if !common::node_tools("the web viewer check", &["playwright-core"], true, &[pkg]) {
-        return;
+    if !common::node_tools(what, &["playwright-core"], true, &[pkg]) {
+        return None;
     }
-    let out_dir = std::env::temp_dir().join(format!("drawloom-web-{}", std::process::id()));
+    let out_dir = std::env::temp_dir().join(format!("drawloom-{script}-{}", std::process::id()));
     let out = Command::new("node")
-        .arg(tools.join("web_viewer.mjs"))
+        .arg(tools.join(script))
         .arg(env!("CARGO_BIN_EXE_drawloom"))
         .arg(&out_dir)
         .output()
@@ -30,7 +32,15 @@ fn the_web_viewer_opens_drafts_and_shows_their_errors() {
         "{stdout}{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let r: Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
+    let _ = std::fs::remove_dir_all(&out_dir);
+    Some(serde_json::from_str(stdout.lines().last().unwrap()).unwrap())
+}
+
+#[test]
+fn the_web_viewer_opens_drafts_and_shows_their_errors() {
+    let Some(r) = page_check("the web viewer check", "web_viewer.mjs") else {
+        return;
+    };
     assert_eq!(r["title"], "Snowflake twill in four colours", "{r}");
     assert!(
         r["draft_numbers"].as_u64().unwrap() > 10,
@@ -54,32 +64,15 @@ fn the_web_viewer_opens_drafts_and_shows_their_errors() {
     let error = r["error"].as_str().unwrap();
     assert!(error.contains("not_a_number.wif:4:"), "{error}");
     assert_eq!(r["page_errors"], Value::Array(vec![]), "{r}");
-    let _ = std::fs::remove_dir_all(&out_dir);
 }
 
 /// The 3-D view in headless Chromium (`tests/gltf/web_3d.mjs`): its shaders are the crate's
 /// model, every view draws, and the light, the back and the backlight change what it shows.
 #[test]
 fn the_3d_view_runs_the_crates_model_in_its_shaders() {
-    let tools = common::repo().join("tests/gltf");
-    let pkg = "web/pkg/drawloom_web_bg.wasm";
-    if !common::node_tools("the 3-D view check", &["playwright-core"], true, &[pkg]) {
+    let Some(r) = page_check("the 3-D view check", "web_3d.mjs") else {
         return;
-    }
-    let out_dir = std::env::temp_dir().join(format!("drawloom-web3d-{}", std::process::id()));
-    let out = Command::new("node")
-        .arg(tools.join("web_3d.mjs"))
-        .arg(env!("CARGO_BIN_EXE_drawloom"))
-        .arg(&out_dir)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let r: Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
+    };
     assert_eq!(r["view_error"], Value::Null, "{r}");
     // The shaders against WASM: every case within 2 % RMS, and 99 % of its values within 2 %.
     let mut cases = 0;
@@ -128,5 +121,4 @@ fn the_3d_view_runs_the_crates_model_in_its_shaders() {
     assert_eq!(maps.len(), 20, "{r}");
     assert!(maps.iter().all(|m| m["png"] == true), "{r}");
     assert_eq!(r["page_errors"], Value::Array(vec![]), "{r}");
-    let _ = std::fs::remove_dir_all(&out_dir);
 }
