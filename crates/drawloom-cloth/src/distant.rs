@@ -38,6 +38,13 @@
 //!   weight; the body by cosine, the transmission by the phase function.
 //! - **Gaps** (§4.3) are taken square (`√f_gap` of the cell each way) and closed, as seen at
 //!   `θ`, by the cloth's thickness `δ` in cells: opaque at grazing angles.
+//! - **Cost.** An `eval` is three table lookups (the direction tables at `wo` and `wi`, 16
+//!   channels; the facet table at `h`, 32) and the eight classes' lobes and bodies side by side
+//!   in vectors. The lookups weight the four nodes at once (one multiply per node, not a lerp
+//!   of lerps), the class loops have no branch in them, and where the processor has AVX2 the
+//!   whole kernel runs compiled for it ([`crate::simd`]): callgrind counts 1176 instructions
+//!   per `eval` before this and 807 after, and 2430 → 1932 per `sample` (a pdf is now one read
+//!   of a per-cell density, not a difference of the cumulative table).
 //!
 //! The back is this same model on the back's maps, where `f_warp` and `f_weft` trade places
 //! (the paper: "obtained by exchanging the values of f_warp and f_weft"); its classes are
@@ -52,6 +59,7 @@ use drawloom_weave::{SEGMENTS, Segment, Side};
 use glam::{Vec3, Vec4};
 
 use crate::microfacet::{TwoLobeHg, schlick};
+use crate::simd::twin;
 use crate::yarn::{CLASSES, ClassTables, DIR_CHANNELS, GROUPS, SideTables, mean_facet_lobe};
 use crate::{BsdfSample, Lobe, Rgb, luminance, pick, reflect, sample_cosine};
 
@@ -118,34 +126,31 @@ impl ClassMix<'_> {
     }
 
     /// Every class's (lobe, body per unit colour, body per unit crossing colour), unweighted,
-    /// for a pair of directions, and `wo·h`: the classes side by side, four to a SIMD vector
-    /// (`[warp, weft]` halves), as the tables lay them out.
+    /// for a pair of directions, and `wo·h`: the classes side by side (`[warp, weft]` halves),
+    /// as the tables lay them out. The loops run over all eight classes with no branch in
+    /// them, so that the compiler makes one 8-wide vector of each (two 4-wide ones without
+    /// AVX).
     #[inline(always)]
     fn responses(&self, wo: Vec3, wi: Vec3, back: f32, ao: &Dir, ai: &Dir) -> Responses {
         let t = self.side_tables();
         let h = (wo + wi).normalize_or_zero();
         let oh = wo.dot(h);
-        let inv_oh = Vec4::splat(1.0 / oh.max(1e-6));
+        let inv_oh = 1.0 / oh.max(1e-6);
         let dv = t.d.at_dir(h);
-        let mut spec = [Vec4::ZERO; 2];
-        let (wo_z, wi_z) = (Vec4::splat(wo.z), Vec4::splat(wi.z));
+        let mut spec = [0.0; CLASSES];
         if oh > 0.0 {
-            for (half, out) in spec.iter_mut().enumerate() {
-                let k = 4 * half;
-                let (nx, ny, nz) = (
-                    quad(&dv, CLASSES + k),
-                    quad(&dv, 2 * CLASSES + k),
-                    quad(&dv, 3 * CLASSES + k),
-                );
-                let no = nx * wo.x + ny * wo.y + nz * wo.z;
-                let ni = nx * wi.x + ny * wi.y + nz * wi.z;
-                let nh = nx * h.x + ny * h.y + nz * h.z;
-                let r = quad(ao, GROUPS * CLASSES + k).min(quad(ai, GROUPS * CLASSES + k));
-                // `facet_lobe`, four classes at once.
-                let g = (2.0 * nh * inv_oh * no.min(ni)).min(Vec4::ONE);
-                let lobe = g / (4.0 * no.max(wo_z) * ni.max(wi_z));
-                let faces = no.cmpgt(Vec4::ZERO) & ni.cmpgt(Vec4::ZERO) & nh.cmpgt(Vec4::ZERO);
-                *out = Vec4::select(faces, quad(&dv, k) * r * lobe, Vec4::ZERO);
+            let [d, nx, ny, nz] = [0, 1, 2, 3].map(|c| classes(&dv, c));
+            let (ro, ri) = (classes(ao, GROUPS), classes(ai, GROUPS));
+            for k in 0..CLASSES {
+                let no = nx[k] * wo.x + ny[k] * wo.y + nz[k] * wo.z;
+                let ni = nx[k] * wi.x + ny[k] * wi.y + nz[k] * wi.z;
+                let nh = nx[k] * h.x + ny[k] * h.y + nz[k] * h.z;
+                let r = ro[k].min(ri[k]);
+                // `facet_lobe`, every class at once.
+                let g = (2.0 * nh * inv_oh * no.min(ni)).min(1.0);
+                let lobe = g / (4.0 * no.max(wo.z) * ni.max(wi.z));
+                let faces = (no > 0.0) & (ni > 0.0) & (nh > 0.0);
+                spec[k] = if faces { d[k] * r * lobe } else { 0.0 };
             }
         }
         let (mut body_c, mut body_x) = ([Vec4::ZERO; 2], [Vec4::ZERO; 2]);
@@ -160,6 +165,7 @@ impl ClassMix<'_> {
                 body_x[half] += coupling * (m(2) + m(3) * back);
             }
         }
+        let spec = [quad(&spec, 0), quad(&spec, 4)];
         Responses {
             spec,
             body_c,
@@ -169,6 +175,7 @@ impl ClassMix<'_> {
     }
 
     /// Reflection, from the direction tables of both directions.
+    #[inline(always)]
     fn reflect_with(&self, wo: Vec3, wi: Vec3, back: f32, ao: &Dir, ai: &Dir) -> Rgb {
         let Responses {
             spec,
@@ -283,7 +290,7 @@ impl FlatWeft<'_> {
 }
 
 /// Every class's response to a pair of directions (see [`ClassMix::responses`]), `[warp,
-/// weft]` halves of four segments.
+/// weft]` halves of the segments.
 struct Responses {
     spec: [Vec4; 2],
     body_c: [Vec4; 2],
@@ -298,6 +305,12 @@ const _: () = assert!(SEGMENTS == 4);
 #[inline(always)]
 fn quad(v: &[f32], k: usize) -> Vec4 {
     Vec4::from_slice(&v[k..k + 4])
+}
+
+/// Channel `c` of every class, from a table laid out `[channel][class]`.
+#[inline(always)]
+fn classes(v: &[f32], c: usize) -> &[f32; CLASSES] {
+    v[c * CLASSES..(c + 1) * CLASSES].try_into().unwrap()
 }
 
 /// Everything the distant model needs at one footprint, by value.
@@ -322,16 +335,27 @@ pub struct Distant<'a> {
 type Weights = [f32; 2 * SEGMENTS + 2];
 
 impl Distant<'_> {
-    /// The value, without the cosine.
-    pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {
+    twin! {
+        /// The value, without the cosine.
+        pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb = eval_avx2 / eval_portable;
+    }
+
+    /// [`Distant::eval`] as the baseline processor runs it.
+    #[inline(always)]
+    fn eval_portable(&self, wo: Vec3, wi: Vec3) -> Rgb {
         if wo.z <= 0.0 {
             return Rgb::ZERO;
         }
         self.eval_with(wo, wi, &self.mix.dirs(wo), self.slant.through(wo.z))
     }
 
-    /// `eval` and `pdf` together, sharing the lookups of `wo`.
-    pub fn eval_pdf(&self, wo: Vec3, wi: Vec3) -> (Rgb, f32) {
+    twin! {
+        /// `eval` and `pdf` together, sharing the lookups of `wo`.
+        pub fn eval_pdf(&self, wo: Vec3, wi: Vec3) -> (Rgb, f32) = eval_pdf_avx2 / eval_pdf_portable;
+    }
+
+    #[inline(always)]
+    fn eval_pdf_portable(&self, wo: Vec3, wi: Vec3) -> (Rgb, f32) {
         if wo.z <= 0.0 {
             return (Rgb::ZERO, 0.0);
         }
@@ -342,6 +366,7 @@ impl Distant<'_> {
         )
     }
 
+    #[inline(always)]
     fn eval_with(&self, wo: Vec3, wi: Vec3, ao: &Dir, s_o: f32) -> Rgb {
         let open = 1.0 - self.fibre_cover;
         if wi.z > 0.0 {
@@ -358,6 +383,7 @@ impl Distant<'_> {
         }
     }
 
+    #[inline(always)]
     fn weights(&self, ao: &Dir, s_o: f32) -> Weights {
         let mut w = [0.0; 2 * SEGMENTS + 2];
         let open = 1.0 - self.fibre_cover;
@@ -387,6 +413,7 @@ impl Distant<'_> {
         self.pdf_with(wo, wi, &self.weights(&ao, self.slant.through(wo.z)))
     }
 
+    #[inline(always)]
     fn pdf_with(&self, wo: Vec3, wi: Vec3, w: &Weights) -> f32 {
         let total: f32 = w.iter().sum();
         if total <= 0.0 {
@@ -414,8 +441,14 @@ impl Distant<'_> {
         pdf / total
     }
 
-    /// Draw a direction.
-    pub fn sample(&self, wo: Vec3, u_lobe: f32, u: [f32; 2]) -> Option<BsdfSample> {
+    twin! {
+        /// Draw a direction.
+        pub fn sample(&self, wo: Vec3, u_lobe: f32, u: [f32; 2]) -> Option<BsdfSample>
+            = sample_avx2 / sample_portable;
+    }
+
+    #[inline(always)]
+    fn sample_portable(&self, wo: Vec3, u_lobe: f32, u: [f32; 2]) -> Option<BsdfSample> {
         if wo.z <= 0.0 {
             return None;
         }
@@ -466,4 +499,68 @@ pub(crate) fn gap_open(gap_side: f32, depth_cells: f32, wo: Vec3) -> f32 {
     let (cx, cy) = ((wo.x / horiz).abs(), (wo.y / horiz).abs());
     let shift = depth_cells * tan;
     (gap_side - shift * cx).max(0.0) * (gap_side - shift * cy).max(0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::Pcg;
+    use crate::{ClothMaterial, ClothParams, Footprint};
+    use drawloom_weave::Weave;
+    use drawloom_wif::Rgb8;
+
+    /// The kernel compiled for AVX2 (where this processor has it) and as the baseline processor
+    /// runs it give the same bits: `eval`, `eval_pdf` and `sample`, both sides, reflection and
+    /// transmission.
+    #[test]
+    fn the_fast_kernel_gives_the_portable_bits() {
+        let twill: Vec<Vec<bool>> = ["##..", ".##.", "..##", "#..#"]
+            .iter()
+            .map(|r| r.chars().map(|c| c == '#').collect())
+            .collect();
+        let weave =
+            Weave::from_drawdown(&twill, Rgb8([200, 40, 50]), Rgb8([40, 60, 200]), 0.5, 0.85);
+        let m = ClothMaterial::new(&weave, ClothParams::default()).unwrap();
+        let mut rng = Pcg::new(5);
+        let dir = |rng: &mut Pcg| {
+            let z = rng.unit() * 2.0 - 1.0;
+            let phi = rng.unit() * std::f32::consts::TAU;
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            Vec3::new(r * phi.cos(), r * phi.sin(), z)
+        };
+        for side in [Side::Front, Side::Back] {
+            for k in 0..64 {
+                let (x, y) = (k as f32 * 0.37 % 2.0, k as f32 * 0.61 % 2.0);
+                let crate::Bsdf::Distant(d) = m.bsdf(side, x, y, Footprint::round(5.0)) else {
+                    panic!("a wide footprint gives the distant model");
+                };
+                for _ in 0..64 {
+                    let (mut wo, wi) = (dir(&mut rng), dir(&mut rng));
+                    wo.z = wo.z.abs();
+                    let bits = |c: Rgb| c.to_array().map(f32::to_bits);
+                    assert_eq!(bits(d.eval(wo, wi)), bits(d.eval_portable(wo, wi)));
+                    let (f, pdf) = d.eval_pdf(wo, wi);
+                    let (g, pdf_p) = d.eval_pdf_portable(wo, wi);
+                    assert_eq!((bits(f), pdf.to_bits()), (bits(g), pdf_p.to_bits()));
+                    let u = [rng.unit(), rng.unit(), rng.unit()];
+                    let (a, b) = (
+                        d.sample(wo, u[0], [u[1], u[2]]),
+                        d.sample_portable(wo, u[0], [u[1], u[2]]),
+                    );
+                    assert_eq!(
+                        a.map(|s| (
+                            s.wi.to_array().map(f32::to_bits),
+                            bits(s.f),
+                            s.pdf.to_bits()
+                        )),
+                        b.map(|s| (
+                            s.wi.to_array().map(f32::to_bits),
+                            bits(s.f),
+                            s.pdf.to_bits()
+                        ))
+                    );
+                }
+            }
+        }
+    }
 }

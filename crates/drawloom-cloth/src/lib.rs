@@ -115,6 +115,7 @@ mod material;
 mod microfacet;
 mod params;
 pub mod sampling;
+mod simd;
 pub mod testing;
 mod yarn;
 

@@ -428,6 +428,10 @@ pub(crate) fn facet_lobe(no: f32, ni: f32, nh: f32, inv_oh: f32, wo_z: f32, wi_z
 pub(crate) struct DiskTable<const N: usize> {
     g: usize,
     v: Vec<[f32; N]>,
+    /// `(g − 1)/2` and the last cell's far edge, kept as floats: a lookup's conversions cost
+    /// as much as its arithmetic.
+    half_span: f32,
+    top: f32,
 }
 
 /// The equal-area map of a direction of the upper hemisphere.
@@ -495,7 +499,7 @@ impl<const N: usize> DiskTable<N> {
                 });
             }
         }
-        DiskTable { g, v }
+        DiskTable::from_nodes(g, v)
     }
 
     /// This table turned half round about the normal, `w → (−w.x, −w.y, w.z)`: node `(i, j)`
@@ -508,7 +512,18 @@ impl<const N: usize> DiskTable<N> {
                 v.push(turn(self.v[(g - 1 - j) * g + (g - 1 - i)]));
             }
         }
-        DiskTable { g, v }
+        DiskTable::from_nodes(g, v)
+    }
+
+    /// A table of `g × g` nodes, row by row (`g ≥ 2`).
+    fn from_nodes(g: usize, v: Vec<[f32; N]>) -> Self {
+        debug_assert!(g >= 2 && v.len() == g * g);
+        DiskTable {
+            g,
+            v,
+            half_span: (g - 1) as f32 * 0.5,
+            top: (g - 1) as f32 - 1e-4,
+        }
     }
 
     /// The grid's side and its nodes, row by row (`v` rows of `u`, each from −1 to 1).
@@ -525,20 +540,22 @@ impl<const N: usize> DiskTable<N> {
 
     #[inline(always)]
     fn at(&self, x: f32, y: f32) -> [f32; N] {
-        let s = (self.g - 1) as f32 * 0.5;
-        let fx = ((x + 1.0) * s).clamp(0.0, (self.g - 1) as f32 - 1e-4);
-        let fy = ((y + 1.0) * s).clamp(0.0, (self.g - 1) as f32 - 1e-4);
-        let (i, j) = (fx as usize, fy as usize);
+        let s = self.half_span;
+        let fx = ((x + 1.0) * s).clamp(0.0, self.top);
+        let fy = ((y + 1.0) * s).clamp(0.0, self.top);
+        // Through `i32`: the clamp keeps both in range, and the saturating `f32 → usize`
+        // cast costs several times the instructions of `f32 → i32`.
+        let (i, j) = (fx as i32 as usize, fy as i32 as usize);
         let (tx, ty) = (fx - i as f32, fy - j as f32);
         let k = j * self.g + i;
         // One bounds check for the four corners.
         let block = &self.v[k..k + self.g + 2];
         let (a, b, c, d) = (&block[0], &block[1], &block[self.g], &block[self.g + 1]);
         let mut out = [0.0; N];
+        let (w00, w10) = ((1.0 - tx) * (1.0 - ty), tx * (1.0 - ty));
+        let (w01, w11) = ((1.0 - tx) * ty, tx * ty);
         for n in 0..N {
-            let lo = a[n] + (b[n] - a[n]) * tx;
-            let hi = c[n] + (d[n] - c[n]) * tx;
-            out[n] = lo + (hi - lo) * ty;
+            out[n] = a[n] * w00 + b[n] * w10 + c[n] * w01 + d[n] * w11;
         }
         out
     }
@@ -568,6 +585,10 @@ pub(crate) struct ClassTable {
     /// piecewise-constant density over the cells of the equal-area map, of mass `D̄ h.z` (the
     /// microfacet sampling density), with an exact pdf (`dω = 2 dA`).
     cdf: Vec<f32>,
+    /// That density per cell, in solid angle: what [`ClassTable::pdf_h`] reads, worked out
+    /// once from `cdf` so that a pdf costs one lookup (the renderer asks for eight per light
+    /// sample).
+    cell_pdf: Vec<f32>,
 }
 
 impl ClassTable {
@@ -608,22 +629,33 @@ impl ClassTable {
 
     /// The solid-angle density with which [`ClassTable::sample_h`] draws `h`.
     pub(crate) fn pdf_h(&self, h: Vec3) -> f32 {
-        let Some(&total) = self.cdf.last() else {
-            return 0.0;
-        };
-        if total <= 0.0 || h.z <= 0.0 {
+        if self.cell_pdf.is_empty() || h.z <= 0.0 {
             return 0.0;
         }
         let n = self.cells();
         let step = 2.0 / n as f32;
         let (x, y) = disk_of(h);
-        let i = (((x + 1.0) / step).max(0.0) as usize).min(n - 1);
-        let j = (((y + 1.0) / step).max(0.0) as usize).min(n - 1);
-        let k = j * n + i;
-        let lo = if k == 0 { 0.0 } else { self.cdf[k - 1] };
-        // Density over the map, and dA = dω / 2.
-        0.5 * (self.cdf[k] - lo) / total / (step * step)
+        // Through `i32` (the cheap conversion): `x` and `y` lie in [−1, 1].
+        let i = (((x + 1.0) / step).max(0.0) as i32 as usize).min(n - 1);
+        let j = (((y + 1.0) / step).max(0.0) as i32 as usize).min(n - 1);
+        self.cell_pdf[j * n + i]
     }
+}
+
+/// The solid-angle density of each cell of an `n × n` map sampled by `cdf` (none when it has
+/// no mass): the cell's share of the mass over its area, and `dA = dω / 2`.
+fn cell_pdf(cdf: &[f32], n: usize) -> Vec<f32> {
+    let total = cdf.last().copied().unwrap_or(0.0);
+    if total <= 0.0 {
+        return Vec::new();
+    }
+    let step = 2.0 / n as f32;
+    (0..cdf.len())
+        .map(|k| {
+            let lo = if k == 0 { 0.0 } else { cdf[k - 1] };
+            0.5 * (cdf[k] - lo) / total / (step * step)
+        })
+        .collect()
 }
 
 /// The cumulative cell masses of a half-vector table: `D̄ h.z` at each cell's centre, for
@@ -714,15 +746,9 @@ impl SideTables {
         // square grid, which maps nodes onto nodes.
         let source = |p: usize, i: usize, j: usize| rotated_node(side, p, g, i, j);
         let unrotate = |p: usize, v: Vec3| crate::distant::from_table(side, p, v);
-        let mut d = DiskTable {
-            g,
-            v: vec![[0.0; 4 * CLASSES]; g * g],
-        };
+        let mut d = DiskTable::from_nodes(g, vec![[0.0; 4 * CLASSES]; g * g]);
         let gd = classes[0][0].dir.g;
-        let mut dir = DiskTable {
-            g: gd,
-            v: vec![[0.0; DIR_CHANNELS * CLASSES]; gd * gd],
-        };
+        let mut dir = DiskTable::from_nodes(gd, vec![[0.0; DIR_CHANNELS * CLASSES]; gd * gd]);
         for p in 0..2 {
             for (s, c) in classes[p].iter().enumerate() {
                 let k = SEGMENTS * p + s;
@@ -1002,7 +1028,7 @@ impl Facets {
         for (i, &k) in read.iter().enumerate() {
             v[k] = [sum[0][i], sum[1][i], sum[2][i], sum[3][i]];
         }
-        DiskTable { g, v }
+        DiskTable::from_nodes(g, v)
     }
 }
 
@@ -1183,6 +1209,7 @@ fn class_table(
         })
         .fold(f32::INFINITY, f32::min);
     let cdf = half_vector_cdf(&d);
+    let cell_pdf = cell_pdf(&cdf, d.g - 1);
     // The means above are estimates over 64 directions: keep a margin below them.
     let coupling_mean = if coupling_mean.is_finite() {
         (0.95 * coupling_mean).clamp(0.0, 0.9)
@@ -1191,6 +1218,7 @@ fn class_table(
     };
     ClassTable {
         cdf,
+        cell_pdf,
         d,
         dir,
         x_mean,
