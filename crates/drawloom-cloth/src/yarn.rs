@@ -543,11 +543,11 @@ impl<const N: usize> DiskTable<N> {
         let s = self.half_span;
         let fx = ((x + 1.0) * s).clamp(0.0, self.top);
         let fy = ((y + 1.0) * s).clamp(0.0, self.top);
-        // Through `i32`: the clamp keeps both in range, and the saturating `f32 → usize`
-        // cast costs several times the instructions of `f32 → i32`.
-        let (i, j) = (fx as i32 as usize, fy as i32 as usize);
+        // Through `i32`: the clamp keeps both in range, and the conversions between `f32` and
+        // `usize` cost several times those between `f32` and `i32`.
+        let (i, j) = (fx as i32, fy as i32);
         let (tx, ty) = (fx - i as f32, fy - j as f32);
-        let k = j * self.g + i;
+        let k = j as usize * self.g + i as usize;
         // One bounds check for the four corners.
         let block = &self.v[k..k + self.g + 2];
         let (a, b, c, d) = (&block[0], &block[1], &block[self.g], &block[self.g + 1]);
