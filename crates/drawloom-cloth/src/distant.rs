@@ -41,10 +41,11 @@
 //! - **Cost.** An `eval` is three table lookups (the direction tables at `wo` and `wi`, 16
 //!   channels; the facet table at `h`, 32) and the eight classes' lobes and bodies side by side
 //!   in vectors. The lookups weight the four nodes at once (one multiply per node, not a lerp
-//!   of lerps), the class loops have no branch in them, and where the processor has AVX2 the
-//!   whole kernel runs compiled for it ([`crate::simd`]): callgrind counts 1176 instructions
-//!   per `eval` before this and 807 after, and 2430 → 1932 per `sample` (a pdf is now one read
-//!   of a per-cell density, not a difference of the cumulative table).
+//!   of lerps) and find their cell with no float-to-integer conversion, the class loops have
+//!   no branch in them, and where the processor has AVX2 the whole kernel runs compiled for it
+//!   ([`crate::simd`]): callgrind counts 1176 instructions per `eval` before this and 762
+//!   after, and 2430 → 1899 per `sample` (a pdf is now one read of a per-cell density, not a
+//!   difference of the cumulative table).
 //!
 //! The back is this same model on the back's maps, where `f_warp` and `f_weft` trade places
 //! (the paper: "obtained by exchanging the values of f_warp and f_weft"); its classes are

@@ -434,6 +434,18 @@ pub(crate) struct DiskTable<const N: usize> {
     top: f32,
 }
 
+/// The grid cell of a coordinate `0 ≤ v < 2²¹` and the fraction across it, with no conversion
+/// between floats and integers (a lookup's dearest instructions): `v − ½ + 1.5 · 2²³` rounds to
+/// a whole number, whose low mantissa bits count from the offset. A whole `v` may come out as
+/// the cell below with fraction 1, which interpolates to the same value.
+#[inline(always)]
+fn cell_of(v: f32) -> (usize, f32) {
+    const OFFSET: f32 = 12_582_912.0;
+    let r = (v - 0.5) + OFFSET;
+    let i = r.to_bits().wrapping_sub(OFFSET.to_bits()) as usize;
+    (i, v - (r - OFFSET))
+}
+
 /// The equal-area map of a direction of the upper hemisphere.
 #[inline(always)]
 pub(crate) fn disk_of(w: Vec3) -> (f32, f32) {
@@ -541,13 +553,10 @@ impl<const N: usize> DiskTable<N> {
     #[inline(always)]
     fn at(&self, x: f32, y: f32) -> [f32; N] {
         let s = self.half_span;
-        let fx = ((x + 1.0) * s).clamp(0.0, self.top);
-        let fy = ((y + 1.0) * s).clamp(0.0, self.top);
-        // Through `i32`: the clamp keeps both in range, and the conversions between `f32` and
-        // `usize` cost several times those between `f32` and `i32`.
-        let (i, j) = (fx as i32, fy as i32);
-        let (tx, ty) = (fx - i as f32, fy - j as f32);
-        let k = j as usize * self.g + i as usize;
+        // `max` first: it turns a NaN into 0.
+        let (i, tx) = cell_of(((x + 1.0) * s).max(0.0).min(self.top));
+        let (j, ty) = cell_of(((y + 1.0) * s).max(0.0).min(self.top));
+        let k = j * self.g + i;
         // One bounds check for the four corners.
         let block = &self.v[k..k + self.g + 2];
         let (a, b, c, d) = (&block[0], &block[1], &block[self.g], &block[self.g + 1]);
@@ -1231,6 +1240,28 @@ fn class_table(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `cell_of` is the floor and the fraction, over every coordinate a table of up to 64
+    /// nodes meets, whole values and their neighbours included.
+    #[test]
+    fn a_cell_is_the_floor_and_the_fraction() {
+        let mut values: Vec<f32> = (0..=64 * 4096).map(|k| k as f32 / 4096.0).collect();
+        for n in 0..64 {
+            let w = n as f32;
+            values.extend(
+                [w.next_down(), w.next_up()]
+                    .into_iter()
+                    .filter(|v| *v >= 0.0),
+            );
+        }
+        for v in values {
+            let (i, t) = cell_of(v);
+            let at = i as f32 + t;
+            assert!((0.0..=1.0).contains(&t), "{v}: fraction {t}");
+            assert!(i as f32 == v.floor() || (v == v.floor() && i as f32 == v - 1.0 && t == 1.0));
+            assert!((at - v).abs() <= 1e-6 * v.max(1.0), "{v}: {i} + {t}");
+        }
+    }
     use crate::ClothParams;
 
     fn key(params: &ClothParams, cover: f32) -> TableKey {
