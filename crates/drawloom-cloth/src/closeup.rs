@@ -44,6 +44,7 @@ use glam::Vec3;
 
 use crate::distant::{FlatWeft, warp_seen};
 use crate::microfacet::{Population, TwoLobeHg, schlick};
+use crate::simd::twin;
 use crate::yarn::{lobe_bound, to_frame};
 use crate::{BsdfSample, Lobe, Rgb, luminance, pick, reflect, sample_cosine};
 
@@ -155,7 +156,7 @@ impl GapProbe<'_> {
 
 impl CloseUp<'_> {
     /// What depends on `wo` alone, computed once for every `wi` asked about it.
-    #[inline]
+    #[inline(always)]
     fn outgoing(&self, wo: Vec3) -> Outgoing {
         match &self.surface {
             Surface::Thread {
@@ -195,16 +196,26 @@ impl CloseUp<'_> {
         }
     }
 
-    /// The value, without the cosine.
-    pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {
+    twin! {
+        /// The value, without the cosine.
+        pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb = eval_avx2 / eval_portable;
+    }
+
+    #[inline(always)]
+    pub(crate) fn eval_portable(&self, wo: Vec3, wi: Vec3) -> Rgb {
         if wo.z <= 0.0 {
             return Rgb::ZERO;
         }
         self.eval_from(&self.outgoing(wo), wo, wi)
     }
 
-    /// `eval` and `pdf` together, sharing the work that depends on `wo`.
-    pub fn eval_pdf(&self, wo: Vec3, wi: Vec3) -> (Rgb, f32) {
+    twin! {
+        /// `eval` and `pdf` together, sharing the work that depends on `wo`.
+        pub fn eval_pdf(&self, wo: Vec3, wi: Vec3) -> (Rgb, f32) = eval_pdf_avx2 / eval_pdf_portable;
+    }
+
+    #[inline(always)]
+    pub(crate) fn eval_pdf_portable(&self, wo: Vec3, wi: Vec3) -> (Rgb, f32) {
         if wo.z <= 0.0 {
             return (Rgb::ZERO, 0.0);
         }
@@ -212,6 +223,7 @@ impl CloseUp<'_> {
         (self.eval_from(&out, wo, wi), self.pdf_from(&out, wo, wi))
     }
 
+    #[inline(always)]
     fn eval_from(&self, out: &Outgoing, wo: Vec3, wi: Vec3) -> Rgb {
         match &self.surface {
             Surface::Gap => Rgb::ZERO,
@@ -286,6 +298,7 @@ impl CloseUp<'_> {
         self.pdf_from(&self.outgoing(wo), wo, wi)
     }
 
+    #[inline(always)]
     fn pdf_from(&self, out: &Outgoing, wo: Vec3, wi: Vec3) -> f32 {
         let w = &out.w;
         let total: f32 = w.iter().sum();
@@ -309,8 +322,14 @@ impl CloseUp<'_> {
         pdf / total
     }
 
-    /// Draw a direction.
-    pub fn sample(&self, wo: Vec3, u_lobe: f32, u: [f32; 2]) -> Option<BsdfSample> {
+    twin! {
+        /// Draw a direction.
+        pub fn sample(&self, wo: Vec3, u_lobe: f32, u: [f32; 2]) -> Option<BsdfSample>
+            = sample_avx2 / sample_portable;
+    }
+
+    #[inline(always)]
+    pub(crate) fn sample_portable(&self, wo: Vec3, u_lobe: f32, u: [f32; 2]) -> Option<BsdfSample> {
         if wo.z <= 0.0 {
             return None;
         }

@@ -267,6 +267,7 @@ pub(crate) struct FlatWeft<'a> {
 
 impl FlatWeft<'_> {
     /// Reflection, with `back` the slant's turned-back factor.
+    #[inline(always)]
     pub(crate) fn reflect(&self, wo: Vec3, wi: Vec3, back: f32) -> Rgb {
         let t = &self.tables.classes[1][Segment::Flat as usize];
         let [ot, it] = [wo, wi].map(|w| to_table(self.side, 1, w));
@@ -343,7 +344,7 @@ impl Distant<'_> {
 
     /// [`Distant::eval`] as the baseline processor runs it.
     #[inline(always)]
-    fn eval_portable(&self, wo: Vec3, wi: Vec3) -> Rgb {
+    pub(crate) fn eval_portable(&self, wo: Vec3, wi: Vec3) -> Rgb {
         if wo.z <= 0.0 {
             return Rgb::ZERO;
         }
@@ -356,7 +357,7 @@ impl Distant<'_> {
     }
 
     #[inline(always)]
-    fn eval_pdf_portable(&self, wo: Vec3, wi: Vec3) -> (Rgb, f32) {
+    pub(crate) fn eval_pdf_portable(&self, wo: Vec3, wi: Vec3) -> (Rgb, f32) {
         if wo.z <= 0.0 {
             return (Rgb::ZERO, 0.0);
         }
@@ -449,7 +450,7 @@ impl Distant<'_> {
     }
 
     #[inline(always)]
-    fn sample_portable(&self, wo: Vec3, u_lobe: f32, u: [f32; 2]) -> Option<BsdfSample> {
+    pub(crate) fn sample_portable(&self, wo: Vec3, u_lobe: f32, u: [f32; 2]) -> Option<BsdfSample> {
         if wo.z <= 0.0 {
             return None;
         }
@@ -500,68 +501,4 @@ pub(crate) fn gap_open(gap_side: f32, depth_cells: f32, wo: Vec3) -> f32 {
     let (cx, cy) = ((wo.x / horiz).abs(), (wo.y / horiz).abs());
     let shift = depth_cells * tan;
     (gap_side - shift * cx).max(0.0) * (gap_side - shift * cy).max(0.0)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::testing::Pcg;
-    use crate::{ClothMaterial, ClothParams, Footprint};
-    use drawloom_weave::Weave;
-    use drawloom_wif::Rgb8;
-
-    /// The kernel compiled for AVX2 (where this processor has it) and as the baseline processor
-    /// runs it give the same bits: `eval`, `eval_pdf` and `sample`, both sides, reflection and
-    /// transmission.
-    #[test]
-    fn the_fast_kernel_gives_the_portable_bits() {
-        let twill: Vec<Vec<bool>> = ["##..", ".##.", "..##", "#..#"]
-            .iter()
-            .map(|r| r.chars().map(|c| c == '#').collect())
-            .collect();
-        let weave =
-            Weave::from_drawdown(&twill, Rgb8([200, 40, 50]), Rgb8([40, 60, 200]), 0.5, 0.85);
-        let m = ClothMaterial::new(&weave, ClothParams::default()).unwrap();
-        let mut rng = Pcg::new(5);
-        let dir = |rng: &mut Pcg| {
-            let z = rng.unit() * 2.0 - 1.0;
-            let phi = rng.unit() * std::f32::consts::TAU;
-            let r = (1.0 - z * z).max(0.0).sqrt();
-            Vec3::new(r * phi.cos(), r * phi.sin(), z)
-        };
-        for side in [Side::Front, Side::Back] {
-            for k in 0..64 {
-                let (x, y) = (k as f32 * 0.37 % 2.0, k as f32 * 0.61 % 2.0);
-                let crate::Bsdf::Distant(d) = m.bsdf(side, x, y, Footprint::round(5.0)) else {
-                    panic!("a wide footprint gives the distant model");
-                };
-                for _ in 0..64 {
-                    let (mut wo, wi) = (dir(&mut rng), dir(&mut rng));
-                    wo.z = wo.z.abs();
-                    let bits = |c: Rgb| c.to_array().map(f32::to_bits);
-                    assert_eq!(bits(d.eval(wo, wi)), bits(d.eval_portable(wo, wi)));
-                    let (f, pdf) = d.eval_pdf(wo, wi);
-                    let (g, pdf_p) = d.eval_pdf_portable(wo, wi);
-                    assert_eq!((bits(f), pdf.to_bits()), (bits(g), pdf_p.to_bits()));
-                    let u = [rng.unit(), rng.unit(), rng.unit()];
-                    let (a, b) = (
-                        d.sample(wo, u[0], [u[1], u[2]]),
-                        d.sample_portable(wo, u[0], [u[1], u[2]]),
-                    );
-                    assert_eq!(
-                        a.map(|s| (
-                            s.wi.to_array().map(f32::to_bits),
-                            bits(s.f),
-                            s.pdf.to_bits()
-                        )),
-                        b.map(|s| (
-                            s.wi.to_array().map(f32::to_bits),
-                            bits(s.f),
-                            s.pdf.to_bits()
-                        ))
-                    );
-                }
-            }
-        }
-    }
 }

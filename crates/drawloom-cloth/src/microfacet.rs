@@ -144,11 +144,24 @@ impl HemiPoint {
     }
 }
 
-/// Cell and fraction of `x ∈ [0, n − 1]` on a grid of `n` points (no `floor`: `x ≥ 0`).
+/// Cell and fraction of `x ∈ [0, n − 1]` on a grid of `n ≥ 2` points (NaN and what lies
+/// outside go to the nearest end).
 #[inline(always)]
 fn split(x: f32, n: usize) -> (usize, f32) {
-    let i = (x.max(0.0) as usize).min(n - 2);
-    (i, (x - i as f32).clamp(0.0, 1.0))
+    let (i, t) = cell_of(x.max(0.0).min((n - 1) as f32));
+    if i > n - 2 { (n - 2, 1.0) } else { (i, t) }
+}
+
+/// The grid cell of a coordinate `0 ≤ v < 2²¹` and the fraction across it, with no conversion
+/// between floats and integers (a lookup's dearest instructions): `v − ½ + 1.5 · 2²³` rounds to
+/// a whole number, whose low mantissa bits count from the offset. A whole `v` may come out as
+/// the cell below with fraction 1, which interpolates to the same value.
+#[inline(always)]
+pub(crate) fn cell_of(v: f32) -> (usize, f32) {
+    const OFFSET: f32 = 12_582_912.0;
+    let r = (v - 0.5) + OFFSET;
+    let i = r.to_bits().wrapping_sub(OFFSET.to_bits()) as usize;
+    (i, v - (r - OFFSET))
 }
 
 /// One thread population's facet distribution and everything tabulated from it.
@@ -309,7 +322,7 @@ impl Population {
     }
 
     /// Directional albedo of the Cook–Torrance lobe for base reflectance `f0`.
-    #[inline]
+    #[inline(always)]
     pub fn ct_albedo(&self, w: Vec3, f0: Vec3) -> Vec3 {
         let [e1, e5] = self.ct.at(w);
         (f0 * (e1 - e5) + Vec3::splat(e5)).min(Vec3::ONE)
@@ -436,6 +449,28 @@ impl TwoLobeHg {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `cell_of` is the floor and the fraction, over every coordinate a table of up to 64
+    /// nodes meets, whole values and their neighbours included.
+    #[test]
+    fn a_cell_is_the_floor_and_the_fraction() {
+        let mut values: Vec<f32> = (0..=64 * 4096).map(|k| k as f32 / 4096.0).collect();
+        for n in 0..64 {
+            let w = n as f32;
+            values.extend(
+                [w.next_down(), w.next_up()]
+                    .into_iter()
+                    .filter(|v| *v >= 0.0),
+            );
+        }
+        for v in values {
+            let (i, t) = cell_of(v);
+            let at = i as f32 + t;
+            assert!((0.0..=1.0).contains(&t), "{v}: fraction {t}");
+            assert!(i as f32 == v.floor() || (v == v.floor() && i as f32 == v - 1.0 && t == 1.0));
+            assert!((at - v).abs() <= 1e-6 * v.max(1.0), "{v}: {i} + {t}");
+        }
+    }
 
     #[test]
     fn distribution_is_normalised() {

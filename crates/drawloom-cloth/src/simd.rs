@@ -3,13 +3,16 @@
 //! The crate is built for baseline x86-64 (SSE2), so that one binary runs everywhere. The
 //! distant model's kernel works on eight classes at a time and on tables of 16 and 32 channels:
 //! with AVX2 its 8-wide loops take one instruction where SSE2 takes two, and the three-operand
-//! forms spill fewer registers.
+//! forms spill fewer registers. The close-up model gains the three-operand forms and the
+//! inlined lobe bound and flat weft. Callgrind, per call, on the bench's twill, before and
+//! after (with the lookup changes beside it): distant `eval` 1176 → 760, `sample` 2430 → 1900;
+//! close-up `eval` 1012 → 719, `sample` 1152 → 942.
 //!
 //! [`twin!`] writes a method twice: once compiled with AVX2 and FMA, called when the processor
 //! has them (checked by [`avx2`], a cached flag), and once as the baseline processor runs it.
 //! Both call the same `#[inline(always)]` body, so everything it inlines is compiled in both.
 //! The two do the same floating-point operations in the same order (no contraction into FMA is
-//! made without asking for it), so they give the same bits; `distant::tests` checks that they
+//! made without asking for it), so they give the same bits; `tests` below checks that they
 //! do. A closure handed to one generic dispatcher would do as well only where the compiler chose
 //! to inline it, and for `sample` it did not.
 
@@ -44,3 +47,87 @@ macro_rules! twin {
     };
 }
 pub(crate) use twin;
+
+#[cfg(test)]
+mod tests {
+    use crate::testing::Pcg;
+    use crate::{Bsdf, ClothMaterial, ClothParams, Footprint, Rgb};
+    use drawloom_weave::{Side, Weave};
+    use drawloom_wif::Rgb8;
+    use glam::Vec3;
+
+    /// Each twin compiled for AVX2 (where this processor has it) and as the baseline processor
+    /// runs it give the same bits: `eval`, `eval_pdf` and `sample` of the distant and the
+    /// close-up model, both sides, reflection and transmission, on a twill whose raised picks
+    /// hide the warp.
+    #[test]
+    fn the_fast_kernels_give_the_portable_bits() {
+        let twill: Vec<Vec<bool>> = ["##..", ".##.", "..##", "#..#"]
+            .iter()
+            .map(|r| r.chars().map(|c| c == '#').collect())
+            .collect();
+        let weave =
+            Weave::from_drawdown(&twill, Rgb8([200, 40, 50]), Rgb8([40, 60, 200]), 0.5, 0.85);
+        let m = ClothMaterial::new(&weave, ClothParams::default()).unwrap();
+        let mut rng = Pcg::new(5);
+        let dir = |rng: &mut Pcg| {
+            let z = rng.unit() * 2.0 - 1.0;
+            let phi = rng.unit() * std::f32::consts::TAU;
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            Vec3::new(r * phi.cos(), r * phi.sin(), z)
+        };
+        let bits = |c: Rgb| c.to_array().map(f32::to_bits);
+        let sample_bits = |s: Option<crate::BsdfSample>| {
+            s.map(|s| {
+                (
+                    s.wi.to_array().map(f32::to_bits),
+                    bits(s.f),
+                    s.pdf.to_bits(),
+                )
+            })
+        };
+        let (mut distant, mut close) = (0, 0);
+        for side in [Side::Front, Side::Back] {
+            for footprint in [5.0, 0.01] {
+                for k in 0..64 {
+                    let (x, y) = (k as f32 * 0.37 % 2.0, k as f32 * 0.61 % 2.0);
+                    let bsdf = m.bsdf(side, x, y, Footprint::round(footprint));
+                    for _ in 0..64 {
+                        let (mut wo, wi) = (dir(&mut rng), dir(&mut rng));
+                        wo.z = wo.z.abs();
+                        let u = [rng.unit(), rng.unit(), rng.unit()];
+                        match &bsdf {
+                            Bsdf::Distant(d) => {
+                                distant += 1;
+                                assert_eq!(bits(d.eval(wo, wi)), bits(d.eval_portable(wo, wi)));
+                                let ((f, p), (g, q)) =
+                                    (d.eval_pdf(wo, wi), d.eval_pdf_portable(wo, wi));
+                                assert_eq!((bits(f), p.to_bits()), (bits(g), q.to_bits()));
+                                assert_eq!(
+                                    sample_bits(d.sample(wo, u[0], [u[1], u[2]])),
+                                    sample_bits(d.sample_portable(wo, u[0], [u[1], u[2]]))
+                                );
+                            }
+                            Bsdf::CloseUp(c) => {
+                                close += 1;
+                                assert_eq!(bits(c.eval(wo, wi)), bits(c.eval_portable(wo, wi)));
+                                let ((f, p), (g, q)) =
+                                    (c.eval_pdf(wo, wi), c.eval_pdf_portable(wo, wi));
+                                assert_eq!((bits(f), p.to_bits()), (bits(g), q.to_bits()));
+                                assert_eq!(
+                                    sample_bits(c.sample(wo, u[0], [u[1], u[2]])),
+                                    sample_bits(c.sample_portable(wo, u[0], [u[1], u[2]]))
+                                );
+                            }
+                            _ => {}
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            distant > 4000 && close > 4000,
+            "{distant} distant, {close} close-up"
+        );
+    }
+}

@@ -76,7 +76,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 use drawloom_weave::{SEGMENTS, Segment};
 use glam::Vec3;
 
-use crate::microfacet::Population;
+use crate::microfacet::{Population, cell_of};
 use crate::params::{ClothParams, Twist};
 
 /// Fibre density across a yarn (`u ∈ [−1, 1]`) at twist phase `phase` (turns): thickest on
@@ -293,7 +293,7 @@ impl YarnShape {
 /// The point's bound on its lobe's albedo towards `w` (cloth frame), for the white base
 /// reflectance `f0` of the coupling: the tilted lobe's albedo, times what the tilt lets the
 /// cloth's plane see of it, `min(1, n_t·w / n·w)`.
-#[inline]
+#[inline(always)]
 pub(crate) fn lobe_bound(fibre: &Population, frame: &[Vec3; 3], w: Vec3, f0: f32) -> f32 {
     let l = to_frame(frame, w);
     if l.z <= 0.0 || w.z <= 0.0 {
@@ -432,18 +432,6 @@ pub(crate) struct DiskTable<const N: usize> {
     /// as much as its arithmetic.
     half_span: f32,
     top: f32,
-}
-
-/// The grid cell of a coordinate `0 ≤ v < 2²¹` and the fraction across it, with no conversion
-/// between floats and integers (a lookup's dearest instructions): `v − ½ + 1.5 · 2²³` rounds to
-/// a whole number, whose low mantissa bits count from the offset. A whole `v` may come out as
-/// the cell below with fraction 1, which interpolates to the same value.
-#[inline(always)]
-fn cell_of(v: f32) -> (usize, f32) {
-    const OFFSET: f32 = 12_582_912.0;
-    let r = (v - 0.5) + OFFSET;
-    let i = r.to_bits().wrapping_sub(OFFSET.to_bits()) as usize;
-    (i, v - (r - OFFSET))
 }
 
 /// The equal-area map of a direction of the upper hemisphere.
@@ -1241,27 +1229,6 @@ fn class_table(
 mod tests {
     use super::*;
 
-    /// `cell_of` is the floor and the fraction, over every coordinate a table of up to 64
-    /// nodes meets, whole values and their neighbours included.
-    #[test]
-    fn a_cell_is_the_floor_and_the_fraction() {
-        let mut values: Vec<f32> = (0..=64 * 4096).map(|k| k as f32 / 4096.0).collect();
-        for n in 0..64 {
-            let w = n as f32;
-            values.extend(
-                [w.next_down(), w.next_up()]
-                    .into_iter()
-                    .filter(|v| *v >= 0.0),
-            );
-        }
-        for v in values {
-            let (i, t) = cell_of(v);
-            let at = i as f32 + t;
-            assert!((0.0..=1.0).contains(&t), "{v}: fraction {t}");
-            assert!(i as f32 == v.floor() || (v == v.floor() && i as f32 == v - 1.0 && t == 1.0));
-            assert!((at - v).abs() <= 1e-6 * v.max(1.0), "{v}: {i} + {t}");
-        }
-    }
     use crate::ClothParams;
 
     fn key(params: &ClothParams, cover: f32) -> TableKey {
