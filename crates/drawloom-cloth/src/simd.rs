@@ -96,28 +96,29 @@ mod tests {
                         let (mut wo, wi) = (dir(&mut rng), dir(&mut rng));
                         wo.z = wo.z.abs();
                         let u = [rng.unit(), rng.unit(), rng.unit()];
+                        // The same checks on either model (their twins are methods of
+                        // two types).
+                        macro_rules! same_bits {
+                            ($model:expr) => {{
+                                let m = $model;
+                                assert_eq!(bits(m.eval(wo, wi)), bits(m.eval_portable(wo, wi)));
+                                let ((f, p), (g, q)) =
+                                    (m.eval_pdf(wo, wi), m.eval_pdf_portable(wo, wi));
+                                assert_eq!((bits(f), p.to_bits()), (bits(g), q.to_bits()));
+                                assert_eq!(
+                                    sample_bits(m.sample(wo, u[0], [u[1], u[2]])),
+                                    sample_bits(m.sample_portable(wo, u[0], [u[1], u[2]]))
+                                );
+                            }};
+                        }
                         match &bsdf {
                             Bsdf::Distant(d) => {
                                 distant += 1;
-                                assert_eq!(bits(d.eval(wo, wi)), bits(d.eval_portable(wo, wi)));
-                                let ((f, p), (g, q)) =
-                                    (d.eval_pdf(wo, wi), d.eval_pdf_portable(wo, wi));
-                                assert_eq!((bits(f), p.to_bits()), (bits(g), q.to_bits()));
-                                assert_eq!(
-                                    sample_bits(d.sample(wo, u[0], [u[1], u[2]])),
-                                    sample_bits(d.sample_portable(wo, u[0], [u[1], u[2]]))
-                                );
+                                same_bits!(d);
                             }
                             Bsdf::CloseUp(c) => {
                                 close += 1;
-                                assert_eq!(bits(c.eval(wo, wi)), bits(c.eval_portable(wo, wi)));
-                                let ((f, p), (g, q)) =
-                                    (c.eval_pdf(wo, wi), c.eval_pdf_portable(wo, wi));
-                                assert_eq!((bits(f), p.to_bits()), (bits(g), q.to_bits()));
-                                assert_eq!(
-                                    sample_bits(c.sample(wo, u[0], [u[1], u[2]])),
-                                    sample_bits(c.sample_portable(wo, u[0], [u[1], u[2]]))
-                                );
+                                same_bits!(c);
                             }
                             _ => {}
                         }
