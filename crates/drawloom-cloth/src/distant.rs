@@ -43,8 +43,8 @@
 //!   in vectors. The lookups weight the four nodes at once (one multiply per node, not a lerp
 //!   of lerps) and find their cell with no float-to-integer conversion, the class loops have
 //!   no branch in them, and where the processor has AVX2 the whole kernel runs compiled for it
-//!   ([`crate::simd`]): callgrind counts 1176 instructions per `eval` before this and 762
-//!   after, and 2430 → 1899 per `sample` (a pdf is now one read of a per-cell density, not a
+//!   ([`crate::simd`]): callgrind counts 1176 instructions per `eval` before this and 745
+//!   after, and 2430 → 1835 per `sample` (a pdf is now one read of a per-cell density, not a
 //!   difference of the cumulative table).
 //!
 //! The back is this same model on the back's maps, where `f_warp` and `f_weft` trade places

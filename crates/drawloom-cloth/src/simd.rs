@@ -5,8 +5,9 @@
 //! with AVX2 its 8-wide loops take one instruction where SSE2 takes two, and the three-operand
 //! forms spill fewer registers. The close-up model gains the three-operand forms and the
 //! inlined lobe bound and flat weft. Callgrind, per call, on the bench's twill, before and
-//! after (with the lookup changes beside it): distant `eval` 1176 → 760, `sample` 2430 → 1900;
-//! close-up `eval` 1012 → 719, `sample` 1152 → 942.
+//! after (with the lookup changes beside it): distant `eval` 1176 → 745, `sample` 2430 → 1835;
+//! close-up `eval` 1012 → 708, `sample` 1152 → 932. The dispatching method is inlined into its
+//! caller, so a call through [`crate::Bsdf`] makes one call, to the twin.
 //!
 //! [`twin!`] writes a method twice: once compiled with AVX2 and FMA, called when the processor
 //! has them (checked by [`avx2`], a cached flag), and once as the baseline processor runs it.
@@ -30,6 +31,7 @@ macro_rules! twin {
     ($(#[$meta:meta])* $vis:vis fn $name:ident(&self $(, $arg:ident: $ty:ty)*) -> $ret:ty
         = $fast:ident / $portable:ident;) => {
         $(#[$meta])*
+        #[inline]
         $vis fn $name(&self $(, $arg: $ty)*) -> $ret {
             #[cfg(target_arch = "x86_64")]
             if $crate::simd::avx2() {
