@@ -773,11 +773,7 @@ impl<'a> Plan<'a> {
             &ys,
             &|col, row| {
                 let (i, j) = (ends_on_page[col], picks_on_page[row]);
-                Fill::Solid(if self.weave.warp_on_top(self.style.side, i, j) {
-                    self.weave.warp[i].rgb8.0
-                } else {
-                    self.weave.weft[j].rgb8.0
-                })
+                Fill::Solid(self.weave.top_rgb8(self.style.side, i, j).0)
             },
             &bold_col,
             &bold_row,
@@ -1148,11 +1144,7 @@ mod tests {
                 let at = |(x, y): (usize, usize)| img.pixels[y * img.width + x];
                 for j in 0..weave.picks() {
                     for i in 0..weave.ends() {
-                        let want = if weave.warp_on_top(side, i, j) {
-                            weave.warp[i].rgb8.0
-                        } else {
-                            weave.weft[j].rgb8.0
-                        };
+                        let want = weave.top_rgb8(side, i, j).0;
                         let got = at(plan.drawdown_centre(0, i, j).unwrap());
                         assert_eq!(got, want, "{layout:?} {side:?} end {i} pick {j}");
                     }

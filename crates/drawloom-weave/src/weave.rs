@@ -69,6 +69,11 @@ pub enum Side {
 }
 
 impl Side {
+    /// The back where `back` is set, else the front (a command's `--back`, a page's check box).
+    pub fn from_back(back: bool) -> Side {
+        if back { Side::Back } else { Side::Front }
+    }
+
     /// The other side.
     pub fn flip(self) -> Side {
         match self {
@@ -359,6 +364,15 @@ impl Weave {
     #[inline]
     pub fn warp_on_top(&self, side: Side, i: usize, j: usize) -> bool {
         self.warp_up(i, j) == (side == Side::Front)
+    }
+
+    /// The colour as the draft gives it (sRGB bytes) seen at crossing `(i, j)` from `side`.
+    pub fn top_rgb8(&self, side: Side, i: usize, j: usize) -> Rgb8 {
+        if self.warp_on_top(side, i, j) {
+            self.warp[i].rgb8
+        } else {
+            self.weft[j].rgb8
+        }
     }
 
     /// The colour (linear RGB) seen at crossing `(i, j)` from `side`.

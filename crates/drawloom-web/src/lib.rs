@@ -119,7 +119,7 @@ impl WebDraft {
     pub fn draft_svg(&self, back: bool) -> Result<String, JsError> {
         let style = DraftStyle {
             cell: None,
-            side: if back { Side::Back } else { Side::Front },
+            side: Side::from_back(back),
             layout: Layout::default(),
             cells: Cells::Auto,
             number_every: None,
@@ -136,17 +136,12 @@ impl WebDraft {
     /// The colour of the thread on top of each cell, `picks × ends × 3` bytes, row by row
     /// (pick 1 first), as the drawdown has it.
     pub fn drawdown_colors(&self, back: bool) -> Vec<u8> {
-        let side = if back { Side::Back } else { Side::Front };
+        let side = Side::from_back(back);
         let w = &self.weave;
         let mut out = Vec::with_capacity(w.ends() * w.picks() * 3);
         for j in 0..w.picks() {
             for i in 0..w.ends() {
-                let c = if w.warp_on_top(side, i, j) {
-                    w.warp[i].rgb8.0
-                } else {
-                    w.weft[j].rgb8.0
-                };
-                out.extend_from_slice(&c);
+                out.extend_from_slice(&w.top_rgb8(side, i, j).0);
             }
         }
         out
@@ -158,7 +153,7 @@ impl WebDraft {
     /// a dark table behind the cloth.
     pub fn fabric_rgba(&self, width: usize, height: usize, mm_per_px: f32, back: bool) -> Vec<u8> {
         let maps = &self.maps;
-        let side = if back { Side::Back } else { Side::Front };
+        let side = Side::from_back(back);
         let (width, height) = (width.min(4096), height.min(4096));
         let mut out = Vec::with_capacity(width * height * 4);
         for y in 0..height {
@@ -323,13 +318,13 @@ impl WebCloth {
     ) -> Vec<f32> {
         let d = self
             .material
-            .distant(side_of(back), x, y, Footprint::round(radius_mm));
+            .distant(Side::from_back(back), x, y, Footprint::round(radius_mm));
         eval_pairs(dirs, |wo, wi| d.eval(wo, wi))
     }
 
     /// The close-up model at `(x, y)` mm, as [`WebCloth::eval_distant`].
     pub fn eval_close_up(&self, back: bool, x: f32, y: f32, dirs: &[f32]) -> Vec<f32> {
-        let c = self.material.close_up(side_of(back), x, y);
+        let c = self.material.close_up(Side::from_back(back), x, y);
         eval_pairs(dirs, |wo, wi| c.eval(wo, wi))
     }
 
@@ -337,7 +332,7 @@ impl WebCloth {
     pub fn eval_blend(&self, back: bool, x: f32, y: f32, radius_mm: f32, dirs: &[f32]) -> Vec<f32> {
         let b = self
             .material
-            .bsdf(side_of(back), x, y, Footprint::round(radius_mm));
+            .bsdf(Side::from_back(back), x, y, Footprint::round(radius_mm));
         eval_pairs(dirs, |wo, wi| b.eval(wo, wi))
     }
 
@@ -572,10 +567,6 @@ impl WebStill {
         }
         out
     }
-}
-
-fn side_of(back: bool) -> Side {
-    if back { Side::Back } else { Side::Front }
 }
 
 fn eval_pairs(dirs: &[f32], f: impl Fn(Vec3, Vec3) -> drawloom_cloth::Rgb) -> Vec<f32> {

@@ -432,11 +432,7 @@ mod tests {
                     let col = ((xc / repeat_w).floor(), find(&weave.warp, xc % repeat_w));
                     let j = find(&weave.weft, ym % repeat_h);
                     let i = col.1;
-                    let want = if weave.warp_on_top(side, i, j) {
-                        weave.warp[i].rgb8.0
-                    } else {
-                        weave.weft[j].rgb8.0
-                    };
+                    let want = weave.top_rgb8(side, i, j).0;
                     let key = (
                         col.0 as usize * 1000 + col.1,
                         (ym / repeat_h) as usize * 1000 + j,

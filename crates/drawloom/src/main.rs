@@ -591,7 +591,7 @@ fn draft_command(args: DraftArgs) -> Result<()> {
     let title = title_of(&read, args.file.as_deref());
     let style = draft_image::DraftStyle {
         cell: args.cell.map(usize::from),
-        side: if args.back { Side::Back } else { Side::Front },
+        side: Side::from_back(args.back),
         layout: draft_image::Layout {
             threading: match args.threading {
                 UpDown::Top => Vertical::Top,
@@ -993,7 +993,7 @@ fn fabric_command(args: FabricArgs) -> Result<()> {
     let read = load_warning(args.file.as_deref())?;
     let weave = weave_of(&read.draft, &args.sett);
     let params = bsdf_tool::params(&args.params)?;
-    let side = if args.back { Side::Back } else { Side::Front };
+    let side = Side::from_back(args.back);
     let area = fabric::area_mm(args.size, width, height)?;
     let (scene, camera) = fabric::scene(&weave, params, side, area)?;
     let settings = drawloom_render::Settings {
