@@ -98,6 +98,8 @@ struct Outgoing {
 #[derive(Clone, Debug)]
 pub struct CloseUp<'a> {
     pub(crate) surface: Surface,
+    /// The colour of the thread seen (zero in a gap): what a plain texture shows here.
+    pub(crate) color: Rgb,
     pub(crate) fibre_pop: &'a Population,
     pub(crate) hg: TwoLobeHg,
     pub(crate) hg_norm: f32,

@@ -337,6 +337,12 @@ pub struct Distant<'a> {
 type Weights = [f32; 2 * SEGMENTS + 2];
 
 impl Distant<'_> {
+    /// The colour of the threads seen, weighted by the area each covers (the maps' colour).
+    pub fn texture_color(&self) -> Rgb {
+        let [warp, weft] = self.mix.w.map(|row| row.iter().sum::<f32>());
+        warp * self.mix.colors[0] + weft * self.mix.colors[1]
+    }
+
     twin! {
         /// The value, without the cosine.
         pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb = eval_avx2 / eval_portable;

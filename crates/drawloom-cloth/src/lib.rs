@@ -376,6 +376,28 @@ impl Bsdf<'_> {
             Bsdf::Blend(b) => b.pass_through(wo),
         }
     }
+
+    /// The colour a plain texture would show here: the reflectance, or the colour of the
+    /// threads seen, weighted by the area each covers (gaps add none). A denoiser's albedo
+    /// guide; it costs nothing once the BSDF is built.
+    pub fn texture_color(&self) -> Rgb {
+        match self {
+            Bsdf::Diffuse(b) => b.reflectance,
+            Bsdf::Distant(b) => b.texture_color(),
+            Bsdf::CloseUp(b) => b.color,
+            Bsdf::Blend(b) => (1.0 - b.w) * b.near.color + b.w * b.far.texture_color(),
+        }
+    }
+
+    /// The distant model's share of the cloth's BSDF: 0 close up, 1 from afar (0 for other
+    /// materials).
+    pub fn far_weight(&self) -> f32 {
+        match self {
+            Bsdf::Diffuse(_) | Bsdf::CloseUp(_) => 0.0,
+            Bsdf::Distant(_) => 1.0,
+            Bsdf::Blend(b) => b.w,
+        }
+    }
 }
 
 /// The three calls of the BSDF contract (see the crate's documentation), for any BSDF: what the

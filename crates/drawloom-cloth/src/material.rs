@@ -620,6 +620,7 @@ impl ClothMaterial {
         let q = self.maps.query(side, x, y);
         let base = CloseUp {
             surface: Surface::Gap,
+            color: Rgb::ZERO,
             fibre_pop: &self.fibre_pops[0],
             hg: self.hg,
             hg_norm: self.hg_norm,
@@ -648,6 +649,7 @@ impl ClothMaterial {
                 surface: Surface::Fibre {
                     albedo: fibre_albedo,
                 },
+                color,
                 ..base
             };
         }
@@ -683,6 +685,7 @@ impl ClothMaterial {
                 fibre,
                 fibre_albedo,
             },
+            color,
             fibre_pop: &self.fibre_pops[pop],
             hiding,
             ..base

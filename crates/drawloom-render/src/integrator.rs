@@ -172,18 +172,18 @@ struct Guide {
 }
 
 impl Guide {
-    /// What a ray along `d` sees at `hit`, for a footprint of `footprint_uv`.
-    fn at(scene: &Scene, hit: &Hit, d: Vec3, footprint_uv: Vec2) -> Guide {
-        let (albedo, level) = scene.weave_colour(hit, d, footprint_uv);
+    /// What a ray along `d` sees at `hit`, shaded as `s`: read off the BSDF already built
+    /// there, so a guide costs no lookup of its own.
+    fn at(s: &Shading<'_>, hit: &Hit, d: Vec3) -> Guide {
         let normal = if hit.side_facing(d) == drawloom_cloth::Side::Front {
             hit.ns
         } else {
             -hit.ns
         };
         Guide {
-            albedo,
+            albedo: s.bsdf.texture_color(),
             normal,
-            level,
+            level: s.bsdf.far_weight(),
         }
     }
 }
@@ -357,12 +357,8 @@ impl<'a> PathTracer<'a> {
                 let Some(hit) = scene.intersect(cam.position, d, f32::INFINITY) else {
                     return Guide::default();
                 };
-                Guide::at(
-                    scene,
-                    &hit,
-                    d,
-                    footprint_uv(cam.position, d, ddx, ddy, &hit),
-                )
+                let s = scene.shade(&hit, d, footprint_uv(cam.position, d, ddx, ddy, &hit));
+                Guide::at(&s, &hit, d)
             })
             .collect();
         Aovs {
@@ -458,10 +454,10 @@ impl<'a> PathTracer<'a> {
             } else {
                 Vec2::splat(SECONDARY_FOOTPRINT_UV)
             };
-            if path.vertex == 1 {
-                guide = Guide::at(scene, &hit, path.d, footprint);
-            }
             let s = scene.shade(&hit, path.d, footprint);
+            if path.vertex == 1 {
+                guide = Guide::at(&s, &hit, path.d);
+            }
             let wo = s.to_local(-path.d);
             // Straight through the gaps.
             let pass = s.bsdf.pass_through(wo);

@@ -414,24 +414,6 @@ impl Scene {
         cloth.pass_through(side, x, y, fp, wo)
     }
 
-    /// The colour a plain texture would show at `hit` seen along `d` (the weave's
-    /// fraction-weighted thread colour, or the diffuse reflectance), and the cloth's level of
-    /// detail there (the distant model's weight; 0 for other materials).
-    pub fn weave_colour(&self, hit: &Hit, d: Vec3, footprint_uv: Vec2) -> (Rgb, f32) {
-        match &self.materials[self.objects[hit.object].material] {
-            Material::Diffuse(m) => (m.reflectance, 0.0),
-            Material::Cloth { cloth, mm_per_uv } => {
-                let (side, _) = self.frame(hit, d);
-                let r = (footprint_uv * *mm_per_uv).length() * std::f32::consts::FRAC_1_SQRT_2;
-                let t =
-                    cloth
-                        .maps()
-                        .lookup(side, hit.uv.x * mm_per_uv.x, hit.uv.y * mm_per_uv.y, r);
-                (Rgb::from(t.color()), cloth.far_weight(r))
-            }
-        }
-    }
-
     /// The side facing a viewer along `d`, and its frame (`t_warp`, `t_weft`, `n`).
     fn frame(&self, hit: &Hit, d: Vec3) -> (Side, [Vec3; 3]) {
         let side = hit.side_facing(d);
