@@ -88,7 +88,9 @@ pub struct TriHit {
 }
 
 /// A node of the 4-wide tree: its children's boxes, lane by lane (empty lanes hold an empty
-/// box, which no ray meets).
+/// box, which no ray meets), and which lanes are leaves and which inner nodes, as bit masks,
+/// so that a visit picks its leaves and its children out of the lanes the ray meets without a
+/// branch per lane.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 struct Node4 {
@@ -98,8 +100,13 @@ struct Node4 {
     max: [[f32; 4]; 3],
     /// Per lane: the child node (inner) or the first triangle (leaf).
     child: [u32; 4],
-    /// Per lane: triangles in a leaf, 0 for an inner child or an empty lane.
-    count: [u32; 4],
+    /// Per lane: triangles in a leaf (at most [`MAX_LEAF`]), 0 for an inner child or an empty
+    /// lane.
+    count: [u8; 4],
+    /// Bit `lane`: the lane is a leaf.
+    leaves: u8,
+    /// Bit `lane`: the lane is an inner node.
+    inner: u8,
 }
 
 impl Node4 {
@@ -108,22 +115,29 @@ impl Node4 {
         max: [[f32::NEG_INFINITY; 4]; 3],
         child: [u32::MAX; 4],
         count: [0; 4],
+        leaves: 0,
+        inner: 0,
     };
 
     /// The entry distance of the ray into each lane's box, and a bit mask of the lanes it
     /// enters before `t_max`. Written lane by lane without branches, for the compiler to
-    /// vectorise.
+    /// vectorise; the ray's signs pick each axis's near and far planes, so no lane needs the
+    /// two ordered.
     #[inline(always)]
-    fn hit(&self, o: [f32; 3], inv_d: [f32; 3], t_max: f32) -> ([f32; 4], u32) {
+    fn hit(&self, ray: &BoxRay, t_max: f32) -> ([f32; 4], u32) {
         let mut near = [0.0f32; 4];
         let mut far = [t_max; 4];
         for axis in 0..3 {
+            let (first, second) = if ray.negative[axis] {
+                (&self.max[axis], &self.min[axis])
+            } else {
+                (&self.min[axis], &self.max[axis])
+            };
             for lane in 0..4 {
-                let t0 = (self.min[axis][lane] - o[axis]) * inv_d[axis];
-                let t1 = (self.max[axis][lane] - o[axis]) * inv_d[axis];
-                let (lo, hi) = if t0 < t1 { (t0, t1) } else { (t1, t0) };
-                near[lane] = if lo > near[lane] { lo } else { near[lane] };
-                far[lane] = if hi < far[lane] { hi } else { far[lane] };
+                let t0 = (first[lane] - ray.o[axis]) * ray.inv_d[axis];
+                let t1 = (second[lane] - ray.o[axis]) * ray.inv_d[axis];
+                near[lane] = if t0 > near[lane] { t0 } else { near[lane] };
+                far[lane] = if t1 < far[lane] { t1 } else { far[lane] };
             }
         }
         let mut mask = 0;
@@ -131,6 +145,25 @@ impl Node4 {
             mask |= u32::from(near[lane] <= far[lane]) << lane;
         }
         (near, mask)
+    }
+}
+
+/// A ray as the box tests take it: its origin, its inverse direction and the signs of its
+/// direction.
+struct BoxRay {
+    o: [f32; 3],
+    inv_d: [f32; 3],
+    negative: [bool; 3],
+}
+
+impl BoxRay {
+    fn new(o: Vec3A, d: Vec3A) -> BoxRay {
+        let inv_d = safe_inverse(d);
+        BoxRay {
+            o: o.to_array(),
+            inv_d,
+            negative: inv_d.map(|c| c < 0.0),
+        }
     }
 }
 
@@ -183,6 +216,10 @@ fn permute_in_place<T: Copy>(items: &mut [T], order: &mut [u32]) {
 
 const BINS: usize = 12;
 const LEAF: usize = 4;
+/// The most triangles a leaf holds: a node that no split improves stays a leaf up to this
+/// size (a node's lane counts them in a byte).
+const MAX_LEAF: usize = 16;
+const _: () = assert!(MAX_LEAF <= u8::MAX as usize);
 
 impl Bvh {
     /// Build over `tris`.
@@ -248,7 +285,7 @@ impl Bvh {
         t_max: f32,
     ) -> Option<TriHit> {
         let (o, d) = (Vec3A::from(o), Vec3A::from(d));
-        let (oa, inv_d) = (o.to_array(), safe_inverse(d));
+        let ray = BoxRay::new(o, d);
         let mut best: Option<TriHit> = None;
         let mut t_best = t_max;
         // Each entry: a node and the distance at which the ray enters its box, so a node
@@ -262,44 +299,58 @@ impl Bvh {
                 continue;
             }
             let node = &self.nodes[here as usize];
-            let (t, mut mask) = node.hit(oa, inv_d, t_best);
+            let (t, mask) = node.hit(&ray, t_best);
             // Leaves first (they may shorten the ray), then the inner children, pushed
             // farthest first so that the nearest is visited next.
-            let mut inner: [(f32, u32); 4] = [(f32::INFINITY, 0); 4];
-            let mut n_inner = 0;
-            while mask != 0 {
-                let lane = mask.trailing_zeros() as usize;
-                mask &= mask - 1;
-                let t_lane = t[lane];
-                let count = node.count[lane];
-                if count > 0 {
-                    let first = node.child[lane] as usize;
-                    for tri in &self.tris[first..first + count as usize] {
-                        if let Some((dist, b1, b2)) = intersect_tri(tri, o, d, t_best) {
-                            t_best = dist;
-                            best = Some(TriHit {
-                                t: dist,
-                                object: tri.object,
-                                index: tri.index,
-                                b1,
-                                b2,
-                            });
-                        }
+            let mut leaves = mask & u32::from(node.leaves);
+            while leaves != 0 {
+                let lane = leaves.trailing_zeros() as usize;
+                leaves &= leaves - 1;
+                let first = node.child[lane] as usize;
+                let count = usize::from(node.count[lane]);
+                for tri in &self.tris[first..first + count] {
+                    if let Some((dist, b1, b2)) = intersect_tri(tri, o, d, t_best) {
+                        t_best = dist;
+                        best = Some(TriHit {
+                            t: dist,
+                            object: tri.object,
+                            index: tri.index,
+                            b1,
+                            b2,
+                        });
                     }
-                } else if node.child[lane] != u32::MAX {
-                    inner[n_inner] = (t_lane, node.child[lane]);
-                    n_inner += 1;
                 }
             }
+            let mut inner = mask & u32::from(node.inner);
+            if inner == 0 {
+                continue;
+            }
+            if inner & (inner - 1) == 0 {
+                // One child, the common case: no order to find.
+                let lane = inner.trailing_zeros() as usize;
+                if t[lane] <= t_best && sp < stack.len() {
+                    stack[sp] = (node.child[lane], t[lane]);
+                    sp += 1;
+                }
+                continue;
+            }
+            let mut order: [(f32, u32); 4] = [(f32::INFINITY, 0); 4];
+            let mut n = 0;
+            while inner != 0 {
+                let lane = inner.trailing_zeros() as usize;
+                inner &= inner - 1;
+                order[n] = (t[lane], node.child[lane]);
+                n += 1;
+            }
             // Farthest first: an insertion sort of at most four.
-            for i in 1..n_inner {
+            for i in 1..n {
                 let mut j = i;
-                while j > 0 && inner[j - 1].0 < inner[j].0 {
-                    inner.swap(j - 1, j);
+                while j > 0 && order[j - 1].0 < order[j].0 {
+                    order.swap(j - 1, j);
                     j -= 1;
                 }
             }
-            for &(t_in, child) in &inner[..n_inner] {
+            for &(t_in, child) in &order[..n] {
                 if t_in <= t_best && sp < stack.len() {
                     stack[sp] = (child, t_in);
                     sp += 1;
@@ -340,37 +391,40 @@ impl Bvh {
         visit: &mut dyn FnMut(&TriHit) -> bool,
     ) -> bool {
         let (o, d) = (Vec3A::from(o), Vec3A::from(d));
-        let (oa, inv_d) = (o.to_array(), safe_inverse(d));
+        let ray = BoxRay::new(o, d);
         stack[0] = 0;
         let mut sp = 1usize;
         while sp > 0 {
             sp -= 1;
             let node = &self.nodes[stack[sp] as usize];
-            let (_, mut mask) = node.hit(oa, inv_d, t_max);
-            while mask != 0 {
-                let lane = mask.trailing_zeros() as usize;
-                mask &= mask - 1;
-                let count = node.count[lane];
-                if count > 0 {
-                    let first = node.child[lane] as usize;
-                    for tri in &self.tris[first..first + count as usize] {
-                        if let Some((dist, b1, b2)) = intersect_tri(tri, o, d, t_max) {
-                            let hit = TriHit {
-                                t: dist,
-                                object: tri.object,
-                                index: tri.index,
-                                b1,
-                                b2,
-                            };
-                            if !visit(&hit) {
-                                return true;
-                            }
+            let (_, mask) = node.hit(&ray, t_max);
+            let mut leaves = mask & u32::from(node.leaves);
+            while leaves != 0 {
+                let lane = leaves.trailing_zeros() as usize;
+                leaves &= leaves - 1;
+                let first = node.child[lane] as usize;
+                let count = usize::from(node.count[lane]);
+                for tri in &self.tris[first..first + count] {
+                    if let Some((dist, b1, b2)) = intersect_tri(tri, o, d, t_max) {
+                        let hit = TriHit {
+                            t: dist,
+                            object: tri.object,
+                            index: tri.index,
+                            b1,
+                            b2,
+                        };
+                        if !visit(&hit) {
+                            return true;
                         }
                     }
-                } else if node.child[lane] != u32::MAX && sp < stack.len() {
-                    stack[sp] = node.child[lane];
-                    sp += 1;
                 }
+            }
+            let mut inner = mask & u32::from(node.inner);
+            while inner != 0 && sp < stack.len() {
+                let lane = inner.trailing_zeros() as usize;
+                inner &= inner - 1;
+                stack[sp] = node.child[lane];
+                sp += 1;
             }
         }
         false
@@ -420,7 +474,13 @@ fn collapse(bin: &[Node], root: usize, out: &mut Vec<Node4>) -> (u32, usize) {
             node.max[axis][lane] = b.max[axis];
         }
         node.child[lane] = child;
-        node.count[lane] = count;
+        // A leaf holds at most MAX_LEAF triangles (see `build`).
+        node.count[lane] = count as u8;
+        if count > 0 {
+            node.leaves |= 1 << lane;
+        } else {
+            node.inner |= 1 << lane;
+        }
     }
     (here as u32, depth)
 }
@@ -508,7 +568,7 @@ fn build(
     let leaf_cost = bb.area() * n as f32;
     if !best.0.is_finite() {
         // All centroids coincide: no bin split exists. Small: a leaf; large: halves.
-        if n <= 16 {
+        if n <= MAX_LEAF {
             return here;
         }
         let right = finish(nodes, order, n / 2, base, bounds, centroids);
@@ -516,7 +576,7 @@ fn build(
         nodes[here].count = 0;
         return here;
     }
-    if best.0 >= leaf_cost && n <= 16 {
+    if best.0 >= leaf_cost && n <= MAX_LEAF {
         return here;
     }
     let (axis, split) = (best.1, best.2);
