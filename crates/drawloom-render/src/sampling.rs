@@ -102,10 +102,45 @@ const fn sobol_bytes() -> [[[u32; 256]; 4]; 4] {
 }
 
 /// Point `index` of Sobol dimension `dim` (`< 4`), as 32 bits.
-#[inline]
+#[cfg(test)]
 fn sobol(index: u32, dim: usize) -> u32 {
     let t = &SOBOL_BYTES[dim];
     let [b0, b1, b2, b3] = index.to_le_bytes();
+    t[0][b0 as usize] ^ t[1][b1 as usize] ^ t[2][b2 as usize] ^ t[3][b3 as usize]
+}
+
+/// [`SOBOL_BYTES`] for the bit-reversed domain: entry `[dim][k][v]` is the reversed XOR that
+/// byte `k` of a reversed index selects, so that `sobol_reversed(i.reverse_bits(), d) ==
+/// sobol(i, d).reverse_bits()`. Owen scrambling works on reversed bits, so with this table a
+/// point and its scrambled index never need reversing on the way in (x86-64 has no
+/// instruction for it: each reversal is a dozen).
+const SOBOL_BYTES_REVERSED: [[[u32; 256]; 4]; 4] = sobol_bytes_reversed();
+
+const fn sobol_bytes_reversed() -> [[[u32; 256]; 4]; 4] {
+    let mut t = [[[0u32; 256]; 4]; 4];
+    let mut d = 0;
+    while d < 4 {
+        let mut k = 0;
+        while k < 4 {
+            let mut v = 0;
+            while v < 256 {
+                // Byte k of the reversed index is byte 3 − k of the index, its bits reversed.
+                let byte = (v as u8).reverse_bits() as usize;
+                t[d][k][v] = SOBOL_BYTES[d][3 - k][byte].reverse_bits();
+                v += 1;
+            }
+            k += 1;
+        }
+        d += 1;
+    }
+    t
+}
+
+/// Point `reversed.reverse_bits()` of Sobol dimension `dim` (`< 4`), bit-reversed.
+#[inline]
+fn sobol_reversed(reversed: u32, dim: usize) -> u32 {
+    let t = &SOBOL_BYTES_REVERSED[dim];
+    let [b0, b1, b2, b3] = reversed.to_le_bytes();
     t[0][b0 as usize] ^ t[1][b1 as usize] ^ t[2][b2 as usize] ^ t[3][b3 as usize]
 }
 
@@ -115,19 +150,18 @@ fn hash2(a: u32, b: u32) -> u32 {
     hash32(a ^ hash32(b).wrapping_add(0x9e37_79b9))
 }
 
-/// Owen scrambling by hashing (Laine and Karras's permutation, as Burley improves it): bits
-/// are flipped each by a hash of the bits above it, which is a random nested uniform
-/// scramble of the binary digits. Works on the reversed bits, so that the carries of the
-/// multiplications run from the most significant digit down.
+/// Owen scrambling by hashing (Laine and Karras's permutation, as Burley improves it), on
+/// bit-reversed input, giving bit-reversed output: bits are flipped each by a hash of the bits
+/// above it in the unreversed number (the carries of the multiplications run that way), which
+/// is a random nested uniform scramble of the binary digits.
 #[inline]
-fn owen_scramble(x: u32, seed: u32) -> u32 {
-    let mut x = x.reverse_bits();
+fn owen_scramble_reversed(mut x: u32, seed: u32) -> u32 {
     x = x.wrapping_add(seed);
     x ^= x.wrapping_mul(0x6c50_b47c);
     x ^= x.wrapping_mul(0xb82f_1e52);
     x ^= x.wrapping_mul(0xc7af_e638);
     x ^= x.wrapping_mul(0x8d22_f6e6);
-    x.reverse_bits()
+    x
 }
 
 /// 32 bits to `[0, 1)`.
@@ -142,6 +176,8 @@ fn to_unit(x: u32) -> f32 {
 pub struct PixelSampler {
     pixel: u32,
     index: u32,
+    /// `index`, bit-reversed: what the scrambles take.
+    index_reversed: u32,
 }
 
 /// What one path vertex draws: the light to sample and a point on it, whether to pass
@@ -169,15 +205,21 @@ impl PixelSampler {
         PixelSampler {
             pixel: hash2(hash2(s, x as u32), y as u32),
             index,
+            index_reversed: index.reverse_bits(),
         }
     }
 
     /// The film position within the pixel, in `[0, 1)²`: the first two Sobol dimensions
     /// with the index unshuffled, so that any number of samples covers the pixel evenly.
     pub fn pixel(&self) -> [f32; 2] {
-        let a = owen_scramble(sobol(self.index, 0), hash2(self.pixel, 0));
-        let b = owen_scramble(sobol(self.index, 1), hash2(self.pixel, 1));
-        [to_unit(a), to_unit(b)]
+        let scrambled = |d: usize| {
+            owen_scramble_reversed(
+                sobol_reversed(self.index_reversed, d),
+                hash2(self.pixel, d as u32),
+            )
+            .reverse_bits()
+        };
+        [to_unit(scrambled(0)), to_unit(scrambled(1))]
     }
 
     /// The numbers of path vertex `vertex` (0 at the camera ray's first hit), from a fixed
@@ -211,9 +253,11 @@ impl PixelSampler {
         let seed = hash2(self.pixel, group.wrapping_mul(0x68e3_1da4));
         // Each group sees the samples in its own order, so that its points pair with the
         // other groups' at random while keeping their own stratification.
-        let index = owen_scramble(self.index, hash2(seed, 0xa511_e9b3));
+        // The shuffled index, and each point, stay bit-reversed until the last step.
+        let index = owen_scramble_reversed(self.index_reversed, hash2(seed, 0xa511_e9b3));
         for (d, v) in out.iter_mut().enumerate() {
-            *v = to_unit(owen_scramble(sobol(index, d), hash2(seed, d as u32)));
+            let x = owen_scramble_reversed(sobol_reversed(index, d), hash2(seed, d as u32));
+            *v = to_unit(x.reverse_bits());
         }
         out
     }
@@ -355,6 +399,30 @@ mod tests {
 
     /// The first two dimensions are a (0, 2)-sequence: every power-of-two prefix puts one
     /// point in each elementary interval.
+    /// The reversed-domain table is the sequence reversed, bit for bit.
+    #[test]
+    fn the_reversed_tables_are_the_sequence_reversed() {
+        let mut rng = Pcg::new(3);
+        for _ in 0..10_000 {
+            let i = rng.next_u32();
+            for d in 0..4 {
+                assert_eq!(
+                    sobol_reversed(i.reverse_bits(), d),
+                    sobol(i, d).reverse_bits()
+                );
+            }
+        }
+        // The first points, by the definition: bit k of the index XORs direction number k.
+        for i in 0..1024u32 {
+            for d in 0..4 {
+                let direct = (0..32)
+                    .filter(|k| i >> k & 1 == 1)
+                    .fold(0, |x, k| x ^ SOBOL[d][k]);
+                assert_eq!(sobol(i, d), direct);
+            }
+        }
+    }
+
     #[test]
     fn sobol_pairs_are_stratified() {
         for m in 1..=10u32 {
