@@ -18,7 +18,7 @@ pub mod sett;
 mod weave;
 
 pub use maps::{
-    Level, PointQuery, Region, SEGMENTS, Segment, Texel, ThreadKind, Visible, WeaveMaps,
+    FloatPlace, Level, PointQuery, Region, SEGMENTS, Segment, Texel, ThreadKind, Visible, WeaveMaps,
 };
 pub use sett::{Sett, SettOverrides, sett};
 pub use weave::{FloatAt, FloatReport, Floats, Side, Thread, Weave, WeaveOptions};

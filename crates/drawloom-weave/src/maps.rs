@@ -508,20 +508,26 @@ pub struct Visible {
     /// Offset across the thread, in half-widths: −1 at one edge, 0 on its axis, 1 at the other.
     /// For a warp it is along `x`, for a weft along `y`.
     pub across: f32,
-    /// Position along the float, 0 where it rises from under the last crossing thread, 1 where
-    /// it dives under the next. Where the thread is seen in its dip between two crossings (it
-    /// lies under the crossing thread of this cell), the position across that dip.
-    pub along: f32,
-    /// Length of the float in cells (0 where the thread is seen in a dip).
-    pub float_cells: usize,
-    /// Whether the float goes under a crossing thread at its ends (false only for a thread that
-    /// floats over the whole repeat; true for a dip, which rises at both ends).
-    pub dives_at_ends: bool,
     /// Position along the thread within this cell, in half cells from the cell's centre: −1 at
     /// the edge the float comes from, 1 at the edge it goes to.
     pub along_cell: f32,
     /// The part of the thread's shape the point lies in.
     pub segment: Segment,
+}
+
+/// Where the thread a point sees lies along its float ([`WeaveMaps::float_place`]): asked for
+/// apart from the point query, which a renderer calls at every hit and which needs no float.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FloatPlace {
+    /// Position along the float, 0 where it rises from under the last crossing thread, 1 where
+    /// it dives under the next. Where the thread is seen in its dip between two crossings (it
+    /// lies under the crossing thread of this cell), the position across that dip.
+    pub along: f32,
+    /// Length of the float in cells (0 where the thread is seen in a dip).
+    pub cells: usize,
+    /// Whether the float goes under a crossing thread at its ends (false only for a thread that
+    /// floats over the whole repeat; true for a dip, which rises at both ends).
+    pub dives_at_ends: bool,
 }
 
 /// What is at a point of the cloth.
@@ -882,16 +888,12 @@ impl WeaveMaps {
         let visible = (region != Region::Gap).then(|| {
             let warp_seen =
                 region == Region::WarpOnly || (region == Region::TwoThreads && warp_top);
-            // The float is found only where it is needed: for a thread seen on top. A thread
-            // not on top dips under the crossing thread and is seen beside it.
+            // A thread not on top dips under the crossing thread and is seen beside it.
             let on_top = warp_seen == warp_top;
-            let float = on_top.then(|| self.bits().float_at(side, i, j));
-            let (kind, index, color, across, (along, float_cells, dives_at_ends)) = if warp_seen {
-                let place = self.along_float(&self.rows, j, y, float, self.picks);
-                (ThreadKind::Warp, i, warp_color, offset(dx, hx), place)
+            let (kind, index, color, across) = if warp_seen {
+                (ThreadKind::Warp, i, warp_color, offset(dx, hx))
             } else {
-                let place = self.along_float(&self.cols, i, x, float, self.ends);
-                (ThreadKind::Weft, j, weft_color, offset(dy, hy), place)
+                (ThreadKind::Weft, j, weft_color, offset(dy, hy))
             };
             let front = side == Side::Front;
             let top = |i: usize, j: usize| self.bits().get_row(j, i) == front;
@@ -918,9 +920,6 @@ impl WeaveMaps {
                 index,
                 color,
                 across,
-                along,
-                float_cells,
-                dives_at_ends,
                 along_cell,
                 segment,
             }
@@ -938,6 +937,24 @@ impl WeaveMaps {
             beneath,
             cell_colors: [warp_color, weft_color],
         }
+    }
+
+    /// Where the thread seen at `(x, y)` mm on `side` lies along its float; `None` in a gap.
+    pub fn float_place(&self, side: Side, x: f32, y: f32) -> Option<FloatPlace> {
+        let v = self.query(side, x, y).visible?;
+        let (i, x) = self.cols.find(x);
+        let (j, y) = self.rows.find(y);
+        // The float is found only for a thread seen on top.
+        let float = (v.segment != Segment::Dip).then(|| self.bits().float_at(side, i, j));
+        let (along, cells, dives_at_ends) = match v.kind {
+            ThreadKind::Warp => self.along_float(&self.rows, j, y, float, self.picks),
+            ThreadKind::Weft => self.along_float(&self.cols, i, x, float, self.ends),
+        };
+        Some(FloatPlace {
+            along,
+            cells,
+            dives_at_ends,
+        })
     }
 
     /// Where a thread is along its length, at `pos` mm in slot `k` of the crossing threads

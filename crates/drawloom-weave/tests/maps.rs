@@ -196,25 +196,37 @@ fn point_query_floats() {
     );
     let q = m.query(Side::Front, 0.25, 0.25); // cell (0, 0): end up
     let v = q.visible.unwrap();
+    let f = m.float_place(Side::Front, 0.25, 0.25).unwrap();
     assert_eq!(
-        (q.region, v.kind, v.float_cells),
+        (q.region, v.kind, f.cells),
         (Region::TwoThreads, ThreadKind::Warp, 1)
     );
-    assert!(close(v.along, 0.5, 1e-5) && close(v.across, 0.0, 1e-5));
+    assert!(close(f.along, 0.5, 1e-5) && close(v.across, 0.0, 1e-5));
     // Cell (1, 0): the pick floats over ends 1..4 (0-based), the float starting at end 1.
-    let q = m.query(Side::Front, 0.5 + 0.125, 0.25);
-    let v = q.visible.unwrap();
-    assert_eq!((v.kind, v.index, v.float_cells), (ThreadKind::Weft, 0, 4));
-    assert!(close(v.along, 0.0625, 1e-4), "{}", v.along);
-    assert!(v.dives_at_ends);
+    let v = m.query(Side::Front, 0.5 + 0.125, 0.25).visible.unwrap();
+    let f = m.float_place(Side::Front, 0.5 + 0.125, 0.25).unwrap();
+    assert_eq!((v.kind, v.index, f.cells), (ThreadKind::Weft, 0, 4));
+    assert!(close(f.along, 0.0625, 1e-4), "{}", f.along);
+    assert!(f.dives_at_ends);
     // A float that crosses the edge of the repeat: pick 1 (0-based) is over ends 3, 4, 0, 1.
-    let q = m.query(Side::Front, 0.25, 0.75);
-    let v = q.visible.unwrap();
-    assert_eq!((v.kind, v.float_cells), (ThreadKind::Weft, 4));
-    assert!(close(v.along, 0.625, 1e-4), "{}", v.along);
+    let v = m.query(Side::Front, 0.25, 0.75).visible.unwrap();
+    let f = m.float_place(Side::Front, 0.25, 0.75).unwrap();
+    assert_eq!((v.kind, f.cells), (ThreadKind::Weft, 4));
+    assert!(close(f.along, 0.625, 1e-4), "{}", f.along);
     // On the back the ends float.
     let v = m.query(Side::Back, 0.75, 0.25).visible.unwrap();
-    assert_eq!((v.kind, v.float_cells), (ThreadKind::Warp, 4));
+    let f = m.float_place(Side::Back, 0.75, 0.25).unwrap();
+    assert_eq!((v.kind, f.cells), (ThreadKind::Warp, 4));
+    // A float wherever a thread is seen, and none in a gap.
+    for k in 0..400 {
+        let (x, y) = ((k % 20) as f32 * 0.13, (k / 20) as f32 * 0.13);
+        let seen = m.query(Side::Front, x, y).visible.is_some();
+        assert_eq!(
+            m.float_place(Side::Front, x, y).is_some(),
+            seen,
+            "({x}, {y})"
+        );
+    }
 }
 
 fn random_draft() -> impl Strategy<Value = Draft> {
