@@ -56,6 +56,11 @@ fn main() {
     );
 
     let bvh = Bvh::new(tris.clone());
+    println!(
+        "memory: {:.1} MB, {:.0} bytes a triangle",
+        bvh.bytes() as f64 / 1e6,
+        bvh.bytes() as f64 / tris.len() as f64
+    );
     let mut rng = drawloom_cloth::testing::Pcg::new(9);
     let mut r = move || rng.unit();
     // Rays from a camera in front, towards random points of the cloth's extent.

@@ -8,11 +8,17 @@
 //! The collapse opens, at each node, the child with the largest surface area until there are
 //! four.
 //!
+//! A leaf's triangles lie side by side in packets of four (structure of arrays), so a ray
+//! tests a leaf of up to four at once in a few vector instructions, with the very arithmetic
+//! of the one-triangle test (the same hits, bit for bit). Leaves are packed in tree order, a
+//! leaf of four or fewer never straddling two packets; the padding costs about a fifth of the
+//! lanes.
+//!
 //! Intersection is Möller–Trumbore in `f32`, with the hit point recomputed from the
 //! barycentrics and the next ray started from it offset along the geometric normal by an
 //! amount that scales with the point's magnitude, so a surface never hits itself ("acne").
 
-use glam::{Vec3, Vec3A};
+use glam::{Vec3, Vec3A, Vec4};
 
 /// An axis-aligned box.
 #[derive(Clone, Copy, Debug)]
@@ -87,6 +93,110 @@ pub struct TriHit {
     pub b2: f32,
 }
 
+/// Four triangles side by side, `[axis][lane]`: what a leaf's rays test at once. An empty
+/// lane has zero edges, which no ray meets.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+struct TriPacket {
+    a: [[f32; 4]; 3],
+    e1: [[f32; 4]; 3],
+    e2: [[f32; 4]; 3],
+    object: [u32; 4],
+    index: [u32; 4],
+}
+
+/// The hits of one ray on a packet: a bit mask of the lanes hit, and per lane the distance
+/// and the barycentrics.
+struct PacketHits {
+    mask: u32,
+    t: [f32; 4],
+    b1: [f32; 4],
+    b2: [f32; 4],
+}
+
+impl TriPacket {
+    const EMPTY: TriPacket = TriPacket {
+        a: [[0.0; 4]; 3],
+        e1: [[0.0; 4]; 3],
+        e2: [[0.0; 4]; 3],
+        object: [0; 4],
+        index: [0; 4],
+    };
+
+    fn set(&mut self, lane: usize, t: &Tri) {
+        for axis in 0..3 {
+            self.a[axis][lane] = t.a[axis];
+            self.e1[axis][lane] = t.e1[axis];
+            self.e2[axis][lane] = t.e2[axis];
+        }
+        self.object[lane] = t.object;
+        self.index[lane] = t.index;
+    }
+
+    /// [`intersect_tri`] in the lanes of `lanes`, all four at once: the same operations in
+    /// the same order (a dot product adds `x` and `y` first, as glam's does), so the same
+    /// hits.
+    #[inline(always)]
+    fn intersect(&self, o: &[f32; 3], d: &[f32; 3], t_max: f32, lanes: u32) -> PacketHits {
+        let v = |x: &[f32; 4]| Vec4::from_array(*x);
+        let (ax, ay, az) = (v(&self.a[0]), v(&self.a[1]), v(&self.a[2]));
+        let (e1x, e1y, e1z) = (v(&self.e1[0]), v(&self.e1[1]), v(&self.e1[2]));
+        let (e2x, e2y, e2z) = (v(&self.e2[0]), v(&self.e2[1]), v(&self.e2[2]));
+        let [dx, dy, dz] = d.map(Vec4::splat);
+        let [ox, oy, oz] = o.map(Vec4::splat);
+        let (px, py, pz) = (
+            dy * e2z - dz * e2y,
+            dz * e2x - dx * e2z,
+            dx * e2y - dy * e2x,
+        );
+        let det = e1x * px + e1y * py + e1z * pz;
+        let inv = Vec4::ONE / det;
+        let (sx, sy, sz) = (ox - ax, oy - ay, oz - az);
+        let b1 = (sx * px + sy * py + sz * pz) * inv;
+        let (qx, qy, qz) = (
+            sy * e1z - sz * e1y,
+            sz * e1x - sx * e1z,
+            sx * e1y - sy * e1x,
+        );
+        let b2 = (dx * qx + dy * qy + dz * qz) * inv;
+        let t = (e2x * qx + e2y * qy + e2z * qz) * inv;
+        // What `intersect_tri` rejects, NaNs included: a comparison with a NaN is false, so
+        // each test is written the way round that rejects it where the single test does.
+        let flat = det.abs().cmplt(Vec4::splat(1e-12));
+        let b1_in = b1.cmpge(Vec4::ZERO) & b1.cmple(Vec4::ONE);
+        let b2_out = b2.cmplt(Vec4::ZERO) | (b1 + b2).cmpgt(Vec4::ONE);
+        let t_in = t.cmpgt(Vec4::splat(1e-7)) & t.cmplt(Vec4::splat(t_max));
+        let mask = b1_in.bitmask() & t_in.bitmask() & !flat.bitmask() & !b2_out.bitmask();
+        PacketHits {
+            mask: mask & lanes,
+            t: t.to_array(),
+            b1: b1.to_array(),
+            b2: b2.to_array(),
+        }
+    }
+
+    fn hit(&self, lane: usize, hits: &PacketHits) -> TriHit {
+        TriHit {
+            t: hits.t[lane],
+            object: self.object[lane],
+            index: self.index[lane],
+            b1: hits.b1[lane],
+            b2: hits.b2[lane],
+        }
+    }
+}
+
+/// The packets and lane masks that hold the `count` triangles from global lane `first` on.
+#[inline(always)]
+fn leaf_packets(first: usize, count: usize) -> impl Iterator<Item = (usize, u32)> {
+    let end = first + count;
+    (first / 4..end.div_ceil(4)).map(move |p| {
+        let lo = first.max(4 * p) - 4 * p;
+        let hi = end.min(4 * p + 4) - 4 * p;
+        (p, (0b1111 >> (4 - (hi - lo))) << lo)
+    })
+}
+
 /// A node of the 4-wide tree: its children's boxes, lane by lane (empty lanes hold an empty
 /// box, which no ray meets), and which lanes are leaves and which inner nodes, as bit masks,
 /// so that a visit picks its leaves and its children out of the lanes the ray meets without a
@@ -98,7 +208,7 @@ struct Node4 {
     min: [[f32; 4]; 3],
     /// `[axis][lane]` upper corners.
     max: [[f32; 4]; 3],
-    /// Per lane: the child node (inner) or the first triangle (leaf).
+    /// Per lane: the child node (inner) or the leaf's first lane among the packets (leaf).
     child: [u32; 4],
     /// Per lane: triangles in a leaf (at most [`MAX_LEAF`]), 0 for an inner child or an empty
     /// lane.
@@ -152,15 +262,17 @@ impl Node4 {
 /// direction.
 struct BoxRay {
     o: [f32; 3],
+    d: [f32; 3],
     inv_d: [f32; 3],
     negative: [bool; 3],
 }
 
 impl BoxRay {
-    fn new(o: Vec3A, d: Vec3A) -> BoxRay {
-        let inv_d = safe_inverse(d);
+    fn new(o: Vec3, d: Vec3) -> BoxRay {
+        let inv_d = safe_inverse(d.into());
         BoxRay {
             o: o.to_array(),
+            d: d.to_array(),
             inv_d,
             negative: inv_d.map(|c| c < 0.0),
         }
@@ -188,7 +300,8 @@ pub struct Bvh {
     /// entry and gives back at most four).
     stack_need: usize,
     nodes: Vec<Node4>,
-    tris: Vec<Tri>,
+    packets: Vec<TriPacket>,
+    triangles: usize,
 }
 
 /// Put `items` in the order `order` gives (`items[i]` becomes the old `items[order[i]]`),
@@ -229,7 +342,8 @@ impl Bvh {
             return Bvh {
                 stack_need: 1,
                 nodes: vec![Node4::EMPTY],
-                tris,
+                packets: Vec::new(),
+                triangles: 0,
             };
         }
         let bounds: Vec<Aabb> = tris.iter().map(tri_bounds).collect();
@@ -243,21 +357,29 @@ impl Bvh {
         permute_in_place(&mut tris, &mut order);
         let mut wide = Vec::with_capacity(nodes.len() / 2 + 1);
         let (_, depth) = collapse(&nodes, 0, &mut wide);
+        drop(nodes);
+        let packets = pack(&mut wide, &tris);
         Bvh {
             stack_need: 3 * depth + 1,
             nodes: wide,
-            tris,
+            packets,
+            triangles: tris.len(),
         }
     }
 
     /// Number of triangles.
     pub fn len(&self) -> usize {
-        self.tris.len()
+        self.triangles
     }
 
     /// Whether there are none.
     pub fn is_empty(&self) -> bool {
-        self.tris.is_empty()
+        self.triangles == 0
+    }
+
+    /// The bytes its nodes and triangle packets take.
+    pub fn bytes(&self) -> usize {
+        self.nodes.len() * size_of::<Node4>() + self.packets.len() * size_of::<TriPacket>()
     }
 
     /// The closest hit along `o + t d`, `t ∈ (0, t_max)`.
@@ -267,6 +389,8 @@ impl Bvh {
         let need = self.stack_need;
         if need <= 16 {
             self.intersect_in(&mut [(0, 0.0); 16], o, d, t_max)
+        } else if need <= 32 {
+            self.intersect_in(&mut [(0, 0.0); 32], o, d, t_max)
         } else if need <= 64 {
             self.intersect_in(&mut [(0, 0.0); 64], o, d, t_max)
         } else if need <= 160 {
@@ -284,7 +408,6 @@ impl Bvh {
         d: Vec3,
         t_max: f32,
     ) -> Option<TriHit> {
-        let (o, d) = (Vec3A::from(o), Vec3A::from(d));
         let ray = BoxRay::new(o, d);
         let mut best: Option<TriHit> = None;
         let mut t_best = t_max;
@@ -306,18 +429,19 @@ impl Bvh {
             while leaves != 0 {
                 let lane = leaves.trailing_zeros() as usize;
                 leaves &= leaves - 1;
-                let first = node.child[lane] as usize;
                 let count = usize::from(node.count[lane]);
-                for tri in &self.tris[first..first + count] {
-                    if let Some((dist, b1, b2)) = intersect_tri(tri, o, d, t_best) {
-                        t_best = dist;
-                        best = Some(TriHit {
-                            t: dist,
-                            object: tri.object,
-                            index: tri.index,
-                            b1,
-                            b2,
-                        });
+                for (k, lanes) in leaf_packets(node.child[lane] as usize, count) {
+                    let packet = &self.packets[k];
+                    let hits = packet.intersect(&ray.o, &ray.d, t_best, lanes);
+                    // The nearest, the first of equals: what testing one by one finds.
+                    let mut m = hits.mask;
+                    while m != 0 {
+                        let l = m.trailing_zeros() as usize;
+                        m &= m - 1;
+                        if hits.t[l] < t_best {
+                            t_best = hits.t[l];
+                            best = Some(packet.hit(l, &hits));
+                        }
                     }
                 }
             }
@@ -372,6 +496,8 @@ impl Bvh {
         let need = self.stack_need;
         if need <= 16 {
             self.for_each_hit_in(&mut [0; 16], o, d, t_max, visit)
+        } else if need <= 32 {
+            self.for_each_hit_in(&mut [0; 32], o, d, t_max, visit)
         } else if need <= 64 {
             self.for_each_hit_in(&mut [0; 64], o, d, t_max, visit)
         } else if need <= 160 {
@@ -390,7 +516,6 @@ impl Bvh {
         t_max: f32,
         visit: &mut dyn FnMut(&TriHit) -> bool,
     ) -> bool {
-        let (o, d) = (Vec3A::from(o), Vec3A::from(d));
         let ray = BoxRay::new(o, d);
         stack[0] = 0;
         let mut sp = 1usize;
@@ -402,18 +527,15 @@ impl Bvh {
             while leaves != 0 {
                 let lane = leaves.trailing_zeros() as usize;
                 leaves &= leaves - 1;
-                let first = node.child[lane] as usize;
                 let count = usize::from(node.count[lane]);
-                for tri in &self.tris[first..first + count] {
-                    if let Some((dist, b1, b2)) = intersect_tri(tri, o, d, t_max) {
-                        let hit = TriHit {
-                            t: dist,
-                            object: tri.object,
-                            index: tri.index,
-                            b1,
-                            b2,
-                        };
-                        if !visit(&hit) {
+                for (k, lanes) in leaf_packets(node.child[lane] as usize, count) {
+                    let packet = &self.packets[k];
+                    let hits = packet.intersect(&ray.o, &ray.d, t_max, lanes);
+                    let mut m = hits.mask;
+                    while m != 0 {
+                        let l = m.trailing_zeros() as usize;
+                        m &= m - 1;
+                        if !visit(&packet.hit(l, &hits)) {
                             return true;
                         }
                     }
@@ -483,6 +605,37 @@ fn collapse(bin: &[Node], root: usize, out: &mut Vec<Node4>) -> (u32, usize) {
         }
     }
     (here as u32, depth)
+}
+
+/// Lay the leaves' triangles (`tris` in leaf order, as `collapse` left the lanes pointing
+/// at them) into packets, in the nodes' order, and point each leaf lane at its first lane
+/// among them. A leaf of four or fewer goes in one packet (the rest of the packet before it
+/// is left empty when it would not fit); a longer one starts a packet of its own.
+fn pack(nodes: &mut [Node4], tris: &[Tri]) -> Vec<TriPacket> {
+    let mut packets: Vec<TriPacket> = Vec::with_capacity(tris.len().div_ceil(3));
+    let mut next = 0usize;
+    for node in nodes.iter_mut() {
+        for lane in 0..4 {
+            if node.leaves >> lane & 1 == 0 {
+                continue;
+            }
+            let (first, count) = (node.child[lane] as usize, usize::from(node.count[lane]));
+            let used = next % 4;
+            if used != 0 && (count > 4 || used + count > 4) {
+                next += 4 - used;
+            }
+            for (k, tri) in tris[first..first + count].iter().enumerate() {
+                let g = next + k;
+                if g / 4 == packets.len() {
+                    packets.push(TriPacket::EMPTY);
+                }
+                packets[g / 4].set(g % 4, tri);
+            }
+            node.child[lane] = u32::try_from(next).expect("fewer than 2³² triangle lanes");
+            next += count;
+        }
+    }
+    packets
 }
 
 fn tri_bounds(t: &Tri) -> Aabb {
@@ -635,8 +788,9 @@ fn finish(
     append(r) as u32
 }
 
-/// Möller–Trumbore; `(t, b1, b2)` for a hit in `(ε, t_max)`.
-#[inline]
+/// Möller–Trumbore; `(t, b1, b2)` for a hit in `(ε, t_max)`: one triangle at a time, what
+/// [`TriPacket::intersect`] must find, and what the tests check the tree against.
+#[cfg(test)]
 fn intersect_tri(t: &Tri, o: Vec3A, d: Vec3A, t_max: f32) -> Option<(f32, f32, f32)> {
     let p = d.cross(t.e2);
     let det = t.e1.dot(p);
@@ -705,6 +859,69 @@ mod tests {
                 )
             })
             .collect()
+    }
+
+    /// A packet finds what one triangle at a time finds, bit for bit, lane by lane, near
+    /// the edges and the ends of the ray too.
+    #[test]
+    fn a_packet_is_four_single_tests() {
+        let mut r = stream(5);
+        let tris = cloud(&mut r, 400, 2.0, 0.8);
+        let mut hits = 0;
+        for (k, four) in tris.chunks_exact(4).enumerate() {
+            let mut packet = TriPacket::EMPTY;
+            for (l, t) in four.iter().enumerate() {
+                packet.set(l, t);
+            }
+            for _ in 0..50 {
+                // Towards a point of one of the four, near its edges as often as not.
+                let t = &four[(r() * 4.0) as usize % 4];
+                let (u, v) = (r() * 0.7, r() * 0.7);
+                let target = Vec3::from(t.a + t.e1 * u + t.e2 * v);
+                let o = Vec3::new(r() * 2.0, r() * 2.0, -1.0 - r());
+                let d = (target - o).normalize();
+                let t_max = if k % 2 == 0 {
+                    f32::INFINITY
+                } else {
+                    1.0 + r() * 2.0
+                };
+                let lanes = if k % 3 == 0 { 0b1011 } else { 0b1111 };
+                let got = packet.intersect(&o.to_array(), &d.to_array(), t_max, lanes);
+                for (l, t) in four.iter().enumerate() {
+                    let want =
+                        intersect_tri(t, o.into(), d.into(), t_max).filter(|_| lanes >> l & 1 == 1);
+                    let have = (got.mask >> l & 1 == 1).then(|| (got.t[l], got.b1[l], got.b2[l]));
+                    assert_eq!(
+                        have.map(|(a, b, c)| [a, b, c].map(f32::to_bits)),
+                        want.map(|(a, b, c)| [a, b, c].map(f32::to_bits)),
+                        "packet {k} lane {l}"
+                    );
+                    hits += usize::from(want.is_some());
+                }
+            }
+        }
+        assert!(hits > 2000, "{hits} hits: the rays must meet the triangles");
+        // An empty lane is never hit.
+        let got = TriPacket::EMPTY.intersect(&[0.0; 3], &[0.0, 0.0, 1.0], f32::INFINITY, 0b1111);
+        assert_eq!(got.mask, 0);
+    }
+
+    /// Every leaf's lanes: the packets a range of lanes covers, each with its lanes.
+    #[test]
+    fn a_leaf_covers_its_lanes_and_no_others() {
+        for first in 0..12 {
+            for count in 1..=16 {
+                let mut lanes = Vec::new();
+                for (p, mask) in leaf_packets(first, count) {
+                    for l in 0..4 {
+                        if mask >> l & 1 == 1 {
+                            lanes.push(4 * p + l);
+                        }
+                    }
+                }
+                assert_eq!(lanes, (first..first + count).collect::<Vec<_>>());
+            }
+        }
     }
 
     #[test]
