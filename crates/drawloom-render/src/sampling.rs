@@ -414,10 +414,10 @@ mod tests {
         }
         // The first points, by the definition: bit k of the index XORs direction number k.
         for i in 0..1024u32 {
-            for d in 0..4 {
+            for (d, numbers) in SOBOL.iter().enumerate() {
                 let direct = (0..32)
                     .filter(|k| i >> k & 1 == 1)
-                    .fold(0, |x, k| x ^ SOBOL[d][k]);
+                    .fold(0, |x, k| x ^ numbers[k]);
                 assert_eq!(sobol(i, d), direct);
             }
         }
