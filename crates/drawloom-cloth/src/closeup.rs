@@ -46,7 +46,7 @@ use crate::distant::{FlatWeft, warp_seen};
 use crate::microfacet::{Population, TwoLobeHg, schlick};
 use crate::simd::twin;
 use crate::yarn::{lobe_bound, to_frame};
-use crate::{BsdfSample, Lobe, Rgb, luminance, pick, reflect, sample_cosine};
+use crate::{BsdfSample, Lobe, Rgb, VertexScatter, luminance, pick, reflect, sample_cosine};
 
 /// How the raised picks hide a warp point seen at a slant, and the flat weft seen instead.
 #[derive(Clone, Debug)]
@@ -335,7 +335,54 @@ impl CloseUp<'_> {
         if wo.z <= 0.0 {
             return None;
         }
+        self.sample_from(&self.outgoing(wo), wo, u_lobe, u)
+    }
+
+    twin! {
+        /// [`crate::Bsdf::vertex`]: a light's value and a sample, sharing the work of `wo`.
+        pub fn vertex(&self, wo: Vec3, light: Option<(Vec3, bool)>, u_lobe: f32, u: [f32; 2])
+            -> VertexScatter = vertex_avx2 / vertex_portable;
+    }
+
+    #[inline(always)]
+    pub(crate) fn vertex_portable(
+        &self,
+        wo: Vec3,
+        light: Option<(Vec3, bool)>,
+        u_lobe: f32,
+        u: [f32; 2],
+    ) -> VertexScatter {
+        if wo.z <= 0.0 {
+            return VertexScatter {
+                light: light.map(|_| (Rgb::ZERO, 0.0)),
+                sample: None,
+            };
+        }
         let out = self.outgoing(wo);
+        VertexScatter {
+            light: light.map(|(wl, with_pdf)| {
+                let f = self.eval_from(&out, wo, wl);
+                (
+                    f,
+                    if with_pdf {
+                        self.pdf_from(&out, wo, wl)
+                    } else {
+                        0.0
+                    },
+                )
+            }),
+            sample: self.sample_from(&out, wo, u_lobe, u),
+        }
+    }
+
+    #[inline(always)]
+    fn sample_from(
+        &self,
+        out: &Outgoing,
+        wo: Vec3,
+        u_lobe: f32,
+        u: [f32; 2],
+    ) -> Option<BsdfSample> {
         let (lobe, u_within) = pick(&out.w, u_lobe)?;
         let (wi, kind) = match lobe {
             0 => {
@@ -363,10 +410,10 @@ impl CloseUp<'_> {
                 Lobe::DiffuseTransmission,
             ),
         };
-        let pdf = self.pdf_from(&out, wo, wi);
+        let pdf = self.pdf_from(out, wo, wi);
         (pdf > 0.0).then(|| BsdfSample {
             wi,
-            f: self.eval_from(&out, wo, wi),
+            f: self.eval_from(out, wo, wi),
             pdf,
             lobe: kind,
         })

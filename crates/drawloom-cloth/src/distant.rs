@@ -62,7 +62,7 @@ use glam::{Vec3, Vec4};
 use crate::microfacet::{TwoLobeHg, schlick};
 use crate::simd::twin;
 use crate::yarn::{CLASSES, ClassTables, DIR_CHANNELS, GROUPS, SideTables, mean_facet_lobe};
-use crate::{BsdfSample, Lobe, Rgb, luminance, pick, reflect, sample_cosine};
+use crate::{BsdfSample, Lobe, Rgb, VertexScatter, luminance, pick, reflect, sample_cosine};
 
 /// A local direction in the frame of population `p`'s class tables (the thread along `x`).
 #[inline(always)]
@@ -463,7 +463,60 @@ impl Distant<'_> {
         let ao = self.mix.dirs(wo);
         let s_o = self.slant.through(wo.z);
         let w = self.weights(&ao, s_o);
-        let (lobe, u_within) = pick(&w, u_lobe)?;
+        self.sample_with(wo, &ao, s_o, &w, u_lobe, u)
+    }
+
+    twin! {
+        /// [`crate::Bsdf::vertex`]: a light's value and a sample, sharing the lookups of `wo`
+        /// and the lobe weights.
+        pub fn vertex(&self, wo: Vec3, light: Option<(Vec3, bool)>, u_lobe: f32, u: [f32; 2])
+            -> VertexScatter = vertex_avx2 / vertex_portable;
+    }
+
+    #[inline(always)]
+    pub(crate) fn vertex_portable(
+        &self,
+        wo: Vec3,
+        light: Option<(Vec3, bool)>,
+        u_lobe: f32,
+        u: [f32; 2],
+    ) -> VertexScatter {
+        if wo.z <= 0.0 {
+            return VertexScatter {
+                light: light.map(|_| (Rgb::ZERO, 0.0)),
+                sample: None,
+            };
+        }
+        let ao = self.mix.dirs(wo);
+        let s_o = self.slant.through(wo.z);
+        let w = self.weights(&ao, s_o);
+        VertexScatter {
+            light: light.map(|(wl, with_pdf)| {
+                let f = self.eval_with(wo, wl, &ao, s_o);
+                (
+                    f,
+                    if with_pdf {
+                        self.pdf_with(wo, wl, &w)
+                    } else {
+                        0.0
+                    },
+                )
+            }),
+            sample: self.sample_with(wo, &ao, s_o, &w, u_lobe, u),
+        }
+    }
+
+    #[inline(always)]
+    fn sample_with(
+        &self,
+        wo: Vec3,
+        ao: &Dir,
+        s_o: f32,
+        w: &Weights,
+        u_lobe: f32,
+        u: [f32; 2],
+    ) -> Option<BsdfSample> {
+        let (lobe, u_within) = pick(w, u_lobe)?;
         let (wi, kind) = if lobe < 2 * SEGMENTS {
             let (p, s) = (lobe / SEGMENTS, lobe % SEGMENTS);
             let ht = self.mix.tables.classes[p][s].sample_h(u)?;
@@ -481,10 +534,10 @@ impl Distant<'_> {
                 Lobe::DiffuseTransmission,
             )
         };
-        let pdf = self.pdf_with(wo, wi, &w);
+        let pdf = self.pdf_with(wo, wi, w);
         (pdf > 0.0).then(|| BsdfSample {
             wi,
-            f: self.eval_with(wo, wi, &ao, s_o),
+            f: self.eval_with(wo, wi, ao, s_o),
             pdf,
             lobe: kind,
         })

@@ -155,6 +155,17 @@ pub struct BsdfSample {
     pub lobe: Lobe,
 }
 
+/// What a path vertex asks of a BSDF at once (see [`Bsdf::vertex`]): the value towards a
+/// light, and a sampled direction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VertexScatter {
+    /// `(eval(wo, wl), pdf(wo, wl))` for the light's direction `wl`; the density is 0 where
+    /// it was not asked for.
+    pub light: Option<(Rgb, f32)>,
+    /// `sample(wo, u_lobe, u)`.
+    pub sample: Option<BsdfSample>,
+}
+
 /// A Lambertian reflector (with an optional Lambertian transmitter), for everything that is
 /// not cloth; with an opacity below 1 it is also a uniformly transparent surface (alpha, as
 /// the paper's figure 4b renders cloth for comparison): that share of the light passes
@@ -364,6 +375,34 @@ impl Bsdf<'_> {
             Bsdf::Distant(b) => b.sample(wo, u_lobe, u),
             Bsdf::CloseUp(b) => b.sample(wo, u_lobe, u),
             Bsdf::Blend(b) => b.sample(wo, u_lobe, u),
+        }
+    }
+
+    /// What a path vertex asks for, at once: `eval(wo, wl)` towards a light's direction (with
+    /// `pdf(wo, wl)` where the flag asks for it: a delta light needs none), and `sample(wo,
+    /// u_lobe, u)`. The same bits as the three calls, but what depends on `wo` alone (the
+    /// outgoing lookups, the lobe weights) is done once.
+    pub fn vertex(
+        &self,
+        wo: Vec3,
+        light: Option<(Vec3, bool)>,
+        u_lobe: f32,
+        u: [f32; 2],
+    ) -> VertexScatter {
+        match self {
+            Bsdf::Distant(b) => b.vertex(wo, light, u_lobe, u),
+            Bsdf::CloseUp(b) => b.vertex(wo, light, u_lobe, u),
+            // Rare (the band between near and far) or cheap: the calls one by one.
+            _ => VertexScatter {
+                light: light.map(|(wl, with_pdf)| {
+                    if with_pdf {
+                        self.eval_pdf(wo, wl)
+                    } else {
+                        (self.eval(wo, wl), 0.0)
+                    }
+                }),
+                sample: self.sample(wo, u_lobe, u),
+            },
         }
     }
 

@@ -111,6 +111,23 @@ mod tests {
                                     sample_bits(m.sample(wo, u[0], [u[1], u[2]])),
                                     sample_bits(m.sample_portable(wo, u[0], [u[1], u[2]]))
                                 );
+                                // One vertex's calls at once: the same bits as one by one,
+                                // in either build.
+                                for with_pdf in [false, true] {
+                                    let light = Some((wi, with_pdf));
+                                    let v = m.vertex(wo, light, u[0], [u[1], u[2]]);
+                                    let w = m.vertex_portable(wo, light, u[0], [u[1], u[2]]);
+                                    let (f, p) = v.light.unwrap();
+                                    let want = if with_pdf { q } else { 0.0 };
+                                    assert_eq!((bits(f), p.to_bits()), (bits(g), want.to_bits()));
+                                    assert_eq!(sample_bits(v.sample), sample_bits(w.sample));
+                                    assert_eq!(w.light, v.light);
+                                    assert_eq!(
+                                        sample_bits(v.sample),
+                                        sample_bits(m.sample_portable(wo, u[0], [u[1], u[2]]))
+                                    );
+                                }
+                                assert_eq!(m.vertex(wo, None, u[0], [u[1], u[2]]).light, None);
                             }};
                         }
                         match &bsdf {

@@ -32,9 +32,9 @@ use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
 use crate::bvh::offset_origin;
-use crate::lights::LightSet;
+use crate::lights::{LightSample, LightSet};
 pub use crate::sampling::Filter;
-use crate::sampling::{PixelSampler, VertexSamples, power_heuristic};
+use crate::sampling::{PixelSampler, power_heuristic};
 use crate::scene::{Camera, Hit, Scene, Shading};
 
 /// How to render.
@@ -484,8 +484,15 @@ impl<'a> PathTracer<'a> {
             if path.depth + 2 > max_depth {
                 break;
             }
-            path.radiance += path.throughput * self.direct(&hit, &s, wo, &v);
-            let Some(bs) = s.bsdf.sample(wo, v.bsdf_lobe, v.bsdf) else {
+            // One light sample and one BSDF sample, with one call to the BSDF: the work of
+            // `wo` is shared between them.
+            let light = self.lights.sample(hit.p, v.light_choice, v.light);
+            let towards = light.as_ref().map(|ls| (s.to_local(ls.wi), !ls.delta));
+            let scatter = s.bsdf.vertex(wo, towards, v.bsdf_lobe, v.bsdf);
+            if let (Some(ls), Some((f, bsdf_pdf))) = (&light, scatter.light) {
+                path.radiance += path.throughput * self.direct(&hit, &s, ls, f, bsdf_pdf);
+            }
+            let Some(bs) = scatter.sample else {
                 break;
             };
             let wi = s.to_world(bs.wi);
@@ -513,19 +520,10 @@ impl<'a> PathTracer<'a> {
         (radiance, guide)
     }
 
-    /// Light arriving directly at `hit` and scattered to `wo`: one emitter chosen by power,
-    /// with MIS against the BSDF for area lights and the environment.
-    fn direct(&self, hit: &Hit, s: &Shading<'_>, wo: Vec3, v: &VertexSamples) -> Rgb {
-        let Some(ls) = self.lights.sample(hit.p, v.light_choice, v.light) else {
-            return Rgb::ZERO;
-        };
-        let wl = s.to_local(ls.wi);
-        // Delta lights need no density; the others weigh it by MIS.
-        let (f, bsdf_pdf) = if ls.delta {
-            (s.bsdf.eval(wo, wl), 0.0)
-        } else {
-            s.bsdf.eval_pdf(wo, wl)
-        };
+    /// Light arriving directly at `hit` from the light sample `ls` and scattered to `wo`,
+    /// given the BSDF's value `f` towards it and its density `bsdf_pdf` (for MIS against the
+    /// BSDF, which area lights and the environment take; 0 for a delta light).
+    fn direct(&self, hit: &Hit, s: &Shading<'_>, ls: &LightSample, f: Rgb, bsdf_pdf: f32) -> Rgb {
         if f.max_element() <= 0.0 {
             return Rgb::ZERO;
         }
@@ -539,7 +537,7 @@ impl<'a> PathTracer<'a> {
         } else {
             power_heuristic(ls.pdf, bsdf_pdf)
         };
-        f * wl.z.abs() * ls.li * vis * (w / ls.pdf)
+        f * s.to_local(ls.wi).z.abs() * ls.li * vis * (w / ls.pdf)
     }
 
     /// Render every sample.
