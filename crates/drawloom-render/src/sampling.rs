@@ -255,12 +255,48 @@ impl PixelSampler {
         // other groups' at random while keeping their own stratification.
         // The shuffled index, and each point, stay bit-reversed until the last step.
         let index = owen_scramble_reversed(self.index_reversed, hash2(seed, 0xa511_e9b3));
-        for (d, v) in out.iter_mut().enumerate() {
-            let x = owen_scramble_reversed(sobol_reversed(index, d), hash2(seed, d as u32));
-            *v = to_unit(x.reverse_bits());
-        }
-        out
+        let points: [u32; 4] = std::array::from_fn(|d| sobol_reversed(index, d));
+        scramble_four(points, seed)
     }
+}
+
+/// The last steps of a group's four dimensions, lane by lane with no branch, so that the
+/// compiler makes 4-wide vectors of them: each point's own scramble, seeded from `seed` and its
+/// dimension, then out of the reversed domain into `[0, 1)`.
+#[inline(always)]
+fn scramble_four_portable(points: [u32; 4], seed: u32) -> [f32; 4] {
+    let mut x = points;
+    let mut seeds = [0u32; 4];
+    for (d, s) in seeds.iter_mut().enumerate() {
+        *s = hash2(seed, d as u32);
+    }
+    for l in 0..4 {
+        x[l] = owen_scramble_reversed(x[l], seeds[l]);
+    }
+    let mut out = [0.0; 4];
+    for l in 0..4 {
+        out[l] = to_unit(x[l].reverse_bits());
+    }
+    out
+}
+
+/// [`scramble_four_portable`] with AVX2 where the processor has it (its 32-bit lane multiply
+/// and byte shuffle make the hashes and the bit reversals one vector each; baseline x86-64
+/// has neither). The same bits.
+#[inline]
+fn scramble_four(points: [u32; 4], seed: u32) -> [f32; 4] {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2, checked just above.
+        return unsafe { scramble_four_avx2(points, seed) };
+    }
+    scramble_four_portable(points, seed)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn scramble_four_avx2(points: [u32; 4], seed: u32) -> [f32; 4] {
+    scramble_four_portable(points, seed)
 }
 
 /// A uniformly distributed direction on the unit sphere.
@@ -420,6 +456,23 @@ mod tests {
                     .fold(0, |x, k| x ^ numbers[k]);
                 assert_eq!(sobol(i, d), direct);
             }
+        }
+    }
+
+    /// The four scrambles at once, with AVX2 where this processor has it, give the bits of one
+    /// at a time.
+    #[test]
+    fn the_fast_scramble_gives_the_portable_bits() {
+        let mut rng = Pcg::new(8);
+        for _ in 0..10_000 {
+            let points = [0; 4].map(|_: u32| rng.next_u32());
+            let seed = rng.next_u32();
+            let one_by_one: [f32; 4] = std::array::from_fn(|d| {
+                to_unit(owen_scramble_reversed(points[d], hash2(seed, d as u32)).reverse_bits())
+            });
+            let fast = scramble_four(points, seed);
+            assert_eq!(fast.map(f32::to_bits), one_by_one.map(f32::to_bits));
+            assert_eq!(scramble_four_portable(points, seed), one_by_one);
         }
     }
 
