@@ -353,10 +353,7 @@ impl CloseUp<'_> {
         u: [f32; 2],
     ) -> VertexScatter {
         if wo.z <= 0.0 {
-            return VertexScatter {
-                light: light.map(|_| (Rgb::ZERO, 0.0)),
-                sample: None,
-            };
+            return VertexScatter::none(light);
         }
         let out = self.outgoing(wo);
         VertexScatter {

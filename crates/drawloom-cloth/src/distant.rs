@@ -482,10 +482,7 @@ impl Distant<'_> {
         u: [f32; 2],
     ) -> VertexScatter {
         if wo.z <= 0.0 {
-            return VertexScatter {
-                light: light.map(|_| (Rgb::ZERO, 0.0)),
-                sample: None,
-            };
+            return VertexScatter::none(light);
         }
         let ao = self.mix.dirs(wo);
         let s_o = self.slant.through(wo.z);

@@ -166,6 +166,17 @@ pub struct VertexScatter {
     pub sample: Option<BsdfSample>,
 }
 
+impl VertexScatter {
+    /// Nothing scatters (`wo` below the surface): zero towards the light, if one was asked
+    /// about, and no sample.
+    pub(crate) fn none<T>(light: Option<T>) -> VertexScatter {
+        VertexScatter {
+            light: light.map(|_| (Rgb::ZERO, 0.0)),
+            sample: None,
+        }
+    }
+}
+
 /// A Lambertian reflector (with an optional Lambertian transmitter), for everything that is
 /// not cloth; with an opacity below 1 it is also a uniformly transparent surface (alpha, as
 /// the paper's figure 4b renders cloth for comparison): that share of the light passes
