@@ -574,8 +574,9 @@ impl<'a> PathTracer<'a> {
                     .map(|x| {
                         let (mut sum, mut sum_sq) = (Rgb::ZERO, 0.0f64);
                         let mut guides = Guide::default();
+                        let pixel = PixelSampler::new(seed, x, y, first);
                         for index in first..first + count {
-                            let sampler = PixelSampler::new(seed, x, y, index);
+                            let sampler = pixel.with_index(index);
                             let [jx, jy] = sampler.pixel();
                             let (ox, oy) = filter.offset(jx, jy);
                             let (d, ddx, ddy) =

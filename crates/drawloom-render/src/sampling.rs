@@ -209,6 +209,17 @@ impl PixelSampler {
         }
     }
 
+    /// Sample `index` of the same pixel: what [`PixelSampler::new`] gives, without hashing
+    /// the pixel again.
+    #[inline]
+    pub fn with_index(&self, index: u32) -> PixelSampler {
+        PixelSampler {
+            pixel: self.pixel,
+            index,
+            index_reversed: index.reverse_bits(),
+        }
+    }
+
     /// The film position within the pixel, in `[0, 1)²`: the first two Sobol dimensions
     /// with the index unshuffled, so that any number of samples covers the pixel evenly.
     pub fn pixel(&self) -> [f32; 2] {
@@ -569,6 +580,13 @@ mod tests {
         assert_ne!(at(0, 0, 0), at(0, 1, 0));
         assert_ne!(at(0, 0, 0), at(0, 0, 1));
         assert_ne!(at(0, 0, 0), at(1, 0, 0));
+        // Another sample of the same pixel, from its first: the numbers a new one gives.
+        let first = PixelSampler::new(3, 5, 7, 0);
+        for i in [1, 2, 17, 1000] {
+            let (a, b) = (first.with_index(i), PixelSampler::new(3, 5, 7, i));
+            assert_eq!(a.pixel(), b.pixel());
+            assert_eq!(a.vertex(2), b.vertex(2));
+        }
     }
 
     #[test]
