@@ -235,13 +235,20 @@ impl FibreMask {
         let (fx, fy) = (x * scale - 0.5, y * scale - 0.5);
         let (x0, y0) = (fx.floor(), fy.floor());
         let (tx, ty) = (fx - x0, fy - y0);
-        let bit = |ix: i64, iy: i64| {
-            let k = (iy.rem_euclid(n) * n + ix.rem_euclid(n)) as usize;
+        let bit = |cx: usize, cy: usize| {
+            let k = cy * self.res + cx;
             f32::from(u8::from(mask[k / 64] >> (k % 64) & 1 != 0))
         };
-        let (ix, iy) = (x0 as i64, y0 as i64);
-        let lo = bit(ix, iy) * (1.0 - tx) + bit(ix + 1, iy) * tx;
-        let hi = bit(ix, iy + 1) * (1.0 - tx) + bit(ix + 1, iy + 1) * tx;
+        // Each axis wraps once (an integer division, the dearest instruction here); the next
+        // cell wraps by a comparison.
+        let (cx, cy) = (
+            (x0 as i64).rem_euclid(n) as usize,
+            (y0 as i64).rem_euclid(n) as usize,
+        );
+        let next = |c: usize| if c + 1 == self.res { 0 } else { c + 1 };
+        let (cx1, cy1) = (next(cx), next(cy));
+        let lo = bit(cx, cy) * (1.0 - tx) + bit(cx1, cy) * tx;
+        let hi = bit(cx, cy1) * (1.0 - tx) + bit(cx1, cy1) * tx;
         lo * (1.0 - ty) + hi * ty
     }
 }
