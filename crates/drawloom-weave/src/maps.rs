@@ -224,13 +224,13 @@ impl Cells {
             [rise, cover - rise - dive, dive, 0.0]
         };
         if self.warp_top(front, i, j) {
-            let first = !self.warp_top(front, i, (j + picks - 1) % picks);
-            let last = !self.warp_top(front, i, (j + 1) % picks);
+            let first = !self.warp_top(front, i, prev_of(j, picks));
+            let last = !self.warp_top(front, i, next_of(j, picks));
             out[0] = on_top(a, first, last);
             out[1][Segment::Dip as usize] = (1.0 - a) * b;
         } else {
-            let first = self.warp_top(front, (i + ends - 1) % ends, j);
-            let last = self.warp_top(front, (i + 1) % ends, j);
+            let first = self.warp_top(front, prev_of(i, ends), j);
+            let last = self.warp_top(front, next_of(i, ends), j);
             out[1] = on_top(b, first, last);
             out[0][Segment::Dip as usize] = a * (1.0 - b);
         }
@@ -899,11 +899,11 @@ impl WeaveMaps {
             let top = |i: usize, j: usize| self.bits().get_row(j, i) == front;
             let (along_cell, first, last) = if warp_seen {
                 let half = 0.5 * (self.rows.start[j + 1] - self.rows.start[j]);
-                let (prev, next) = ((j + self.picks - 1) % self.picks, (j + 1) % self.picks);
+                let (prev, next) = (prev_of(j, self.picks), next_of(j, self.picks));
                 (offset(dy, half), !top(i, prev), !top(i, next))
             } else {
                 let half = 0.5 * (self.cols.start[i + 1] - self.cols.start[i]);
-                let (prev, next) = ((i + self.ends - 1) % self.ends, (i + 1) % self.ends);
+                let (prev, next) = (prev_of(i, self.ends), next_of(i, self.ends));
                 (offset(dx, half), top(prev, j), top(next, j))
             };
             let segment = if !on_top {
@@ -1009,14 +1009,29 @@ impl WeaveMaps {
     }
 }
 
+/// `(k + 1) mod n` for `k < n`, by a comparison: a division is the dearest instruction of
+/// a lookup, and these run several times in each.
+#[inline(always)]
+fn next_of(k: usize, n: usize) -> usize {
+    debug_assert!(k < n);
+    if k + 1 >= n { 0 } else { k + 1 }
+}
+
+/// `(k + n − 1) mod n` for `k < n`, by a comparison.
+#[inline(always)]
+fn prev_of(k: usize, n: usize) -> usize {
+    debug_assert!(k < n);
+    if k == 0 { n - 1 } else { k - 1 }
+}
+
 /// The two texels a bilinear lookup mixes around texel `c` at offset `u` (texel units from its
 /// centre), wrapping in `n`, with the weight of the second.
 #[inline]
 fn neighbours(c: usize, u: f32, n: usize) -> (usize, usize, f32) {
     if u >= 0.0 {
-        (c, (c + 1) % n, u.min(1.0))
+        (c, next_of(c, n), u.min(1.0))
     } else {
-        ((c + n - 1) % n, c, (1.0 + u).max(0.0))
+        (prev_of(c, n), c, (1.0 + u).max(0.0))
     }
 }
 
