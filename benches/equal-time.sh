@@ -5,6 +5,11 @@
 # REF_SPP samples (this binary, another seed) is printed with the ratio old ÷ new. The 16-spp
 # noise of this binary is printed too (RMSE over the reference's mean).
 #
+# The old image is also measured against a reference the old binary renders itself ("old,
+# own"): where the model or the scene changed between the two commits (the built-in demo
+# went to true scale in f738ec7), the first figure counts that change as the old binary's
+# error, and only the second is its noise.
+#
 #   benches/equal-time.sh                 # against HEAD~1
 #   BASE=f373b56 benches/equal-time.sh    # against a chosen commit
 #   STEP=references benches/equal-time.sh # only the references (untimed; slow)
@@ -50,13 +55,20 @@ for s in $scenes; do
     # shellcheck disable=SC2046
     "$NEW" render $(input "$s") --width "$W" --height "$H" --spp "$REF_SPP" --seed 99 -o "$ref" 2>/dev/null
   fi
+  ref_old=$OUT/$s-ref-$base_commit-${W}x$H-$REF_SPP.exr
+  if [ ! -f "$ref_old" ]; then
+    # shellcheck disable=SC2046
+    "$OLD" render $(input "$s") --width "$W" --height "$H" --spp "$REF_SPP" --seed 99 -o "$ref_old" 2>/dev/null
+  fi
 done
 [ "$STEP" = references ] && exit 0
 
 printf 'base %s, %s × %s, reference %s spp\n' "$base_commit" "$W" "$H" "$REF_SPP"
-printf '%-13s %8s  %10s  %10s  %10s  %7s  %7s  %9s\n' scene "T (s)" "old 16spp" "new, T" "new+dn, T" "old÷new" "old÷dn" "new 16spp"
+printf '%-13s %8s  %10s  %10s  %10s  %7s  %7s  %9s  %10s  %7s  %7s\n' scene "T (s)" "old 16spp" "new, T" \
+  "new+dn, T" "old÷new" "old÷dn" "new 16spp" "old, own" "own÷new" "own÷dn"
 for s in $scenes; do
   ref=$OUT/$s-ref-${W}x$H-$REF_SPP.exr
+  ref_old=$OUT/$s-ref-$base_commit-${W}x$H-$REF_SPP.exr
   args=($(input "$s") --width "$W" --height "$H")
   t=$("$OLD" render "${args[@]}" --spp 16 --stats -o "$OUT/$s-old.exr" 2>&1 | render_s)
   "$NEW" render "${args[@]}" --time "$t" -o "$OUT/$s-new.exr" 2>/dev/null
@@ -66,7 +78,8 @@ for s in $scenes; do
   e_new=$(rel "$OUT/$s-new.exr" "$ref")
   e_dn=$(rel "$OUT/$s-dn.exr" "$ref")
   e_16=$(rel "$OUT/$s-new16.exr" "$ref")
-  awk -v s="$s" -v t="$t" -v o="$e_old" -v n="$e_new" -v d="$e_dn" -v x="$e_16" 'BEGIN {
-    printf "%-13s %8.2f  %9.2f%%  %9.2f%%  %9.2f%%  %7.2f  %7.2f  %8.2f%%\n",
-      s, t, 100 * o, 100 * n, 100 * d, o / n, o / d, 100 * x }'
+  e_own=$(rel "$OUT/$s-old.exr" "$ref_old")
+  awk -v s="$s" -v t="$t" -v o="$e_old" -v n="$e_new" -v d="$e_dn" -v x="$e_16" -v w="$e_own" 'BEGIN {
+    printf "%-13s %8.2f  %9.2f%%  %9.2f%%  %9.2f%%  %7.2f  %7.2f  %8.2f%%  %9.2f%%  %7.2f  %7.2f\n",
+      s, t, 100 * o, 100 * n, 100 * d, o / n, o / d, 100 * x, 100 * w, w / n, w / d }'
 done
