@@ -25,6 +25,9 @@
 //! - **`pdf(wo, wi)`** is the solid-angle density with which `sample` draws `wi`, exactly.
 //! - **`eval_pdf(wo, wi)`** is both at once, bit for bit, for callers that need both (light
 //!   samples weighed by MIS).
+//! - **`vertex(wo, light, u_lobe, u)`** is what a path vertex asks for: `eval` (and `pdf`,
+//!   where asked) towards a light's direction and `sample`, bit for bit, with the work that
+//!   depends on `wo` alone done once.
 //! - **`pass_through(wo)`** is the RGB weight of light that goes straight through the gaps
 //!   along `−wo`, unscattered: a delta transmission the renderer treats as partial
 //!   transparency (the ray goes on, weighted). It is not part of `eval`, `sample` or `pdf`.
