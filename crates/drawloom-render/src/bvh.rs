@@ -186,6 +186,18 @@ impl TriPacket {
     }
 }
 
+/// The indices of the set bits of `mask`, lowest first: the lanes a mask selects.
+#[inline(always)]
+fn set_bits(mut mask: u32) -> impl Iterator<Item = usize> {
+    std::iter::from_fn(move || {
+        (mask != 0).then(|| {
+            let lane = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            lane
+        })
+    })
+}
+
 /// The packets and lane masks that hold the `count` triangles from global lane `first` on.
 #[inline(always)]
 fn leaf_packets(first: usize, count: usize) -> impl Iterator<Item = (usize, u32)> {
@@ -382,6 +394,13 @@ impl Bvh {
         self.nodes.len() * size_of::<Node4>() + self.packets.len() * size_of::<TriPacket>()
     }
 
+    /// The packets, each with the lanes it holds, of the leaf in lane `lane` of `node`.
+    #[inline(always)]
+    fn leaf(&self, node: &Node4, lane: usize) -> impl Iterator<Item = (&TriPacket, u32)> {
+        let count = usize::from(node.count[lane]);
+        leaf_packets(node.child[lane] as usize, count).map(|(k, lanes)| (&self.packets[k], lanes))
+    }
+
     /// The closest hit along `o + t d`, `t ∈ (0, t_max)`.
     pub fn intersect(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<TriHit> {
         // The stack on the machine stack, sized to the tree (clearing a big one costs a
@@ -425,19 +444,11 @@ impl Bvh {
             let (t, mask) = node.hit(&ray, t_best);
             // Leaves first (they may shorten the ray), then the inner children, pushed
             // farthest first so that the nearest is visited next.
-            let mut leaves = mask & u32::from(node.leaves);
-            while leaves != 0 {
-                let lane = leaves.trailing_zeros() as usize;
-                leaves &= leaves - 1;
-                let count = usize::from(node.count[lane]);
-                for (k, lanes) in leaf_packets(node.child[lane] as usize, count) {
-                    let packet = &self.packets[k];
+            for lane in set_bits(mask & u32::from(node.leaves)) {
+                for (packet, lanes) in self.leaf(node, lane) {
                     let hits = packet.intersect(&ray.o, &ray.d, t_best, lanes);
                     // The nearest, the first of equals: what testing one by one finds.
-                    let mut m = hits.mask;
-                    while m != 0 {
-                        let l = m.trailing_zeros() as usize;
-                        m &= m - 1;
+                    for l in set_bits(hits.mask) {
                         if hits.t[l] < t_best {
                             t_best = hits.t[l];
                             best = Some(packet.hit(l, &hits));
@@ -445,11 +456,11 @@ impl Bvh {
                     }
                 }
             }
-            let mut inner = mask & u32::from(node.inner);
+            let inner = mask & u32::from(node.inner);
             if inner == 0 {
                 continue;
             }
-            if inner & (inner - 1) == 0 {
+            if inner.is_power_of_two() {
                 // One child, the common case: no order to find.
                 let lane = inner.trailing_zeros() as usize;
                 if t[lane] <= t_best && sp < stack.len() {
@@ -460,9 +471,7 @@ impl Bvh {
             }
             let mut order: [(f32, u32); 4] = [(f32::INFINITY, 0); 4];
             let mut n = 0;
-            while inner != 0 {
-                let lane = inner.trailing_zeros() as usize;
-                inner &= inner - 1;
+            for lane in set_bits(inner) {
                 order[n] = (t[lane], node.child[lane]);
                 n += 1;
             }
@@ -523,30 +532,21 @@ impl Bvh {
             sp -= 1;
             let node = &self.nodes[stack[sp] as usize];
             let (_, mask) = node.hit(&ray, t_max);
-            let mut leaves = mask & u32::from(node.leaves);
-            while leaves != 0 {
-                let lane = leaves.trailing_zeros() as usize;
-                leaves &= leaves - 1;
-                let count = usize::from(node.count[lane]);
-                for (k, lanes) in leaf_packets(node.child[lane] as usize, count) {
-                    let packet = &self.packets[k];
+            for lane in set_bits(mask & u32::from(node.leaves)) {
+                for (packet, lanes) in self.leaf(node, lane) {
                     let hits = packet.intersect(&ray.o, &ray.d, t_max, lanes);
-                    let mut m = hits.mask;
-                    while m != 0 {
-                        let l = m.trailing_zeros() as usize;
-                        m &= m - 1;
+                    for l in set_bits(hits.mask) {
                         if !visit(&packet.hit(l, &hits)) {
                             return true;
                         }
                     }
                 }
             }
-            let mut inner = mask & u32::from(node.inner);
-            while inner != 0 && sp < stack.len() {
-                let lane = inner.trailing_zeros() as usize;
-                inner &= inner - 1;
-                stack[sp] = node.child[lane];
-                sp += 1;
+            for lane in set_bits(mask & u32::from(node.inner)) {
+                if sp < stack.len() {
+                    stack[sp] = node.child[lane];
+                    sp += 1;
+                }
             }
         }
         false
@@ -615,10 +615,7 @@ fn pack(nodes: &mut [Node4], tris: &[Tri]) -> Vec<TriPacket> {
     let mut packets: Vec<TriPacket> = Vec::with_capacity(tris.len().div_ceil(3));
     let mut next = 0usize;
     for node in nodes.iter_mut() {
-        for lane in 0..4 {
-            if node.leaves >> lane & 1 == 0 {
-                continue;
-            }
+        for lane in set_bits(u32::from(node.leaves)) {
             let (first, count) = (node.child[lane] as usize, usize::from(node.count[lane]));
             let used = next % 4;
             if used != 0 && (count > 4 || used + count > 4) {
@@ -913,11 +910,7 @@ mod tests {
             for count in 1..=16 {
                 let mut lanes = Vec::new();
                 for (p, mask) in leaf_packets(first, count) {
-                    for l in 0..4 {
-                        if mask >> l & 1 == 1 {
-                            lanes.push(4 * p + l);
-                        }
-                    }
+                    lanes.extend(set_bits(mask).map(|l| 4 * p + l));
                 }
                 assert_eq!(lanes, (first..first + count).collect::<Vec<_>>());
             }

@@ -489,8 +489,9 @@ impl<'a> PathTracer<'a> {
             let light = self.lights.sample(hit.p, v.light_choice, v.light);
             let towards = light.as_ref().map(|ls| (s.to_local(ls.wi), !ls.delta));
             let scatter = s.bsdf.vertex(wo, towards, v.bsdf_lobe, v.bsdf);
-            if let (Some(ls), Some((f, bsdf_pdf))) = (&light, scatter.light) {
-                path.radiance += path.throughput * self.direct(&hit, &s, ls, f, bsdf_pdf);
+            if let (Some(ls), Some((wl, _)), Some((f, bsdf_pdf))) = (&light, towards, scatter.light)
+            {
+                path.radiance += path.throughput * self.direct(&hit, &s, ls, wl, f, bsdf_pdf);
             }
             let Some(bs) = scatter.sample else {
                 break;
@@ -520,10 +521,18 @@ impl<'a> PathTracer<'a> {
         (radiance, guide)
     }
 
-    /// Light arriving directly at `hit` from the light sample `ls` and scattered to `wo`,
-    /// given the BSDF's value `f` towards it and its density `bsdf_pdf` (for MIS against the
-    /// BSDF, which area lights and the environment take; 0 for a delta light).
-    fn direct(&self, hit: &Hit, s: &Shading<'_>, ls: &LightSample, f: Rgb, bsdf_pdf: f32) -> Rgb {
+    /// Light arriving directly at `hit` from the light sample `ls` (local direction `wl`) and
+    /// scattered to `wo`, given the BSDF's value `f` towards it and its density `bsdf_pdf` (for
+    /// MIS against the BSDF, which area lights and the environment take; 0 for a delta light).
+    fn direct(
+        &self,
+        hit: &Hit,
+        s: &Shading<'_>,
+        ls: &LightSample,
+        wl: Vec3,
+        f: Rgb,
+        bsdf_pdf: f32,
+    ) -> Rgb {
         if f.max_element() <= 0.0 {
             return Rgb::ZERO;
         }
@@ -537,7 +546,7 @@ impl<'a> PathTracer<'a> {
         } else {
             power_heuristic(ls.pdf, bsdf_pdf)
         };
-        f * s.to_local(ls.wi).z.abs() * ls.li * vis * (w / ls.pdf)
+        f * wl.z.abs() * ls.li * vis * (w / ls.pdf)
     }
 
     /// Render every sample.

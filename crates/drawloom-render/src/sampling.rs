@@ -223,14 +223,10 @@ impl PixelSampler {
     /// The film position within the pixel, in `[0, 1)²`: the first two Sobol dimensions
     /// with the index unshuffled, so that any number of samples covers the pixel evenly.
     pub fn pixel(&self) -> [f32; 2] {
-        let scrambled = |d: usize| {
-            owen_scramble_reversed(
-                sobol_reversed(self.index_reversed, d),
-                hash2(self.pixel, d as u32),
-            )
-            .reverse_bits()
-        };
-        [to_unit(scrambled(0)), to_unit(scrambled(1))]
+        // A group of its own, seeded by the pixel; the last two lanes go unused.
+        let point = |d| sobol_reversed(self.index_reversed, d);
+        let [a, b, _, _] = scramble_four([point(0), point(1), 0, 0], self.pixel);
+        [a, b]
     }
 
     /// The numbers of path vertex `vertex` (0 at the camera ray's first hit), from a fixed
@@ -444,8 +440,6 @@ impl Filter {
 mod tests {
     use super::*;
 
-    /// The first two dimensions are a (0, 2)-sequence: every power-of-two prefix puts one
-    /// point in each elementary interval.
     /// The reversed-domain table is the sequence reversed, bit for bit.
     #[test]
     fn the_reversed_tables_are_the_sequence_reversed() {
@@ -487,6 +481,8 @@ mod tests {
         }
     }
 
+    /// The first two dimensions are a (0, 2)-sequence: every power-of-two prefix puts one
+    /// point in each elementary interval.
     #[test]
     fn sobol_pairs_are_stratified() {
         for m in 1..=10u32 {
