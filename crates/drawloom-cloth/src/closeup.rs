@@ -37,6 +37,11 @@
 //!   layer's mean `T̄`, exactly as in the distant model; see `Slant`).
 //! - **Gaps** pass light straight through where the line of sight, slanted through the cloth's
 //!   thickness, stays in the gap: the point-wise version of the distant model's occlusion.
+//! - **Sampling.** The lobe, the body and the light through are drawn in proportion to their
+//!   albedos towards `wo` (the lobe's with its own base reflectance and shadow mask), the
+//!   lobe's half vectors from the fibres seen from `wo` (`Population::sample_h_seen`). On
+//!   the bench's twill at 35° this took the share of samples that give no direction from
+//!   41 % to 10 % and the relative spread of `f cos / pdf` at a point from 1.38 to 0.64.
 
 use std::f32::consts::PI;
 
@@ -45,7 +50,7 @@ use glam::Vec3;
 use crate::distant::{FlatWeft, warp_seen};
 use crate::microfacet::{Population, TwoLobeHg, schlick};
 use crate::simd::twin;
-use crate::yarn::{lobe_bound, to_frame};
+use crate::yarn::{lobe_albedos, lobe_bound, to_frame};
 use crate::{BsdfSample, Lobe, Rgb, VertexScatter, luminance, pick, reflect, sample_cosine};
 
 /// How the raised picks hide a warp point seen at a slant, and the flat weft seen instead.
@@ -163,19 +168,26 @@ impl CloseUp<'_> {
         match &self.surface {
             Surface::Thread {
                 frame,
+                f0,
                 f0_bound,
                 body_r,
                 body_t,
+                mask,
                 fibre,
                 fibre_albedo,
                 ..
             } => {
                 let lo = to_frame(frame, wo);
-                let e_o = lobe_bound(self.fibre_pop, frame, wo, *f0_bound);
+                // The bound the coupling takes, and the lobe's own albedo (its base
+                // reflectance and the shadow mask): what the lobe is drawn in proportion
+                // to. The bound, a white thread's, drew it 52 % of the time on the bench's
+                // twill for 36 % of the light.
+                let [e_o, e_lobe] =
+                    lobe_albedos(self.fibre_pop, frame, wo, *f0_bound, luminance(*f0));
                 let s_o = self.slant.through(wo.z);
                 let thread = 1.0 - fibre;
                 let w = [
-                    thread * e_o + 1e-3,
+                    thread * mask * e_lobe + 1e-3,
                     thread * (1.0 - e_o) * luminance(*body_r + *body_t * (1.0 - s_o))
                         + fibre * luminance(*fibre_albedo)
                         + 1e-3,
@@ -314,7 +326,7 @@ impl CloseUp<'_> {
                 let h = (lo + li).normalize_or_zero();
                 let oh = lo.dot(h);
                 if oh > 0.0 && lo.z > 0.0 && li.z > 0.0 {
-                    pdf += w[0] * self.fibre_pop.pdf_h(h) / (4.0 * oh);
+                    pdf += w[0] * self.fibre_pop.pdf_h_seen(lo, h) / (4.0 * oh);
                 }
             }
             pdf += w[1] * wi.z / PI;
@@ -390,7 +402,7 @@ impl CloseUp<'_> {
                 if lo.z <= 0.0 {
                     return None;
                 }
-                let h = self.fibre_pop.sample_h(u);
+                let h = self.fibre_pop.sample_h_seen(lo, u);
                 if lo.dot(h) <= 0.0 {
                     return None;
                 }

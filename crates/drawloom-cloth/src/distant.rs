@@ -54,7 +54,7 @@
 // The two populations and four segments index several parallel arrays.
 #![allow(clippy::needless_range_loop)]
 
-use std::f32::consts::PI;
+use std::f32::consts::{FRAC_1_PI, PI};
 
 use drawloom_weave::{SEGMENTS, Segment, Side};
 use glam::{Vec3, Vec4};
@@ -126,18 +126,40 @@ impl ClassMix<'_> {
         self.side_tables().dir.at_dir(w)
     }
 
+    /// What a reflection needs of `wi` beside `wo` (both above the cloth): the half vector,
+    /// its point on the facet table's map and the direction tables at `wi`.
+    ///
+    /// The map point of `h = s / |s|` (`s = wo + wi`) is `h_xy / √(1 + h_z)`, which is
+    /// `s_xy / √(|s| (|s| + s_z))`: one square root and one division fewer on the way to the
+    /// facet table, the lookup the rest of `eval` waits for, and the remaining roots and
+    /// divisions (`wi`'s map point with the half vector's) taken side by side in one vector.
+    #[inline(always)]
+    fn pair(&self, wo: Vec3, wi: Vec3) -> Pair {
+        let s = wo + wi;
+        let len = s.length();
+        let roots = Vec4::new(1.0, 1.0 + wi.z.min(1.0), len * (len + s.z), 1.0).sqrt();
+        let inv = Vec4::ONE / Vec4::new(len, roots.y, roots.z, 1.0);
+        let (wi_disk, h_disk) = ([wi.x * inv.y, wi.y * inv.y], [s.x * inv.z, s.y * inv.z]);
+        Pair {
+            wi,
+            h: s * inv.x,
+            h_disk,
+            ai: self.side_tables().dir.at(wi_disk[0], wi_disk[1]),
+        }
+    }
+
     /// Every class's (lobe, body per unit colour, body per unit crossing colour), unweighted,
     /// for a pair of directions, and `wo·h`: the classes side by side (`[warp, weft]` halves),
     /// as the tables lay them out. The loops run over all eight classes with no branch in
     /// them, so that the compiler makes one 8-wide vector of each (two 4-wide ones without
     /// AVX).
     #[inline(always)]
-    fn responses(&self, wo: Vec3, wi: Vec3, back: f32, ao: &Dir, ai: &Dir) -> Responses {
+    fn responses(&self, wo: Vec3, pair: &Pair, back: f32, ao: &Dir) -> Responses {
         let t = self.side_tables();
-        let h = (wo + wi).normalize_or_zero();
+        let (wi, h, ai) = (pair.wi, pair.h, &pair.ai);
         let oh = wo.dot(h);
         let inv_oh = 1.0 / oh.max(1e-6);
-        let dv = t.d.at_dir(h);
+        let dv = t.d.at(pair.h_disk[0], pair.h_disk[1]);
         let mut spec = [0.0; CLASSES];
         if oh > 0.0 {
             let [d, nx, ny, nz] = [0, 1, 2, 3].map(|c| classes(&dv, c));
@@ -177,13 +199,14 @@ impl ClassMix<'_> {
 
     /// Reflection, from the direction tables of both directions.
     #[inline(always)]
-    fn reflect_with(&self, wo: Vec3, wi: Vec3, back: f32, ao: &Dir, ai: &Dir) -> Rgb {
+    fn reflect_with(&self, wo: Vec3, pair: &Pair, back: f32, ao: &Dir) -> Rgb {
+        let wi = pair.wi;
         let Responses {
             spec,
             body_c,
             body_x,
             oh,
-        } = self.responses(wo, wi, back, ao, ai);
+        } = self.responses(wo, pair, back, ao);
         let (seen_o, seen_i) = (
             warp_seen(self.warp_depth, wo),
             warp_seen(self.warp_depth, wi),
@@ -194,23 +217,22 @@ impl ClassMix<'_> {
         // flat weft below.
         let hidden = weight[0].element_sum() * hide;
         let weight = [weight[0] * seen, weight[1]];
-        let mut out = Rgb::ZERO;
+        let (mut out, mut cross) = (Rgb::ZERO, 0.0);
         for p in 0..2 {
             let sp = weight[p].dot(spec[p]);
             let bc = weight[p].dot(body_c[p]);
-            let bx = weight[p].dot(body_x[p]);
-            out +=
-                sp * schlick(self.f0[p], oh) + (bc / PI) * self.colors[p] + (bx / PI) * self.cross;
+            cross += weight[p].dot(body_x[p]);
+            out += sp * schlick(self.f0[p], oh) + (bc * FRAC_1_PI) * self.colors[p];
         }
         if hidden > 0.0 {
             // The hidden warp is seen as flat weft in the colour of the picks that hide it.
             let s = Segment::Flat as usize;
             out += hidden
                 * (spec[1][s] * schlick(self.hider_f0, oh)
-                    + (body_c[1][s] / PI) * self.hider
-                    + (body_x[1][s] / PI) * self.cross);
+                    + (body_c[1][s] * FRAC_1_PI) * self.hider);
+            cross += hidden * body_x[1][s];
         }
-        out
+        out + (cross * FRAC_1_PI) * self.cross
     }
 
     /// Light through the threads, per unit of the phase function and the slant's factor: what
@@ -289,6 +311,14 @@ impl FlatWeft<'_> {
         }
         spec * schlick(self.f0, oh) + (c / PI) * self.color + (x / PI) * self.cross
     }
+}
+
+/// A reflected direction `wi` with what [`ClassMix::pair`] works out of it beside `wo`.
+struct Pair {
+    wi: Vec3,
+    h: Vec3,
+    h_disk: [f32; 2],
+    ai: Dir,
 }
 
 /// Every class's response to a pair of directions (see [`ClassMix::responses`]), `[warp,
@@ -379,13 +409,13 @@ impl Distant<'_> {
         let open = 1.0 - self.fibre_cover;
         if wi.z > 0.0 {
             let back = self.slant.turned_back(s_o, self.slant.through(wi.z));
-            let ai = self.mix.dirs(wi);
-            open * self.mix.reflect_with(wo, wi, back, ao, &ai)
-                + (self.fibre_cover / PI) * self.fibre_albedo
+            let pair = self.mix.pair(wo, wi);
+            open * self.mix.reflect_with(wo, &pair, back, ao)
+                + (self.fibre_cover * FRAC_1_PI) * self.fibre_albedo
         } else if wi.z < 0.0 {
             let c = (-wi).dot(wo);
             let slant = self.slant.transmitted(s_o, self.slant.through(wi.z));
-            open * self.mix.transmit_with(ao) * (self.hg.eval(c) * self.hg_norm * slant / PI)
+            open * self.mix.transmit_with(ao) * (self.hg.eval(c) * self.hg_norm * slant * FRAC_1_PI)
         } else {
             Rgb::ZERO
         }
@@ -395,13 +425,19 @@ impl Distant<'_> {
     fn weights(&self, ao: &Dir, s_o: f32) -> Weights {
         let mut w = [0.0; 2 * SEGMENTS + 2];
         let open = 1.0 - self.fibre_cover;
+        // Each class's lobe in proportion to its albedo towards `wo`: the white thread's `Ē`
+        // the tables hold, times the share of it the thread's own base reflectance takes
+        // (`luminance(f0) / specular`). The fixed `(f0 + 0.05) r` it replaces drew the lobes
+        // as often at grazing views as head on, and too often for their light: the relative
+        // spread of `f cos / pdf` on the bench's twill at 35° fell from 0.93 to 0.66.
         for p in 0..2 {
-            let f0 = luminance(self.mix.f0[p]);
+            let share = luminance(self.mix.f0[p]) / self.mix.tables.specular[p].max(1e-6);
             for s in 0..SEGMENTS {
                 let x = self.mix.w[p][s];
                 if x > 0.0 && !self.mix.tables.classes[p][s].empty {
-                    let r = ao[GROUPS * CLASSES + SEGMENTS * p + s];
-                    w[p * SEGMENTS + s] = open * x * (f0 + 0.05) * r.min(2.0) + 1e-4;
+                    let k = SEGMENTS * p + s;
+                    let e: f32 = (0..GROUPS).map(|g| ao[g * CLASSES + k]).sum();
+                    w[p * SEGMENTS + s] = open * x * e * share + 1e-4;
                 }
             }
         }

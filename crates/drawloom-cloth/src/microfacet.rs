@@ -337,14 +337,59 @@ impl Population {
 
     /// Sample a half vector (population frame) from two uniform numbers.
     pub fn sample_h(&self, u: [f32; 2]) -> Vec3 {
-        let x = u[0].clamp(0.0, 1.0 - f32::EPSILON);
+        let b = self.sample_beta(u[0]);
+        let g = (u[1] - 0.5) * PI;
+        Vec3::new(b.sin(), b.cos() * g.sin(), b.cos() * g.cos())
+    }
+
+    /// A half vector (population frame) for the lobe seen from `wo` (`wo.z > 0`): `β` as
+    /// [`Population::sample_h`] draws it, and the facet's turn `γ` about the fibre uniform
+    /// over the quarter turn either side of half `wo`'s own turn `γo`, the window
+    /// `|2γ − γo| < π/2` outside of which the mirror of `wo` (across the fibre) falls below
+    /// the facets' plane. Drawn over all of `|γ| < π/2` as `sample_h` does, half the
+    /// half vectors gave no direction (41 % of the close-up model's samples, on the bench's
+    /// twill seen at 35°), each a sample wasted. The window is exact for `β = 0` and near it
+    /// elsewhere; where it leaves out a direction the lobe reaches, the body's cosine lobe
+    /// still covers it, so the mixture stays unbiased ([`Population::pdf_h_seen`] is the
+    /// density of this draw).
+    pub fn sample_h_seen(&self, wo: Vec3, u: [f32; 2]) -> Vec3 {
+        let b = self.sample_beta(u[0]);
+        // `γo / 2` by its half-angle sine and cosine, then turned by `δ` within the window.
+        let p = (wo.y * wo.y + wo.z * wo.z).sqrt().max(1e-12);
+        let c = (wo.z / p).clamp(-1.0, 1.0);
+        let (cos_half, sin_half) = (
+            ((1.0 + c) * 0.5).sqrt(),
+            ((1.0 - c) * 0.5).sqrt().copysign(wo.y),
+        );
+        let d = (u[1] - 0.5) * FRAC_PI_2;
+        let (sd, cd) = d.sin_cos();
+        let (sin_g, cos_g) = (sin_half * cd + cos_half * sd, cos_half * cd - sin_half * sd);
+        let cb = b.cos();
+        Vec3::new(b.sin(), cb * sin_g, cb * cos_g)
+    }
+
+    /// The solid-angle density with which [`Population::sample_h_seen`] draws `h` for `wo`.
+    #[inline]
+    pub fn pdf_h_seen(&self, wo: Vec3, h: Vec3) -> f32 {
+        // Within the window: the mirror of `wo`'s projection across the fibre about `h`'s
+        // stays above the plane, `2 (p·q) q_z / |q|² > p_z`.
+        let qq = h.y * h.y + h.z * h.z;
+        let pq = wo.y * h.y + wo.z * h.z;
+        if h.z <= 0.0 || 2.0 * pq * h.z <= wo.z * qq {
+            return 0.0;
+        }
+        // `γ` is uniform over π/2, not π.
+        2.0 * self.pdf_h(h)
+    }
+
+    /// `β` of a half vector from one uniform number (the piecewise-constant density).
+    fn sample_beta(&self, u: f32) -> f32 {
+        let x = u.clamp(0.0, 1.0 - f32::EPSILON);
         let bin = self.cdf.partition_point(|&c| c <= x).clamp(1, BETA_BINS) - 1;
         let (c0, c1) = (self.cdf[bin], self.cdf[bin + 1]);
         let t = if c1 > c0 { (x - c0) / (c1 - c0) } else { 0.5 };
         let bw = PI / BETA_BINS as f32;
-        let b = -FRAC_PI_2 + (bin as f32 + t) * bw;
-        let g = (u[1] - 0.5) * PI;
-        Vec3::new(b.sin(), b.cos() * g.sin(), b.cos() * g.cos())
+        -FRAC_PI_2 + (bin as f32 + t) * bw
     }
 
     /// The solid-angle density with which [`Population::sample_h`] draws `h`.
@@ -449,6 +494,7 @@ impl TwoLobeHg {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f32::consts::FRAC_PI_4;
 
     /// `cell_of` is the floor and the fraction, over every coordinate a table of up to 64
     /// nodes meets, whole values and their neighbours included.
@@ -502,6 +548,66 @@ mod tests {
         let p = Population::new(0.3);
         let total: f32 = p.quadrature().iter().map(|&(h, dw)| p.pdf_h(h) * dw).sum();
         assert!((total - 1.0).abs() < 0.03, "{total}");
+    }
+
+    /// The close-up lobe's half vectors seen from `wo`: the density integrates to 1; the
+    /// facet's turn γ about the fibre is uniform over the window `γo/2 ± π/4` (a histogram
+    /// against the window's overlap with each bin); the density is twice `pdf_h` at every
+    /// sample; and almost every sample gives a direction above the facets, where
+    /// [`Population::sample_h`] wastes about half (measured: 6–15 % against 52–53 %).
+    #[test]
+    fn seen_half_vectors_follow_their_density() {
+        let p = Population::new(0.3);
+        let quad = p.quadrature();
+        let mut rng = crate::testing::Pcg::new(77);
+        const BINS: usize = 12;
+        let width = PI / BINS as f32;
+        for (theta, phi) in [(0.2f32, 0.3f32), (0.6, 1.2), (1.0, 2.0), (1.3, -0.7)] {
+            let wo = Vec3::new(
+                theta.sin() * phi.cos(),
+                theta.sin() * phi.sin(),
+                theta.cos(),
+            );
+            let total: f32 = quad.iter().map(|&(h, dw)| p.pdf_h_seen(wo, h) * dw).sum();
+            assert!((total - 1.0).abs() < 0.03, "θ {theta}: ∫ pdf = {total}");
+            let centre = 0.5 * wo.y.atan2(wo.z);
+            let (lo, hi) = (centre - FRAC_PI_4, centre + FRAC_PI_4);
+            let n = 200_000;
+            let (mut got, mut wasted, mut wasted_all) = ([0f32; BINS], 0, 0);
+            let no_direction = |h: Vec3| {
+                let oh = wo.dot(h);
+                oh <= 0.0 || (2.0 * oh * h - wo).z <= 0.0
+            };
+            for _ in 0..n {
+                let h = p.sample_h_seen(wo, [rng.unit(), rng.unit()]);
+                let g = h.y.atan2(h.z);
+                got[((g + FRAC_PI_2) / width).clamp(0.0, BINS as f32 - 1.0) as usize] +=
+                    1.0 / n as f32;
+                let (seen, all) = (p.pdf_h_seen(wo, h), p.pdf_h(h));
+                assert!(
+                    g <= lo + 1e-4 || g >= hi - 1e-4 || (seen - 2.0 * all).abs() <= 1e-4 * all,
+                    "θ {theta}: pdf {seen} at a sample, pdf_h {all}"
+                );
+                wasted += usize::from(no_direction(h));
+                wasted_all += usize::from(no_direction(p.sample_h([rng.unit(), rng.unit()])));
+            }
+            for (k, got) in got.iter().enumerate() {
+                let (a, b) = (
+                    -FRAC_PI_2 + k as f32 * width,
+                    -FRAC_PI_2 + (k + 1) as f32 * width,
+                );
+                let expected = (b.min(hi) - a.max(lo)).max(0.0) / FRAC_PI_2;
+                assert!(
+                    (got - expected).abs() < 0.004,
+                    "θ {theta}, bin {k}: {got} vs {expected}"
+                );
+            }
+            let (share, share_all) = (wasted as f64 / n as f64, wasted_all as f64 / n as f64);
+            assert!(
+                share < 0.2 && share < 0.3 * share_all,
+                "θ {theta}: {share} of the half vectors give no direction ({share_all} of sample_h's)"
+            );
+        }
     }
 
     #[test]

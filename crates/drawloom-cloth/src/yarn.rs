@@ -302,6 +302,25 @@ pub(crate) fn lobe_bound(fibre: &Population, frame: &[Vec3; 3], w: Vec3, f0: f32
     (l.z / w.z).min(1.0) * fibre.ct_albedo(l, Vec3::splat(f0)).x
 }
 
+/// [`lobe_bound`] for two base reflectances at once, from one lookup: `[bound for f0_a,
+/// albedo for f0_b]` (the first is `lobe_bound`'s value, bit for bit).
+#[inline(always)]
+pub(crate) fn lobe_albedos(
+    fibre: &Population,
+    frame: &[Vec3; 3],
+    w: Vec3,
+    f0_a: f32,
+    f0_b: f32,
+) -> [f32; 2] {
+    let l = to_frame(frame, w);
+    if l.z <= 0.0 || w.z <= 0.0 {
+        return [0.0; 2];
+    }
+    let m = (l.z / w.z).min(1.0);
+    let e = fibre.ct_albedo(l, Vec3::new(f0_a, f0_b, f0_b));
+    [m * e.x, m * e.y]
+}
+
 #[inline(always)]
 pub(crate) fn to_frame(frame: &[Vec3; 3], w: Vec3) -> Vec3 {
     Vec3::new(frame[0].dot(w), frame[1].dot(w), frame[2].dot(w))
@@ -538,8 +557,9 @@ impl<const N: usize> DiskTable<N> {
         self.at(x, y)
     }
 
+    /// The value at point `(x, y)` of the map ([`disk_of`]).
     #[inline(always)]
-    fn at(&self, x: f32, y: f32) -> [f32; N] {
+    pub(crate) fn at(&self, x: f32, y: f32) -> [f32; N] {
         let s = self.half_span;
         // `max` first: it turns a NaN into 0.
         let (i, tx) = cell_of(((x + 1.0) * s).max(0.0).min(self.top));
@@ -696,6 +716,8 @@ pub(crate) struct ClassTables {
     /// The same tables in each side's local frame, all eight classes side by side, so that
     /// one lookup per direction serves every class (what the distant model's `eval` reads).
     pub sides: [SideTables; 2],
+    /// The white base reflectance each population's lobe terms were built with.
+    pub specular: [f32; 2],
 }
 
 /// How many classes: `[warp, weft] × segment`, class `k = SEGMENTS p + s`.
@@ -896,6 +918,7 @@ impl ClassTables {
             ClassTables {
                 classes: yarns,
                 sides,
+                specular: [keys[0].specular, keys[1].specular],
             }
         })
     }
