@@ -154,6 +154,9 @@ struct PathState {
     /// The solid-angle density of the BSDF sample that led here, for MIS on emitters it
     /// meets; `None` for the camera ray.
     last_pdf: Option<f32>,
+    /// The shading normal, on the side seen, of the vertex that sample left (what a constant
+    /// environment's density depends on); unused for the camera ray.
+    last_n: Vec3,
     /// Bounces so far (scattering events; passing through a gap is none).
     depth: usize,
     /// Surfaces met so far, passing or scattering: what the sampler's dimensions follow.
@@ -406,6 +409,7 @@ impl<'a> PathTracer<'a> {
             throughput: Rgb::ONE,
             radiance: Rgb::ZERO,
             last_pdf: None,
+            last_n: Vec3::Z,
             depth: 0,
             vertex: 0,
             layers: 0,
@@ -431,7 +435,7 @@ impl<'a> PathTracer<'a> {
             let hit = scene.intersect(path.o, path.d, f32::INFINITY);
             // Area lights seen along the ray.
             let t_surface = hit.map_or(f32::INFINITY, |h| h.t);
-            if let Some((t_light, le, pdf_light)) = self.lights.hit(path.o, path.d) {
+            if let Some((t_light, le, pdf_light)) = self.lights.hit(path.o, path.last_n, path.d) {
                 if t_light < t_surface {
                     let w = path.last_pdf.map_or(1.0, |p| power_heuristic(p, pdf_light));
                     path.radiance += path.throughput * le * w;
@@ -439,7 +443,7 @@ impl<'a> PathTracer<'a> {
                 }
             }
             let Some(hit) = hit else {
-                if let Some((le, pdf_env)) = self.lights.environment(path.o, path.d) {
+                if let Some((le, pdf_env)) = self.lights.environment(path.o, path.last_n, path.d) {
                     let w = path.last_pdf.map_or(1.0, |p| power_heuristic(p, pdf_env));
                     path.radiance += path.throughput * le * w;
                 }
@@ -486,7 +490,9 @@ impl<'a> PathTracer<'a> {
             }
             // One light sample and one BSDF sample, with one call to the BSDF: the work of
             // `wo` is shared between them.
-            let light = self.lights.sample(hit.p, v.light_choice, v.light);
+            let light = self
+                .lights
+                .sample(hit.p, s.frame[2], v.light_choice, v.light);
             let towards = light.as_ref().map(|ls| (s.to_local(ls.wi), !ls.delta));
             let scatter = s.bsdf.vertex(wo, towards, v.bsdf_lobe, v.bsdf);
             if let (Some(ls), Some((wl, _)), Some((f, bsdf_pdf))) = (&light, towards, scatter.light)
@@ -502,6 +508,7 @@ impl<'a> PathTracer<'a> {
                 break;
             }
             path.last_pdf = Some(bs.pdf);
+            path.last_n = s.frame[2];
             path.o = offset_origin(hit.p, s.ng, wi);
             path.d = wi;
             path.depth += 1;

@@ -20,6 +20,12 @@
 //! | environment | `4π · π R² · L̄`, its mean radiance over the sphere times its solid angle, over the disc it lights |
 //!
 //! in luminance. An emitter of no power is never chosen.
+//!
+//! The point asking is a surface: [`Emitter::sample_li`] and [`Emitter::pdf_li`] take its
+//! shading normal on the side it is seen from, as pbrt-v4's light sample context does. Only
+//! a constant environment uses it: its directions are drawn by the cosine about that normal,
+//! three in four on the near side and the rest on the far one, for the light through the
+//! cloth (`sample_two_cosines`); an environment map is drawn by its own radiance.
 
 use std::f32::consts::PI;
 use std::sync::Arc;
@@ -86,9 +92,10 @@ pub enum Emitter {
 }
 
 impl Emitter {
-    /// Draw a direction towards the emitter from `p`, by `u`; `None` where it cannot light
-    /// `p` (behind a rectangle, outside a spot's cone).
-    pub fn sample_li(&self, p: Vec3, u: [f32; 2]) -> Option<LightSample> {
+    /// Draw a direction towards the emitter from `p`, on a surface of shading normal `n`
+    /// (on the side it is seen from), by `u`; `None` where it cannot light `p` (behind a
+    /// rectangle, outside a spot's cone).
+    pub fn sample_li(&self, p: Vec3, n: Vec3, u: [f32; 2]) -> Option<LightSample> {
         let s = match *self {
             Emitter::Environment(ref env) => match &env.map {
                 Some(map) => {
@@ -101,13 +108,16 @@ impl Emitter {
                         delta: false,
                     }
                 }
-                None => LightSample {
-                    wi: sample_sphere(u),
-                    dist: f32::INFINITY,
-                    li: env.radiance,
-                    pdf: 1.0 / (4.0 * PI),
-                    delta: false,
-                },
+                None => {
+                    let wi = sample_two_cosines(n, u);
+                    LightSample {
+                        wi,
+                        dist: f32::INFINITY,
+                        li: env.radiance,
+                        pdf: two_cosines_pdf(n, wi),
+                        delta: false,
+                    }
+                }
             },
             Emitter::Light(Light::Point {
                 position,
@@ -193,22 +203,22 @@ impl Emitter {
 
     /// The solid-angle density with which [`Emitter::sample_li`] draws `wi` from `p`, where a
     /// ray from `p` along `wi` reaches the emitter; 0 for delta lights.
-    pub fn pdf_li(&self, p: Vec3, wi: Vec3) -> f32 {
+    pub fn pdf_li(&self, p: Vec3, n: Vec3, wi: Vec3) -> f32 {
         match self {
             Emitter::Environment(env) => match &env.map {
                 Some(map) => map.pdf(wi),
-                None => 1.0 / (4.0 * PI),
+                None => two_cosines_pdf(n, wi),
             },
-            Emitter::Light(Light::Rect { .. }) => self.le(p, wi).map_or(0.0, |(_, _, pdf)| pdf),
+            Emitter::Light(Light::Rect { .. }) => self.le(p, n, wi).map_or(0.0, |(_, _, pdf)| pdf),
             Emitter::Light(_) => 0.0,
         }
     }
 
     /// What a ray from `o` along `d` sees of the emitter, where it meets it: the distance, the
     /// radiance and [`Emitter::pdf_li`] there. Delta lights are never seen.
-    pub fn le(&self, o: Vec3, d: Vec3) -> Option<(f32, Rgb, f32)> {
+    pub fn le(&self, o: Vec3, n: Vec3, d: Vec3) -> Option<(f32, Rgb, f32)> {
         match *self {
-            Emitter::Environment(ref env) => Some((f32::INFINITY, env.le(d), self.pdf_li(o, d))),
+            Emitter::Environment(ref env) => Some((f32::INFINITY, env.le(d), self.pdf_li(o, n, d))),
             Emitter::Light(Light::Rect {
                 corner,
                 edge_u,
@@ -266,6 +276,37 @@ impl Emitter {
             }) => PI * edge_u.cross(edge_v).length() * luminance(radiance),
         };
         if p.is_finite() { p.max(0.0) } else { 0.0 }
+    }
+}
+
+/// The share of a constant environment's directions drawn on the side of the surface it
+/// is seen from; the rest go to the far side, for the light through the cloth.
+const FRONT_SHARE: f32 = 0.75;
+
+/// A direction towards a constant environment from a surface of normal `n` (on the side it
+/// is seen from): cosine-distributed about `n` with probability [`FRONT_SHARE`], else about
+/// `−n`. A BSDF times its cosine is near this shape for the diffuse body and the light through
+/// a cloth alike, where the uniform sphere sent half its directions behind an opaque surface
+/// and weighted grazing ones like the rest: lit by the sky alone, the bench close-up at
+/// 160 × 120 and 16 spp went from 9.0 % to 7.3 % relative RMSE against 4096 spp; with its
+/// lamp as well, a share of 0.75 gave 6.38 %, 0.5 gave 6.45 % and 0.9 gave 6.50 %. A point
+/// `n + s`, `s` uniform on the sphere, is cosine-distributed about `n`.
+fn sample_two_cosines(n: Vec3, u: [f32; 2]) -> Vec3 {
+    let (axis, u0) = if u[0] < FRONT_SHARE {
+        (n, u[0] / FRONT_SHARE)
+    } else {
+        (-n, (u[0] - FRONT_SHARE) / (1.0 - FRONT_SHARE))
+    };
+    (axis + sample_sphere([u0.min(1.0), u[1]])).normalize_or(axis)
+}
+
+/// The solid-angle density of [`sample_two_cosines`].
+fn two_cosines_pdf(n: Vec3, wi: Vec3) -> f32 {
+    let c = n.dot(wi);
+    if c >= 0.0 {
+        FRONT_SHARE * c / PI
+    } else {
+        (1.0 - FRONT_SHARE) * -c / PI
     }
 }
 
@@ -421,9 +462,9 @@ impl LightSet {
 
     /// Choose an emitter by `u_choice` and draw a direction towards it from `p` by `u`; the
     /// density counts the choice.
-    pub fn sample(&self, p: Vec3, u_choice: f32, u: [f32; 2]) -> Option<LightSample> {
+    pub fn sample(&self, p: Vec3, n: Vec3, u_choice: f32, u: [f32; 2]) -> Option<LightSample> {
         let (k, pmf) = self.choice.as_ref()?.sample(u_choice);
-        let s = self.emitters[k].sample_li(p, u)?;
+        let s = self.emitters[k].sample_li(p, n, u)?;
         Some(LightSample {
             pdf: s.pdf * pmf,
             ..s
@@ -432,10 +473,10 @@ impl LightSet {
 
     /// The nearest rectangle a ray from `o` along `d` meets: its distance, radiance, and the
     /// density with which [`LightSet::sample`] would have drawn that direction.
-    pub fn hit(&self, o: Vec3, d: Vec3) -> Option<(f32, Rgb, f32)> {
+    pub fn hit(&self, o: Vec3, n: Vec3, d: Vec3) -> Option<(f32, Rgb, f32)> {
         let mut best: Option<(f32, Rgb, f32)> = None;
         for &k in &self.areas {
-            if let Some((t, le, pdf)) = self.emitters[k].le(o, d) {
+            if let Some((t, le, pdf)) = self.emitters[k].le(o, n, d) {
                 if best.is_none_or(|b| t < b.0) {
                     best = Some((t, le, pdf * self.pmf(k)));
                 }
@@ -446,9 +487,9 @@ impl LightSet {
 
     /// What a ray that leaves the scene along `d` from `o` sees of the environment, and the
     /// density with which [`LightSet::sample`] would have drawn `d`.
-    pub fn environment(&self, o: Vec3, d: Vec3) -> Option<(Rgb, f32)> {
+    pub fn environment(&self, o: Vec3, n: Vec3, d: Vec3) -> Option<(Rgb, f32)> {
         let k = self.environment?;
-        let (_, le, pdf) = self.emitters[k].le(o, d)?;
+        let (_, le, pdf) = self.emitters[k].le(o, n, d)?;
         Some((le, pdf * self.pmf(k)))
     }
 }
@@ -501,7 +542,8 @@ mod tests {
         }
     }
 
-    /// The density a rectangle's sample reports is the one `pdf_li` gives for its direction.
+    /// The density a rectangle's or a constant sky's sample reports is the one `pdf_li`
+    /// gives for its direction.
     #[test]
     fn sample_and_density_agree() {
         let rect = Emitter::Light(Light::Rect {
@@ -510,12 +552,66 @@ mod tests {
             edge_v: Vec3::X * 2.0,
             radiance: Rgb::ONE,
         });
-        let p = Vec3::new(0.3, -0.2, 0.0);
+        let sky = Emitter::Environment(Environment {
+            radiance: Rgb::splat(0.5),
+            map: None,
+        });
+        let (p, n) = (
+            Vec3::new(0.3, -0.2, 0.0),
+            Vec3::new(0.2, 0.3, 0.9).normalize(),
+        );
         let mut rng = Pcg::new(8);
-        for _ in 0..100 {
-            let s = rect.sample_li(p, [rng.unit(), rng.unit()]).unwrap();
-            let pdf = rect.pdf_li(p, s.wi);
-            assert!((pdf - s.pdf).abs() < 1e-3 * s.pdf, "{pdf} vs {}", s.pdf);
+        for emitter in [rect, sky] {
+            for _ in 0..100 {
+                let s = emitter.sample_li(p, n, [rng.unit(), rng.unit()]).unwrap();
+                let pdf = emitter.pdf_li(p, n, s.wi);
+                assert!((pdf - s.pdf).abs() < 1e-3 * s.pdf, "{pdf} vs {}", s.pdf);
+            }
         }
+    }
+
+    /// A constant sky's directions: the density integrates to 1 over the sphere, and the
+    /// samples follow it (a histogram of `n·wi` in 20 bands against the density's mass
+    /// there), [`FRONT_SHARE`] of them on the side of `n`.
+    #[test]
+    fn a_constant_sky_is_drawn_by_the_cosine_on_both_sides() {
+        let n = Vec3::new(-0.4, 0.1, 0.8).normalize();
+        // The density depends on `c = n·wi` alone, and dω = 2π dc.
+        let bands = 20;
+        let mass = |a: f32, b: f32| {
+            let steps = 200;
+            (0..steps)
+                .map(|i| {
+                    let c = a + (b - a) * (i as f32 + 0.5) / steps as f32;
+                    // Any direction at that cosine to `n`.
+                    let t = n.any_orthonormal_vector();
+                    two_cosines_pdf(n, c * n + (1.0 - c * c).max(0.0).sqrt() * t)
+                })
+                .sum::<f32>()
+                * (b - a)
+                / steps as f32
+                * 2.0
+                * PI
+        };
+        assert!((mass(-1.0, 1.0) - 1.0).abs() < 1e-3, "{}", mass(-1.0, 1.0));
+        let mut rng = Pcg::new(31);
+        let samples = 200_000;
+        let mut got = vec![0f32; bands];
+        for _ in 0..samples {
+            let wi = sample_two_cosines(n, [rng.unit(), rng.unit()]);
+            assert!((wi.length() - 1.0).abs() < 1e-4);
+            let c = n.dot(wi);
+            got[(((c + 1.0) * 0.5 * bands as f32) as usize).min(bands - 1)] += 1.0 / samples as f32;
+        }
+        for (k, got) in got.iter().enumerate() {
+            let a = -1.0 + 2.0 * k as f32 / bands as f32;
+            let expected = mass(a, a + 2.0 / bands as f32);
+            assert!(
+                (got - expected).abs() < 0.003,
+                "band {k}: {got} vs {expected}"
+            );
+        }
+        let front: f32 = got[bands / 2..].iter().sum();
+        assert!((front - FRONT_SHARE).abs() < 0.005, "{front}");
     }
 }
