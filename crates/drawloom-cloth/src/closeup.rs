@@ -39,9 +39,11 @@
 //!   thickness, stays in the gap: the point-wise version of the distant model's occlusion.
 //! - **Sampling.** The lobe, the body and the light through are drawn in proportion to their
 //!   albedos towards `wo` (the lobe's with its own base reflectance and shadow mask), the
-//!   lobe's half vectors from the fibres seen from `wo` (`Population::sample_h_seen`). On
-//!   the bench's twill at 35° this took the share of samples that give no direction from
-//!   41 % to 10 % and the relative spread of `f cos / pdf` at a point from 1.38 to 0.64.
+//!   lobe's half vectors from the fibres seen from `wo` (`Population::sample_h_seen`), the
+//!   light through from the phase function folded onto the far side
+//!   (`TwoLobeHg::sample_transmission`). On the bench's twill at 35° this took the share of
+//!   samples that give no direction from 41 % to 5 % and the relative spread of
+//!   `f cos / pdf` at a point from 1.38 to 0.43.
 
 use std::f32::consts::PI;
 
@@ -331,7 +333,7 @@ impl CloseUp<'_> {
             }
             pdf += w[1] * wi.z / PI;
         } else if wi.z < 0.0 {
-            pdf += w[2] * self.hg.pdf((-wi).dot(wo));
+            pdf += w[2] * self.hg.pdf_transmission(wo, wi);
         }
         pdf / total
     }

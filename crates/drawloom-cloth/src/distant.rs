@@ -480,7 +480,7 @@ impl Distant<'_> {
             }
             pdf += w[2 * SEGMENTS] * wi.z / PI;
         } else if wi.z < 0.0 {
-            pdf += w[2 * SEGMENTS + 1] * self.hg.pdf((-wi).dot(wo));
+            pdf += w[2 * SEGMENTS + 1] * self.hg.pdf_transmission(wo, wi);
         }
         pdf / total
     }

@@ -454,11 +454,25 @@ impl TwoLobeHg {
     }
 
     /// A direction `wi` on the far side for light leaving towards `wo` after passing through:
-    /// the light came along `−wi`, drawn from the phase function about `wo`. `None` when the
-    /// draw lands on the near side. Its density is [`TwoLobeHg::pdf`] of `(−wi)·wo`.
+    /// the light came along `−wi`, drawn from the phase function about `wo`, and a draw that
+    /// lands on the near side is mirrored across the cloth's plane, so that none is wasted
+    /// (at the default phase function, seen at 35°, about half of them landed there). `None`
+    /// only in the plane itself. Its density is [`TwoLobeHg::pdf_transmission`].
     pub fn sample_transmission(&self, wo: Vec3, u_lobe: f32, u: [f32; 2]) -> Option<Vec3> {
         let wi = -self.sample(wo, u_lobe, u);
+        let wi = Vec3::new(wi.x, wi.y, -wi.z.abs());
         (wi.z < 0.0).then_some(wi)
+    }
+
+    /// The solid-angle density of [`TwoLobeHg::sample_transmission`] at `wi` (far side): the
+    /// phase function's at `wi` and at its mirror image, which lands there too.
+    #[inline]
+    pub fn pdf_transmission(&self, wo: Vec3, wi: Vec3) -> f32 {
+        if wi.z >= 0.0 {
+            return 0.0;
+        }
+        let mirror = Vec3::new(wi.x, wi.y, -wi.z);
+        self.pdf((-wi).dot(wo)) + self.pdf((-mirror).dot(wo))
     }
 
     /// `1 / max over wo of ∫ eval(−wi·wo) |cos θi| dωi / π` over the far hemisphere: the factor
@@ -606,6 +620,52 @@ mod tests {
             assert!(
                 share < 0.2 && share < 0.3 * share_all,
                 "θ {theta}: {share} of the half vectors give no direction ({share_all} of sample_h's)"
+            );
+        }
+    }
+
+    /// The light through: every draw lands on the far side, the density integrates to 1
+    /// there, and the draws follow it (a histogram of `cos θi` in 10 bands).
+    #[test]
+    fn transmission_sampling_follows_its_density() {
+        let hg = TwoLobeHg {
+            g1: 0.6,
+            g2: -0.3,
+            w: 0.4,
+        };
+        let wo = Vec3::new(0.5, 0.2, 0.8).normalize();
+        // Quadrature over the far hemisphere: cos θ by bands, φ around.
+        let (nc, nphi) = (400, 128);
+        let mut expected = [0f64; 10];
+        for i in 0..nc {
+            let z = -(i as f32 + 0.5) / nc as f32;
+            let r = (1.0 - z * z).sqrt();
+            for j in 0..nphi {
+                let phi = (j as f32 + 0.5) / nphi as f32 * 2.0 * PI;
+                let wi = Vec3::new(r * phi.cos(), r * phi.sin(), z);
+                let dw = (1.0 / nc as f32) * (2.0 * PI / nphi as f32);
+                expected[((-z * 10.0) as usize).min(9)] +=
+                    f64::from(hg.pdf_transmission(wo, wi) * dw);
+            }
+        }
+        let total: f64 = expected.iter().sum();
+        assert!((total - 1.0).abs() < 2e-3, "∫ pdf = {total}");
+        let mut rng = crate::testing::Pcg::new(4);
+        let n = 200_000;
+        let mut got = [0f64; 10];
+        for _ in 0..n {
+            let wi = hg
+                .sample_transmission(wo, rng.unit(), [rng.unit(), rng.unit()])
+                .expect("a direction off the plane");
+            assert!(wi.z < 0.0);
+            got[((-wi.z * 10.0) as usize).min(9)] += 1.0 / n as f64;
+        }
+        for k in 0..10 {
+            assert!(
+                (got[k] - expected[k]).abs() < 0.004,
+                "band {k}: {} vs {}",
+                got[k],
+                expected[k]
             );
         }
     }
