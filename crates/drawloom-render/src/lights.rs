@@ -21,6 +21,21 @@
 //!
 //! in luminance. An emitter of no power is never chosen.
 //!
+//! **A constant environment beside other emitters is left to the BSDF samples** (its power
+//! counts as 0). Every BSDF sample that leaves the scene finds it, and now that the cloth's
+//! BSDF is drawn close to its value times its cosine, those samples alone estimate a
+//! uniform sky about as well as light samples would; a point, spot or directional light, on
+//! the other hand, only a light sample can find. By power, the sky of the bench close-up
+//! took 18 % of the choices and the demo's dim sky 23 % (its power grows with the scene's
+//! disc), samples its lamps then lacked. Measured at 160 × 120, 16 spp, relative RMSE
+//! against 4096 spp (`benches/equal-time.sh`'s scenes): the demo 6.6 % → 4.2 %, the close-up
+//! 6.3 % → 6.0 %, the lamp under a dim sky 3.0 % → 2.6 %, the gaps lit from behind
+//! unchanged. pbrt-v4 does the same for its uniform infinite light where MIS with the BSDF
+//! is available (`allowIncompletePDF`). A sky alone is still chosen for every light sample:
+//! nothing else needs them, and there it is worth it (6.9 % against 9.1 % by the BSDF alone).
+//! An environment map keeps its power: its bright parts (a sun) are what light samples find
+//! and BSDF samples miss.
+//!
 //! The point asking is a surface: [`Emitter::sample_li`] and [`Emitter::pdf_li`] take its
 //! shading normal on the side it is seen from, as pbrt-v4's light sample context does. Only
 //! a constant environment uses it: its directions are drawn by the cosine about that normal,
@@ -435,7 +450,22 @@ impl LightSet {
             emitters.len() - 1
         });
         let radius = scene.bounding_radius().max(1e-3);
-        let powers: Vec<f32> = emitters.iter().map(|e| e.power(radius)).collect();
+        let mut powers: Vec<f32> = emitters.iter().map(|e| e.power(radius)).collect();
+        // A constant environment shared with other emitters takes no share of the choice.
+        let others = powers
+            .iter()
+            .enumerate()
+            .any(|(k, &p)| Some(k) != environment && p > 0.0);
+        if let Some(k) = environment {
+            if others
+                && matches!(
+                    &emitters[k],
+                    Emitter::Environment(Environment { map: None, .. })
+                )
+            {
+                powers[k] = 0.0;
+            }
+        }
         let areas = emitters
             .iter()
             .enumerate()
@@ -540,6 +570,35 @@ mod tests {
                 "{s} against {by_area}"
             );
         }
+    }
+
+    /// A constant sky beside a lamp takes no light samples (the BSDF's find it), and the
+    /// lamp takes them all; alone, it takes them all; the lamp's share is its power's either
+    /// way.
+    #[test]
+    fn a_constant_sky_beside_a_lamp_is_left_to_the_bsdf() {
+        let lamp = Light::Point {
+            position: Vec3::new(0.0, 2.0, 0.0),
+            intensity: Rgb::splat(5.0),
+        };
+        let sky = Rgb::splat(0.3);
+        let both = LightSet::new(&Scene::new(vec![], vec![], vec![lamp], sky));
+        assert_eq!((both.pmf(0), both.pmf(1)), (1.0, 0.0));
+        let mut rng = Pcg::new(2);
+        for _ in 0..100 {
+            let s = both
+                .sample(Vec3::ZERO, Vec3::Y, rng.unit(), [rng.unit(), rng.unit()])
+                .expect("the lamp lights the origin");
+            assert!(s.delta, "only the lamp is drawn");
+        }
+        // What a BSDF sample that leaves the scene finds: the sky, with no light-sample
+        // density to weigh it against.
+        let (le, pdf) = both.environment(Vec3::ZERO, Vec3::Y, Vec3::Y).unwrap();
+        assert_eq!((le, pdf), (sky, 0.0));
+        let alone = LightSet::new(&Scene::new(vec![], vec![], vec![], sky));
+        assert_eq!(alone.pmf(0), 1.0);
+        let (_, pdf) = alone.environment(Vec3::ZERO, Vec3::Y, Vec3::Y).unwrap();
+        assert!((pdf - FRONT_SHARE / PI).abs() < 1e-6, "{pdf}");
     }
 
     /// The density a rectangle's or a constant sky's sample reports is the one `pdf_li`
