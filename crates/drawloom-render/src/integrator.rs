@@ -212,7 +212,9 @@ pub struct Accumulator {
     sum_sq: Vec<f64>,
     /// The sums of what each sample's ray met first.
     guides: Vec<Guide>,
-    /// Samples per pixel so far.
+    /// Each pixel's samples so far.
+    counts: Vec<u32>,
+    /// The samples every pixel has so far (the fewest of any).
     pub samples: u32,
 }
 
@@ -225,45 +227,104 @@ impl Accumulator {
             sum: vec![Rgb::ZERO; width * height],
             sum_sq: vec![0.0; width * height],
             guides: vec![Guide::default(); width * height],
+            counts: vec![0; width * height],
             samples: 0,
         }
+    }
+
+    /// Each pixel's samples so far, row by row.
+    pub fn pixel_samples(&self) -> &[u32] {
+        &self.counts
+    }
+
+    /// The samples a pixel has on average.
+    pub fn mean_samples(&self) -> f64 {
+        self.counts.iter().map(|&c| f64::from(c)).sum::<f64>() / self.counts.len().max(1) as f64
+    }
+
+    /// Where `budget` more samples do the most: each pixel's count doubled (a power of two
+    /// stays one, where Sobol points are best spread), the pixels taken by the variance of
+    /// their mean per sample they hold, largest first (doubling takes about half the variance
+    /// off the image's squared error, for as many samples as the pixel has), until the
+    /// budget is spent; none beyond `cap` a pixel. The counts to add, row by row.
+    /// Deterministic: ties go to the earlier pixel.
+    pub fn top_up(&self, budget: u64, cap: u32) -> Vec<u32> {
+        let gain: Vec<f32> = self
+            .variance()
+            .iter()
+            .zip(&self.counts)
+            .map(|(v, &c)| v / c.max(1) as f32)
+            .collect();
+        let mut order: Vec<usize> = (0..self.counts.len()).collect();
+        order.sort_by(|&a, &b| gain[b].total_cmp(&gain[a]).then(a.cmp(&b)));
+        let mut extra = vec![0u32; self.counts.len()];
+        let mut left = budget;
+        for k in order {
+            let add = u64::from(
+                self.counts[k]
+                    .max(1)
+                    .min(cap.saturating_sub(self.counts[k])),
+            );
+            if add == 0 || add > left {
+                continue;
+            }
+            extra[k] = add as u32;
+            left -= add;
+        }
+        extra
     }
 
     /// The AOVs of the samples so far: each pixel's albedo, normal and level of detail
     /// averaged over what its samples met first, so that they match the image pixel for
     /// pixel (the denoiser's guides). A normal is the mean of unit normals, not normalised.
     pub fn aovs(&self) -> Aovs {
-        let n = self.samples.max(1) as f32;
+        let per = |f: fn(&Guide) -> Vec3| -> Vec<Vec3> {
+            self.guides
+                .iter()
+                .zip(&self.counts)
+                .map(|(g, &c)| f(g) / c.max(1) as f32)
+                .collect()
+        };
         Aovs {
             width: self.width,
             height: self.height,
-            albedo: self.guides.iter().map(|g| g.albedo / n).collect(),
-            normal: self.guides.iter().map(|g| g.normal / n).collect(),
-            level: self.guides.iter().map(|g| g.level / n).collect(),
+            albedo: per(|g| g.albedo),
+            normal: per(|g| g.normal),
+            level: self
+                .guides
+                .iter()
+                .zip(&self.counts)
+                .map(|(g, &c)| g.level / c.max(1) as f32)
+                .collect(),
         }
     }
 
     /// The mean of the samples so far.
     pub fn film(&self) -> Film {
-        let n = self.samples.max(1) as f32;
         Film {
             width: self.width,
             height: self.height,
-            pixels: self.sum.iter().map(|s| *s / n).collect(),
+            pixels: self
+                .sum
+                .iter()
+                .zip(&self.counts)
+                .map(|(s, &c)| *s / c.max(1) as f32)
+                .collect(),
         }
     }
 
     /// Each pixel's variance of its mean luminance, estimated from its samples (0 with fewer
     /// than two).
     pub fn variance(&self) -> Vec<f32> {
-        let n = f64::from(self.samples);
-        if self.samples < 2 {
-            return vec![0.0; self.sum.len()];
-        }
         self.sum
             .iter()
             .zip(&self.sum_sq)
-            .map(|(s, &q)| {
+            .zip(&self.counts)
+            .map(|((s, &q), &c)| {
+                if c < 2 {
+                    return 0.0;
+                }
+                let n = f64::from(c);
                 let mean = f64::from(luminance(*s)) / n;
                 ((q / n - mean * mean).max(0.0) * n / (n - 1.0) / n) as f32
             })
@@ -279,10 +340,10 @@ impl Accumulator {
         let mean = self
             .sum
             .iter()
-            .map(|s| f64::from(luminance(*s)))
+            .zip(&self.counts)
+            .map(|(s, &c)| f64::from(luminance(*s)) / f64::from(c.max(1)))
             .sum::<f64>()
-            / n
-            / f64::from(self.samples.max(1));
+            / n;
         if mean > 0.0 {
             (mse.sqrt() / mean) as f32
         } else {
@@ -573,13 +634,25 @@ impl<'a> PathTracer<'a> {
     /// Add `count` samples per pixel to `acc`, the ones after those it holds: passes of any
     /// sizes add up to one render of all their samples.
     pub fn add_samples(&self, acc: &mut Accumulator, count: u32, row_done: &(dyn Fn() + Sync)) {
+        let extra = vec![count; acc.counts.len()];
+        self.add_samples_to(acc, &extra, row_done);
+    }
+
+    /// Add `extra[k]` samples to pixel `k` of `acc` (row by row), each pixel's after those it
+    /// holds: a pixel's samples are the same whichever passes brought them.
+    pub fn add_samples_to(
+        &self,
+        acc: &mut Accumulator,
+        extra: &[u32],
+        row_done: &(dyn Fn() + Sync),
+    ) {
         let (w, h) = self.size();
         assert_eq!(
-            (acc.width, acc.height),
-            (w, h),
-            "an accumulator of the image's size"
+            (acc.width, acc.height, extra.len()),
+            (w, h, w * h),
+            "an accumulator and counts of the image's size"
         );
-        let first = acc.samples;
+        let counts = &acc.counts;
         let filter = self.settings.filter;
         let seed = self.settings.seed;
         let cam = self.camera;
@@ -590,6 +663,10 @@ impl<'a> PathTracer<'a> {
                     .map(|x| {
                         let (mut sum, mut sum_sq) = (Rgb::ZERO, 0.0f64);
                         let mut guides = Guide::default();
+                        let (first, count) = (counts[y * w + x], extra[y * w + x]);
+                        if count == 0 {
+                            return (sum, sum_sq, guides);
+                        }
                         let pixel = PixelSampler::new(seed, x, y, first);
                         for index in first..first + count {
                             let sampler = pixel.with_index(index);
@@ -612,8 +689,9 @@ impl<'a> PathTracer<'a> {
             acc.sum[k] += s;
             acc.sum_sq[k] += q;
             acc.guides[k] += g;
+            acc.counts[k] += extra[k];
         }
-        acc.samples += count;
+        acc.samples = acc.counts.iter().copied().min().unwrap_or(0);
     }
 }
 

@@ -136,6 +136,56 @@ fn passes_add_up_to_one_render() {
     assert!(acc.relative_noise() > 0.0);
 }
 
+/// Samples added to some pixels only are those pixels' next samples: after a top-up, each
+/// pixel is what a render of its own count gives; the top-up doubles the noisiest pixels
+/// (by the variance of the mean per sample held), within the budget and the cap.
+#[test]
+fn a_top_up_gives_each_pixel_its_next_samples() {
+    let (scene, camera) = checker_scene();
+    let tracer = PathTracer::new(&scene, camera, settings(8, 3));
+    let mut acc = Accumulator::new(12, 12);
+    tracer.add_samples(&mut acc, 8, &|| {});
+    // Half of what doubling every pixel would take.
+    let budget = 12 * 12 * 8 / 2;
+    let extra = acc.top_up(budget, 1 << 20);
+    assert!(extra.iter().all(|&e| e == 0 || e == 8), "{extra:?}");
+    let chosen = extra.iter().filter(|&&e| e > 0).count();
+    assert_eq!(
+        chosen,
+        12 * 12 / 2,
+        "the budget spent, to the last pixel it holds"
+    );
+    let var = acc.variance();
+    let least_chosen = (0..144)
+        .filter(|&k| extra[k] > 0)
+        .map(|k| var[k])
+        .fold(f32::MAX, f32::min);
+    let most_left = (0..144)
+        .filter(|&k| extra[k] == 0)
+        .map(|k| var[k])
+        .fold(0.0, f32::max);
+    assert!(least_chosen >= most_left, "{least_chosen} < {most_left}");
+    // The cap holds a pixel at its count.
+    assert!(acc.top_up(budget, 8).iter().all(|&e| e == 0));
+    tracer.add_samples_to(&mut acc, &extra, &|| {});
+    assert_eq!(acc.samples, 8);
+    assert!((acc.mean_samples() - 12.0).abs() < 1e-9);
+    let eight = tracer.render();
+    let sixteen = PathTracer::new(&scene, camera, settings(16, 3)).render();
+    for (k, p) in acc.film().pixels.iter().enumerate() {
+        let want = if extra[k] > 0 {
+            sixteen.pixels[k]
+        } else {
+            eight.pixels[k]
+        };
+        assert!(
+            (*p - want).abs().max_element() <= 1e-5 * want.max_element().max(1.0),
+            "pixel {k}: {p} vs {want}"
+        );
+        assert_eq!(acc.pixel_samples()[k], 8 + extra[k]);
+    }
+}
+
 /// One seed, the same image on one thread and on four.
 #[test]
 fn the_thread_count_changes_nothing() {

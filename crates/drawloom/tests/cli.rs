@@ -292,6 +292,55 @@ fn render_writes_the_demo_and_its_stats() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// `--time`: passes until the time is spent, the image their mean (near a long render of
+/// the same scene), and the samples it took said; the denoiser takes the result.
+#[test]
+fn a_time_limited_render_is_the_mean_of_its_passes() {
+    let dir = scratch("time");
+    let f = fixtures().join("twill22.wif");
+    let size = ["--width", "40", "--height", "30"];
+    let render = |extra: &[&str], name: &str| {
+        let path = dir.join(name);
+        let mut args = vec!["render", f.to_str().unwrap(), "-o", path.to_str().unwrap()];
+        args.extend_from_slice(&size);
+        args.extend_from_slice(extra);
+        let out = drawloom(&args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        (path, String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    let (reference, _) = render(&["--spp", "256"], "reference.exr");
+    for denoise in [false, true] {
+        let mut extra = vec!["--time", "0.6", "--stats"];
+        if denoise {
+            extra.push("--denoise");
+        }
+        let (timed, said) = render(&extra, "timed.exr");
+        assert!(said.contains("spp)"), "{said}");
+        let render_s: f64 = said
+            .lines()
+            .find_map(|l| l.strip_prefix("render "))
+            .and_then(|l| l.split(' ').next())
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| panic!("a render time in {said}"));
+        assert!(render_s < 1.5, "{render_s} s for 0.6");
+        let diff = drawloom(&[
+            "diff",
+            timed.to_str().unwrap(),
+            reference.to_str().unwrap(),
+            "--json",
+        ]);
+        let v: serde_json::Value = serde_json::from_slice(&diff.stdout).unwrap();
+        let rel = v["relative_rmse"].as_f64().unwrap();
+        // One sample a pixel is 46 % off; 0.6 s takes hundreds.
+        assert!(rel < 0.05, "relative RMSE {rel} against 256 spp");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn render_writes_exr_aovs_and_direct_mode() {
     let dir = scratch("render-exr");
