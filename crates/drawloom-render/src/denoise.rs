@@ -23,6 +23,11 @@
 //! 16 spp it made the close-up benchmark 43 % worse against a 4096-spp reference, where
 //! `σ_l = 1` makes it 12 % better (the demo 25 %, the gaps lit from behind 24 %).
 //!
+//! `var` is the error variance of each pixel's mean as its two blocks of Sobol samples
+//! measure it ([`crate::Accumulator::error_variance`]), not the spread of its samples, which
+//! for stratified points overstates the error and made the filter blur what the samples had
+//! already resolved.
+//!
 //! The guides are the albedo and normal of what each pixel's samples meet first, averaged
 //! like the image ([`crate::Accumulator::aovs`]): a guide taken at the pixel's centre alone
 //! differs from the pixel's mean wherever threads are smaller than a pixel, and dividing by

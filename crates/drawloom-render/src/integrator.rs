@@ -199,6 +199,15 @@ impl std::ops::AddAssign for Guide {
     }
 }
 
+/// What one pass adds to one pixel: the sums of its samples, and the first half of them
+/// where it is the pixel's first pass (`(samples, luminance sum)`).
+struct PixelPass {
+    sum: Rgb,
+    sum_sq: f64,
+    guides: Guide,
+    half: (u32, f64),
+}
+
 /// Per-pixel sums of samples, for renders made in passes: the image and its noise at any
 /// point are those of the samples so far.
 #[derive(Clone, Debug)]
@@ -214,6 +223,11 @@ pub struct Accumulator {
     guides: Vec<Guide>,
     /// Each pixel's samples so far.
     counts: Vec<u32>,
+    /// Each pixel's samples split in two blocks, `(samples, luminance sum)` of the first: all
+    /// it had before its last pass, or the first half of a first pass. Each block of a
+    /// pixel's Sobol points is spread as such, so the two means differ by what the points
+    /// leave unresolved ([`Accumulator::error_variance`]).
+    first_block: Vec<(u32, f64)>,
     /// The samples every pixel has so far (the fewest of any).
     pub samples: u32,
 }
@@ -228,6 +242,7 @@ impl Accumulator {
             sum_sq: vec![0.0; width * height],
             guides: vec![Guide::default(); width * height],
             counts: vec![0; width * height],
+            first_block: vec![(0, 0.0); width * height],
             samples: 0,
         }
     }
@@ -327,6 +342,49 @@ impl Accumulator {
                 let n = f64::from(c);
                 let mean = f64::from(luminance(*s)) / n;
                 ((q / n - mean * mean).max(0.0) * n / (n - 1.0) / n) as f32
+            })
+            .collect()
+    }
+
+    /// Each pixel's error variance of its mean luminance, from its two blocks of samples
+    /// (means `m₁`, `m₂` of `n₁`, `n₂` samples): `(m₁ − m₂)² n₁ n₂ / n²`, averaged over the
+    /// 3 × 3 pixels around it, since one difference is a rough estimate. The spread of the
+    /// samples ([`Accumulator::variance`]) counts them as independent, and Sobol points are
+    /// not: at 16 spp (160 × 120) it put the bench close-up's RMS error at 2.8 times what it
+    /// is against 4096 spp, the blocks at 1.3 times (gaps lit from behind 2.4 and 1.5, the
+    /// lamp under a sky 2.3 and 1.8), and the denoiser, which stops at differences the size
+    /// of the noise, blurred the pattern by as much: denoised, the close-up was 6.35 % off
+    /// where undenoised it was 6.01 %; with the blocks it is 5.57 % (gaps 7.40 % → 6.87 %,
+    /// undenoised 7.29 %). Where the blocks measure nothing (one of no samples), the spread
+    /// stands in.
+    pub fn error_variance(&self) -> Vec<f32> {
+        let (w, h) = (self.width, self.height);
+        let spread = self.variance();
+        let raw: Vec<f32> = (0..w * h)
+            .map(|k| {
+                let (n1, s1) = self.first_block[k];
+                let n = self.counts[k];
+                let n2 = n.saturating_sub(n1);
+                if n1 == 0 || n2 == 0 {
+                    return spread[k];
+                }
+                let total = f64::from(luminance(self.sum[k]));
+                let (m1, m2) = (s1 / f64::from(n1), (total - s1) / f64::from(n2));
+                let share = f64::from(n1) * f64::from(n2) / (f64::from(n) * f64::from(n));
+                ((m1 - m2).powi(2) * share) as f32
+            })
+            .collect();
+        (0..w * h)
+            .map(|k| {
+                let (x, y) = (k % w, k / w);
+                let (mut sum, mut count) = (0.0f32, 0.0f32);
+                for qy in y.saturating_sub(1)..(y + 2).min(h) {
+                    for qx in x.saturating_sub(1)..(x + 2).min(w) {
+                        sum += raw[qy * w + qx];
+                        count += 1.0;
+                    }
+                }
+                sum / count
             })
             .collect()
     }
@@ -656,7 +714,7 @@ impl<'a> PathTracer<'a> {
         let filter = self.settings.filter;
         let seed = self.settings.seed;
         let cam = self.camera;
-        let rows: Vec<Vec<(Rgb, f64, Guide)>> = (0..h)
+        let rows: Vec<Vec<PixelPass>> = (0..h)
             .into_par_iter()
             .map(|y| {
                 (0..w)
@@ -664,11 +722,21 @@ impl<'a> PathTracer<'a> {
                         let (mut sum, mut sum_sq) = (Rgb::ZERO, 0.0f64);
                         let mut guides = Guide::default();
                         let (first, count) = (counts[y * w + x], extra[y * w + x]);
+                        // A fresh pixel's first block is the first half of this pass.
+                        let mut half = (0, 0.0f64);
                         if count == 0 {
-                            return (sum, sum_sq, guides);
+                            return PixelPass {
+                                sum,
+                                sum_sq,
+                                guides,
+                                half,
+                            };
                         }
                         let pixel = PixelSampler::new(seed, x, y, first);
                         for index in first..first + count {
+                            if first == 0 && index == count / 2 {
+                                half = (index, f64::from(luminance(sum)));
+                            }
                             let sampler = pixel.with_index(index);
                             let [jx, jy] = sampler.pixel();
                             let (ox, oy) = filter.offset(jx, jy);
@@ -679,13 +747,34 @@ impl<'a> PathTracer<'a> {
                             sum_sq += f64::from(luminance(l)).powi(2);
                             guides += g;
                         }
-                        (sum, sum_sq, guides)
+                        PixelPass {
+                            sum,
+                            sum_sq,
+                            guides,
+                            half,
+                        }
                     })
                     .collect::<Vec<_>>()
             })
             .inspect(|_| row_done())
             .collect();
-        for (k, (s, q, g)) in rows.into_iter().flatten().enumerate() {
+        for (
+            k,
+            PixelPass {
+                sum: s,
+                sum_sq: q,
+                guides: g,
+                half,
+            },
+        ) in rows.into_iter().flatten().enumerate()
+        {
+            if extra[k] > 0 {
+                acc.first_block[k] = if acc.counts[k] == 0 {
+                    half
+                } else {
+                    (acc.counts[k], f64::from(luminance(acc.sum[k])))
+                };
+            }
             acc.sum[k] += s;
             acc.sum_sq[k] += q;
             acc.guides[k] += g;

@@ -186,6 +186,83 @@ fn a_top_up_gives_each_pixel_its_next_samples() {
     }
 }
 
+/// The error variance from the two blocks of each pixel's samples is near the squared error
+/// the mean really has against a long render, nearer than the samples' spread, which
+/// counts the Sobol points as independent: a 2/2 twill close up, tilted, under a lamp and a
+/// sky (the bench close-up in small).
+#[test]
+fn the_error_variance_is_the_error_the_mean_has() {
+    let twill: Vec<Vec<bool>> = ["##..", ".##.", "..##", "#..#"]
+        .iter()
+        .map(|r| r.chars().map(|c| c == '#').collect())
+        .collect();
+    let weave = Weave::from_drawdown(
+        &twill,
+        Rgb8([200, 190, 170]),
+        Rgb8([30, 40, 110]),
+        0.5,
+        0.85,
+    );
+    let cloth = ClothMaterial::new(&weave, ClothParams::default()).unwrap();
+    let camera = Camera::look_at(Vec3::new(0.0, -0.6, 0.5), Vec3::ZERO, Vec3::Z, 30.0, 1.0);
+    let scene = Scene::new(
+        vec![Object {
+            mesh: Mesh::plane(2.0, 2.0).validated().unwrap(),
+            material: 0,
+        }],
+        vec![Material::Cloth {
+            cloth: std::sync::Arc::new(cloth),
+            mm_per_uv: Vec2::splat(120.0),
+        }],
+        vec![Light::Point {
+            position: Vec3::new(0.5, -0.8, 1.2),
+            intensity: Rgb::splat(3.0),
+        }],
+        Rgb::splat(0.25),
+    );
+    let tracer = |spp, seed| {
+        PathTracer::new(
+            &scene,
+            camera,
+            Settings {
+                width: 24,
+                height: 24,
+                spp,
+                max_depth: 3,
+                seed,
+                filter: drawloom_render::Filter::Box,
+                lod: true,
+            },
+        )
+    };
+    let reference = tracer(2048, 11).render();
+    let (mut true_mse, mut blocks, mut spread) = (0.0f64, 0.0f64, 0.0f64);
+    for seed in 1..=4 {
+        let mut acc = Accumulator::new(24, 24);
+        // As a time-limited render adds them: 8, then 8 more.
+        let t = tracer(16, seed);
+        t.add_samples(&mut acc, 8, &|| {});
+        t.add_samples(&mut acc, 8, &|| {});
+        true_mse += acc
+            .film()
+            .pixels
+            .iter()
+            .zip(&reference.pixels)
+            .map(|(a, b)| f64::from(drawloom_cloth::luminance(*a - *b)).powi(2))
+            .sum::<f64>();
+        blocks += acc
+            .error_variance()
+            .iter()
+            .map(|&v| f64::from(v))
+            .sum::<f64>();
+        spread += acc.variance().iter().map(|&v| f64::from(v)).sum::<f64>();
+    }
+    let (rb, rs) = (blocks / true_mse, spread / true_mse);
+    // Measured: blocks 1.56×, spread 2.13×.
+    assert!((0.4..3.0).contains(&rb), "blocks {rb}× the squared error");
+    assert!(rb.ln().abs() < rs.ln().abs(), "blocks {rb}×, spread {rs}×");
+}
+
 /// One seed, the same image on one thread and on four.
 #[test]
 fn the_thread_count_changes_nothing() {

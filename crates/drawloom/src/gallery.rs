@@ -171,7 +171,7 @@ impl View {
         let mut acc = drawloom_render::Accumulator::new(settings.width, settings.height);
         tracer.add_samples(&mut acc, settings.spp.max(1) as u32, &|| {});
         let film = acc.film();
-        let denoised = drawloom_render::denoise(&film, &acc.aovs(), &acc.variance());
+        let denoised = drawloom_render::denoise(&film, &acc.aovs(), &acc.error_variance());
         (film, denoised)
     }
 

@@ -786,7 +786,7 @@ fn render_command(args: RenderArgs) -> Result<()> {
     };
     let render_s = start.elapsed().as_secs_f64();
     let film = if args.denoise {
-        drawloom_render::denoise(&acc.film(), &acc.aovs(), &acc.variance())
+        drawloom_render::denoise(&acc.film(), &acc.aovs(), &acc.error_variance())
     } else {
         acc.film()
     };
