@@ -43,7 +43,8 @@
 //!   light through from the phase function folded onto the far side
 //!   (`TwoLobeHg::sample_transmission`). On the bench's twill at 35° this took the share of
 //!   samples that give no direction from 41 % to 5 % and the relative spread of
-//!   `f cos / pdf` at a point from 1.38 to 0.43.
+//!   `f cos / pdf` at a point from 1.38 to 0.43 (`cargo bench -p drawloom-cloth --bench
+//!   sampling`, which prints each lobe's share of the draws beside its share of the light).
 
 use std::f32::consts::PI;
 

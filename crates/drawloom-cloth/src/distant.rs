@@ -429,7 +429,9 @@ impl Distant<'_> {
         // the tables hold, times the share of it the thread's own base reflectance takes
         // (`luminance(f0) / specular`). The fixed `(f0 + 0.05) r` it replaces drew the lobes
         // as often at grazing views as head on, and too often for their light: the relative
-        // spread of `f cos / pdf` on the bench's twill at 35° fell from 0.93 to 0.66.
+        // spread of `f cos / pdf` on the bench's twill at 35° fell from 0.93 to 0.66 (0.43
+        // with the light through folded onto the far side; `cargo bench -p drawloom-cloth
+        // --bench sampling`).
         for p in 0..2 {
             let share = luminance(self.mix.f0[p]) / self.mix.tables.specular[p].max(1e-6);
             for s in 0..SEGMENTS {
