@@ -10,7 +10,7 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use drawloom_cloth::testing::Pcg;
+use drawloom_cloth::testing::{Pcg, TWILL, drawdown};
 use drawloom_cloth::{Bsdf, ClothMaterial, ClothParams, Diffuse, Footprint, Rgb, Side};
 use drawloom_weave::Weave;
 use drawloom_wif::Rgb8;
@@ -29,10 +29,7 @@ fn per_call(n: usize, mut f: impl FnMut(usize)) -> f64 {
 }
 
 fn main() {
-    let twill: Vec<Vec<bool>> = ["##..", ".##.", "..##", "#..#"]
-        .iter()
-        .map(|r| r.chars().map(|c| c == '#').collect())
-        .collect();
+    let twill = drawdown(&TWILL);
     let weave = Weave::from_drawdown(&twill, Rgb8([200, 40, 50]), Rgb8([40, 60, 200]), 0.5, 0.85);
     let t = Instant::now();
     let m = ClothMaterial::new(&weave, ClothParams::default()).unwrap();

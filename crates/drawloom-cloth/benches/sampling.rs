@@ -9,17 +9,14 @@
 
 use std::collections::BTreeMap;
 
-use drawloom_cloth::testing::Pcg;
+use drawloom_cloth::testing::{Pcg, TWILL, drawdown};
 use drawloom_cloth::{ClothMaterial, ClothParams, Footprint, Side, luminance};
 use drawloom_weave::Weave;
 use drawloom_wif::Rgb8;
 use glam::Vec3;
 
 fn main() {
-    let twill: Vec<Vec<bool>> = ["##..", ".##.", "..##", "#..#"]
-        .iter()
-        .map(|r| r.chars().map(|c| c == '#').collect())
-        .collect();
+    let twill = drawdown(&TWILL);
     let weave = Weave::from_drawdown(&twill, Rgb8([200, 40, 50]), Rgb8([40, 60, 200]), 0.5, 0.85);
     let m = ClothMaterial::new(&weave, ClothParams::default()).expect("the bench's twill");
     let (points, draws) = (64, 4000);

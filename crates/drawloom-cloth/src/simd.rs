@@ -64,10 +64,7 @@ mod tests {
     /// hide the warp.
     #[test]
     fn the_fast_kernels_give_the_portable_bits() {
-        let twill: Vec<Vec<bool>> = ["##..", ".##.", "..##", "#..#"]
-            .iter()
-            .map(|r| r.chars().map(|c| c == '#').collect())
-            .collect();
+        let twill = crate::testing::drawdown(&crate::testing::TWILL);
         let weave =
             Weave::from_drawdown(&twill, Rgb8([200, 40, 50]), Rgb8([40, 60, 200]), 0.5, 0.85);
         let m = ClothMaterial::new(&weave, ClothParams::default()).unwrap();

@@ -11,6 +11,16 @@ use crate::{Rgb, Scatter};
 
 pub use crate::sampling::Pcg;
 
+/// The 2/2 twill most tests and benches weave: rows of the drawdown, `#` where the warp is up.
+pub const TWILL: [&str; 4] = ["##..", ".##.", "..##", "#..#"];
+
+/// A drawdown from rows of `#` (warp up) and anything else (weft up).
+pub fn drawdown(rows: &[&str]) -> Vec<Vec<bool>> {
+    rows.iter()
+        .map(|r| r.chars().map(|c| c == '#').collect())
+        .collect()
+}
+
 /// The direction at polar angle `theta` and azimuth `phi` (from the warp, `x`).
 pub fn dir(theta: f32, phi: f32) -> Vec3 {
     Vec3::new(

@@ -2,6 +2,7 @@
 //! passes add up to one render, the thread count changes nothing, and a lamp under a dim sky
 //! gets its samples.
 
+use drawloom_cloth::testing::{TWILL, drawdown};
 use drawloom_cloth::{ClothMaterial, ClothParams, Diffuse, Rgb};
 use drawloom_render::{
     Accumulator, Camera, Film, Light, Material, Mesh, Object, PathTracer, Scene, Settings,
@@ -47,6 +48,36 @@ fn settings(spp: usize, seed: u64) -> Settings {
         seed,
         filter: drawloom_render::Filter::Box,
         lod: false,
+    }
+}
+
+/// A 2 × 2 plane of `material` under a point lamp at `lamp` of `intensity` and a sky of
+/// radiance `sky`.
+fn lamp_and_sky(material: Material, lamp: Vec3, intensity: f32, sky: f32) -> Scene {
+    Scene::new(
+        vec![Object {
+            mesh: Mesh::plane(2.0, 2.0).validated().unwrap(),
+            material: 0,
+        }],
+        vec![material],
+        vec![Light::Point {
+            position: lamp,
+            intensity: Rgb::splat(intensity),
+        }],
+        Rgb::splat(sky),
+    )
+}
+
+/// What [`lamp_and_sky`] scenes render at: 24 × 24, depth 3, level of detail on.
+fn lamp_and_sky_settings(spp: usize, seed: u64) -> Settings {
+    Settings {
+        width: 24,
+        height: 24,
+        spp,
+        max_depth: 3,
+        seed,
+        filter: drawloom_render::Filter::Box,
+        lod: true,
     }
 }
 
@@ -192,10 +223,7 @@ fn a_top_up_gives_each_pixel_its_next_samples() {
 /// sky (the bench close-up in small).
 #[test]
 fn the_error_variance_is_the_error_the_mean_has() {
-    let twill: Vec<Vec<bool>> = ["##..", ".##.", "..##", "#..#"]
-        .iter()
-        .map(|r| r.chars().map(|c| c == '#').collect())
-        .collect();
+    let twill = drawdown(&TWILL);
     let weave = Weave::from_drawdown(
         &twill,
         Rgb8([200, 190, 170]),
@@ -205,36 +233,16 @@ fn the_error_variance_is_the_error_the_mean_has() {
     );
     let cloth = ClothMaterial::new(&weave, ClothParams::default()).unwrap();
     let camera = Camera::look_at(Vec3::new(0.0, -0.6, 0.5), Vec3::ZERO, Vec3::Z, 30.0, 1.0);
-    let scene = Scene::new(
-        vec![Object {
-            mesh: Mesh::plane(2.0, 2.0).validated().unwrap(),
-            material: 0,
-        }],
-        vec![Material::Cloth {
+    let scene = lamp_and_sky(
+        Material::Cloth {
             cloth: std::sync::Arc::new(cloth),
             mm_per_uv: Vec2::splat(120.0),
-        }],
-        vec![Light::Point {
-            position: Vec3::new(0.5, -0.8, 1.2),
-            intensity: Rgb::splat(3.0),
-        }],
-        Rgb::splat(0.25),
+        },
+        Vec3::new(0.5, -0.8, 1.2),
+        3.0,
+        0.25,
     );
-    let tracer = |spp, seed| {
-        PathTracer::new(
-            &scene,
-            camera,
-            Settings {
-                width: 24,
-                height: 24,
-                spp,
-                max_depth: 3,
-                seed,
-                filter: drawloom_render::Filter::Box,
-                lod: true,
-            },
-        )
-    };
+    let tracer = |spp, seed| PathTracer::new(&scene, camera, lamp_and_sky_settings(spp, seed));
     let reference = tracer(2048, 11).render();
     let (mut true_mse, mut blocks, mut spread) = (0.0f64, 0.0f64, 0.0f64);
     for seed in 1..=4 {
@@ -284,34 +292,14 @@ fn the_thread_count_changes_nothing() {
 #[test]
 fn a_lamp_under_a_dim_sky_gets_the_samples() {
     let camera = Camera::look_at(Vec3::new(0.0, -0.4, 0.8), Vec3::ZERO, Vec3::Z, 30.0, 1.0);
-    let scene = Scene::new(
-        vec![Object {
-            mesh: Mesh::plane(2.0, 2.0).validated().unwrap(),
-            material: 0,
-        }],
-        vec![Material::Diffuse(Diffuse::opaque(Rgb::splat(0.6)))],
-        vec![Light::Point {
-            position: Vec3::new(0.3, -0.2, 1.0),
-            intensity: Rgb::splat(2.0),
-        }],
-        Rgb::splat(0.02),
+    let scene = lamp_and_sky(
+        Material::Diffuse(Diffuse::opaque(Rgb::splat(0.6))),
+        Vec3::new(0.3, -0.2, 1.0),
+        2.0,
+        0.02,
     );
-    let render = |spp, seed| {
-        PathTracer::new(
-            &scene,
-            camera,
-            Settings {
-                width: 24,
-                height: 24,
-                spp,
-                max_depth: 3,
-                seed,
-                filter: drawloom_render::Filter::Box,
-                lod: true,
-            },
-        )
-        .render()
-    };
+    let render =
+        |spp, seed| PathTracer::new(&scene, camera, lamp_and_sky_settings(spp, seed)).render();
     let reference = render(1024, 1);
     let (rmse, _) = errors(&render(16, 2), &reference);
     let mean = reference.pixels.iter().map(|p| f64::from(p.x)).sum::<f64>()
