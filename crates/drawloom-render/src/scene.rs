@@ -436,18 +436,25 @@ impl Scene {
         // The side facing the viewer: the front where the geometric normal faces it.
         let (side, frame) = self.frame(hit, d);
         let ng = if side == Side::Front { hit.ng } else { -hit.ng };
-        let bsdf = match &self.materials[self.objects[hit.object].material] {
-            Material::Diffuse(d) => Bsdf::Diffuse(*d),
+        match &self.materials[self.objects[hit.object].material] {
+            Material::Diffuse(d) => Shading {
+                bsdf: Bsdf::Diffuse(*d),
+                frame,
+                ng,
+            },
             Material::Cloth { cloth, mm_per_uv } => {
                 let (x, y) = (hit.uv.x * mm_per_uv.x, hit.uv.y * mm_per_uv.y);
                 let fp = Footprint {
                     a: [footprint_uv.x * mm_per_uv.x, 0.0],
                     b: [0.0, footprint_uv.y * mm_per_uv.y],
                 };
-                cloth.bsdf(side, x, y, fp)
+                Shading {
+                    bsdf: cloth.bsdf(side, x, y, fp),
+                    frame,
+                    ng,
+                }
             }
-        };
-        Shading { bsdf, frame, ng }
+        }
     }
 }
 
