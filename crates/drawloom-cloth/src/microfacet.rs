@@ -179,15 +179,7 @@ pub struct Population {
     ct_mean: (f32, f32),
     /// Piecewise-constant sampling density of `β`: cumulative mass at bin edges.
     cdf: Vec<f32>,
-    /// `sin β` at the bins' edges, and for each of [`COARSE`] + 1 even steps of `sin β` from
-    /// −1 to 1 the bin that step lies in: a half vector's bin from `h·axis` with no `asin`
-    /// (a call into the C library, two a close-up sample, 1.3 % of its instructions).
-    sin_edges: Box<[f32; BETA_BINS + 1]>,
-    coarse_bin: Box<[u16; COARSE + 1]>,
 }
-
-/// Steps of the coarse table of [`Population::beta_bin`].
-const COARSE: usize = 1024;
 
 impl Population {
     /// Build the tables for a Gaussian of width `sigma` radians (clamped to `[0.02, 1.5]`).
@@ -222,15 +214,6 @@ impl Population {
         let total = *cdf.last().expect("entries");
         cdf.iter_mut().for_each(|c| *c /= total);
 
-        let sin_edges: Box<[f32; BETA_BINS + 1]> = Box::new(std::array::from_fn(|i| {
-            (-std::f64::consts::FRAC_PI_2 + i as f64 * std::f64::consts::PI / BETA_BINS as f64)
-                .sin() as f32
-        }));
-        let coarse_bin = Box::new(std::array::from_fn(|j| {
-            let x = -1.0 + 2.0 * j as f32 / COARSE as f32;
-            // The edges inside the range at or below `x`.
-            sin_edges[1..BETA_BINS].partition_point(|&e| e <= x) as u16
-        }));
         let mut pop = Population {
             sigma,
             k,
@@ -239,8 +222,6 @@ impl Population {
             ct: HemiTable { v: Vec::new() },
             ct_mean: (0.0, 0.0),
             cdf,
-            sin_edges,
-            coarse_bin,
         };
         for (k, d) in pop.d_table.iter_mut().enumerate() {
             let b = (k as f32 / D_TABLE as f32).asin();
@@ -417,26 +398,12 @@ impl Population {
         if h.z <= 0.0 {
             return 0.0;
         }
-        let x = h.x.clamp(-1.0, 1.0);
-        let bin = self.beta_bin(x);
+        let b = h.x.clamp(-1.0, 1.0).asin();
         let bw = PI / BETA_BINS as f32;
+        let bin = (((b + FRAC_PI_2) / bw) as usize).min(BETA_BINS - 1);
         let mass = self.cdf[bin + 1] - self.cdf[bin];
         // density in β is mass / bw; γ is uniform over π; dω = cos β dβ dγ.
-        mass / bw / PI / (1.0 - x * x).max(0.0).sqrt().max(1e-6)
-    }
-
-    /// The bin of `β = asin(x)`: the coarse table's guess, moved to the edges either side.
-    #[inline]
-    fn beta_bin(&self, x: f32) -> usize {
-        let j = (((x + 1.0) * (COARSE as f32 / 2.0)) as usize).min(COARSE);
-        let mut bin = usize::from(self.coarse_bin[j]);
-        while bin + 1 < BETA_BINS && x >= self.sin_edges[bin + 1] {
-            bin += 1;
-        }
-        while bin > 0 && x < self.sin_edges[bin] {
-            bin -= 1;
-        }
-        bin
+        mass / bw / PI / b.cos().max(1e-6)
     }
 }
 
@@ -588,25 +555,6 @@ mod tests {
                 assert!((0.0..=1.001).contains(&v), "σ={sigma}: {v}");
             }
         }
-    }
-
-    /// A half vector's bin from the sine table is the bin of `asin`, away from the edges
-    /// (where the two may round apart).
-    #[test]
-    fn the_bin_from_the_sine_is_the_bin_of_the_angle() {
-        let p = Population::new(0.3);
-        let bw = PI / BETA_BINS as f32;
-        let mut rng = crate::testing::Pcg::new(9);
-        for _ in 0..100_000 {
-            let x = rng.unit() * 2.0 - 1.0;
-            let at = (x.asin() + FRAC_PI_2) / bw;
-            if (at - at.round()).abs() < 1e-3 {
-                continue;
-            }
-            assert_eq!(p.beta_bin(x), (at as usize).min(BETA_BINS - 1), "x = {x}");
-        }
-        assert_eq!(p.beta_bin(-1.0), 0);
-        assert_eq!(p.beta_bin(1.0), BETA_BINS - 1);
     }
 
     #[test]
