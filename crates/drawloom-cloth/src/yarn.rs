@@ -295,15 +295,11 @@ impl YarnShape {
 /// cloth's plane see of it, `min(1, n_t·w / n·w)`.
 #[inline(always)]
 pub(crate) fn lobe_bound(fibre: &Population, frame: &[Vec3; 3], w: Vec3, f0: f32) -> f32 {
-    let l = to_frame(frame, w);
-    if l.z <= 0.0 || w.z <= 0.0 {
-        return 0.0;
-    }
-    (l.z / w.z).min(1.0) * fibre.ct_albedo(l, Vec3::splat(f0)).x
+    lobe_albedos(fibre, frame, w, f0, f0)[0]
 }
 
 /// [`lobe_bound`] for two base reflectances at once, from one lookup: `[bound for f0_a,
-/// albedo for f0_b]` (the first is `lobe_bound`'s value, bit for bit).
+/// albedo for f0_b]`.
 #[inline(always)]
 pub(crate) fn lobe_albedos(
     fibre: &Population,

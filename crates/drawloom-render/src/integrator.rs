@@ -293,25 +293,25 @@ impl Accumulator {
     /// averaged over what its samples met first, so that they match the image pixel for
     /// pixel (the denoiser's guides). A normal is the mean of unit normals, not normalised.
     pub fn aovs(&self) -> Aovs {
-        let per = |f: fn(&Guide) -> Vec3| -> Vec<Vec3> {
-            self.guides
-                .iter()
-                .zip(&self.counts)
-                .map(|(g, &c)| f(g) / c.max(1) as f32)
-                .collect()
-        };
         Aovs {
             width: self.width,
             height: self.height,
-            albedo: per(|g| g.albedo),
-            normal: per(|g| g.normal),
-            level: self
-                .guides
-                .iter()
-                .zip(&self.counts)
-                .map(|(g, &c)| g.level / c.max(1) as f32)
-                .collect(),
+            albedo: self.per_sample(&self.guides, |g| g.albedo),
+            normal: self.per_sample(&self.guides, |g| g.normal),
+            level: self.per_sample(&self.guides, |g| g.level),
         }
+    }
+
+    /// Each pixel's sum `f(sums[k])` over its samples, as their mean.
+    fn per_sample<S, T: std::ops::Div<f32, Output = T>>(
+        &self,
+        sums: &[S],
+        f: impl Fn(&S) -> T,
+    ) -> Vec<T> {
+        sums.iter()
+            .zip(&self.counts)
+            .map(|(s, &c)| f(s) / c.max(1) as f32)
+            .collect()
     }
 
     /// The mean of the samples so far.
@@ -319,12 +319,7 @@ impl Accumulator {
         Film {
             width: self.width,
             height: self.height,
-            pixels: self
-                .sum
-                .iter()
-                .zip(&self.counts)
-                .map(|(s, &c)| *s / c.max(1) as f32)
-                .collect(),
+            pixels: self.per_sample(&self.sum, |s| *s),
         }
     }
 

@@ -452,17 +452,13 @@ impl LightSet {
         let radius = scene.bounding_radius().max(1e-3);
         let mut powers: Vec<f32> = emitters.iter().map(|e| e.power(radius)).collect();
         // A constant environment shared with other emitters takes no share of the choice.
-        let others = powers
-            .iter()
-            .enumerate()
-            .any(|(k, &p)| Some(k) != environment && p > 0.0);
         if let Some(k) = environment {
-            if others
-                && matches!(
-                    &emitters[k],
-                    Emitter::Environment(Environment { map: None, .. })
-                )
-            {
+            let constant = matches!(
+                &emitters[k],
+                Emitter::Environment(Environment { map: None, .. })
+            );
+            let others = powers.iter().enumerate().any(|(j, &p)| j != k && p > 0.0);
+            if constant && others {
                 powers[k] = 0.0;
             }
         }
