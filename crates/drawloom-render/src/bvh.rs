@@ -242,31 +242,26 @@ impl Node4 {
     };
 
     /// The entry distance of the ray into each lane's box, and a bit mask of the lanes it
-    /// enters before `t_max`. Written lane by lane without branches, for the compiler to
-    /// vectorise; the ray's signs pick each axis's near and far planes, so no lane needs the
-    /// two ordered.
+    /// enters before `t_max`: four lanes in one vector per step. The ray's signs pick each
+    /// axis's near and far planes, so no lane needs the two ordered. `max` and `min` keep
+    /// their second operand where the first is a NaN, as the one-box test does.
     #[inline(always)]
     fn hit(&self, ray: &BoxRay, t_max: f32) -> ([f32; 4], u32) {
-        let mut near = [0.0f32; 4];
-        let mut far = [t_max; 4];
+        let mut near = Vec4::ZERO;
+        let mut far = Vec4::splat(t_max);
         for axis in 0..3 {
             let (first, second) = if ray.negative[axis] {
                 (&self.max[axis], &self.min[axis])
             } else {
                 (&self.min[axis], &self.max[axis])
             };
-            for lane in 0..4 {
-                let t0 = (first[lane] - ray.o[axis]) * ray.inv_d[axis];
-                let t1 = (second[lane] - ray.o[axis]) * ray.inv_d[axis];
-                near[lane] = if t0 > near[lane] { t0 } else { near[lane] };
-                far[lane] = if t1 < far[lane] { t1 } else { far[lane] };
-            }
+            let (o, inv_d) = (Vec4::splat(ray.o[axis]), Vec4::splat(ray.inv_d[axis]));
+            let t0 = (Vec4::from_array(*first) - o) * inv_d;
+            let t1 = (Vec4::from_array(*second) - o) * inv_d;
+            near = t0.max(near);
+            far = t1.min(far);
         }
-        let mut mask = 0;
-        for lane in 0..4 {
-            mask |= u32::from(near[lane] <= far[lane]) << lane;
-        }
-        (near, mask)
+        (near.to_array(), near.cmple(far).bitmask())
     }
 }
 

@@ -144,7 +144,8 @@ pub const IMAGE_PIXELS: Cap = Cap {
     default: 1 << 25,
     env: "DRAWLOOM_MAX_PIXELS",
 };
-/// Triangles in a scene, every instance counted; about 120 bytes each with the BVH.
+/// Triangles in a scene, every instance counted; about 160 bytes each with the BVH and the
+/// per-triangle shading record.
 pub const TRIANGLES: Cap = Cap {
     what: "triangles in the scene",
     unit: "triangles",

@@ -216,10 +216,40 @@ pub struct Scene {
     /// An environment map, scaled by `environment`.
     pub environment_map: Option<Arc<crate::envmap::EnvMap>>,
     bvh: Bvh,
+    /// Per object, per triangle: what a hit on it shares with every other hit on it.
+    faces: Vec<Vec<Face>>,
     /// The radius of a sphere about the origin that holds every object.
     bounding_radius: f32,
     /// Seconds spent building the BVH.
     pub bvh_seconds: f64,
+}
+
+/// What every hit on one triangle shares, worked out once when the scene is built: the
+/// normal and the UV derivatives cost a square root and two divisions per hit otherwise, a
+/// tenth of a close-up sample's geometry (36 bytes a triangle, beside the BVH's 120).
+#[derive(Clone, Copy, Debug)]
+struct Face {
+    ng: Vec3,
+    dpdu: Vec3,
+    dpdv: Vec3,
+}
+
+impl Face {
+    fn new(mesh: &Mesh, tri: [u32; 3]) -> Face {
+        let [i0, i1, i2] = tri.map(|v| v as usize);
+        let (p0, p1, p2) = (mesh.positions[i0], mesh.positions[i1], mesh.positions[i2]);
+        let ng = (p1 - p0).cross(p2 - p0).normalize_or(Vec3::Z);
+        // A mesh without UVs (under a material that needs none) has them all zero.
+        let uv = |i: usize| mesh.uvs.get(i).copied().unwrap_or(Vec2::ZERO);
+        let (t0, t1, t2) = (uv(i0), uv(i1), uv(i2));
+        // ∂p/∂u, ∂p/∂v from the UV edges.
+        let (dpdu, dpdv) = crate::mesh::uv_derivatives(p1 - p0, p2 - p0, t1 - t0, t2 - t0)
+            .unwrap_or_else(|| {
+                let t = ng.any_orthonormal_vector();
+                (t, ng.cross(t))
+            });
+        Face { ng, dpdu, dpdv }
+    }
 }
 
 /// The geometry of a hit.
@@ -281,6 +311,16 @@ impl Scene {
             }
         }
         let bvh = Bvh::new(tris);
+        let faces = objects
+            .iter()
+            .map(|o| {
+                o.mesh
+                    .triangles
+                    .iter()
+                    .map(|&t| Face::new(&o.mesh, t))
+                    .collect()
+            })
+            .collect();
         let bounding_radius = objects
             .iter()
             .flat_map(|o| o.mesh.positions.iter())
@@ -294,6 +334,7 @@ impl Scene {
             environment,
             environment_map: None,
             bvh,
+            faces,
             #[cfg(not(target_family = "wasm"))]
             bvh_seconds: start.elapsed().as_secs_f64(),
             #[cfg(target_family = "wasm")]
@@ -334,25 +375,17 @@ impl Scene {
     }
 
     fn hit_geometry(&self, h: &TriHit) -> Hit {
-        let mesh = &self.objects[h.object as usize].mesh;
-        let tri = mesh.triangles[h.index as usize];
-        let [i0, i1, i2] = tri.map(|v| v as usize);
+        let (object, index) = (h.object as usize, h.index as usize);
+        let mesh = &self.objects[object].mesh;
+        let [i0, i1, i2] = mesh.triangles[index].map(|v| v as usize);
+        let Face { ng, dpdu, dpdv } = self.faces[object][index];
         let (b0, b1, b2) = (1.0 - h.b1 - h.b2, h.b1, h.b2);
-        let (p0, p1, p2) = (mesh.positions[i0], mesh.positions[i1], mesh.positions[i2]);
-        let p = b0 * p0 + b1 * p1 + b2 * p2;
-        let ng = (p1 - p0).cross(p2 - p0).normalize_or(Vec3::Z);
+        let p = b0 * mesh.positions[i0] + b1 * mesh.positions[i1] + b2 * mesh.positions[i2];
         let ns = (b0 * mesh.normals[i0] + b1 * mesh.normals[i1] + b2 * mesh.normals[i2])
             .normalize_or(ng);
         // A mesh without UVs (under a material that needs none) has them all zero.
         let uv = |i: usize| mesh.uvs.get(i).copied().unwrap_or(Vec2::ZERO);
-        let (t0, t1, t2) = (uv(i0), uv(i1), uv(i2));
-        let uv = b0 * t0 + b1 * t1 + b2 * t2;
-        // ∂p/∂u, ∂p/∂v from the UV edges.
-        let (dpdu, dpdv) = crate::mesh::uv_derivatives(p1 - p0, p2 - p0, t1 - t0, t2 - t0)
-            .unwrap_or_else(|| {
-                let t = ng.any_orthonormal_vector();
-                (t, ng.cross(t))
-            });
+        let uv = b0 * uv(i0) + b1 * uv(i1) + b2 * uv(i2);
         Hit {
             t: h.t,
             p,
@@ -361,7 +394,7 @@ impl Scene {
             uv,
             dpdu,
             dpdv,
-            object: h.object as usize,
+            object,
         }
     }
 }
