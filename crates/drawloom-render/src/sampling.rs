@@ -235,8 +235,16 @@ impl PixelSampler {
         let group = (PIXEL_DIMS + vertex * DIMS_PER_VERTEX) / 4;
         // Each 2-D draw takes the first two dimensions of a group, the pair Sobol stratifies
         // jointly; the 1-D draws take the other two.
-        let [light_u0, light_u1, light_choice, pass_through] = self.group(group);
-        let [bsdf_u0, bsdf_u1, bsdf_lobe, roulette] = self.group(group + 1);
+        let [
+            light_u0,
+            light_u1,
+            light_choice,
+            pass_through,
+            bsdf_u0,
+            bsdf_u1,
+            bsdf_lobe,
+            roulette,
+        ] = self.two_groups(group);
         VertexSamples {
             light_choice,
             light: [light_u0, light_u1],
@@ -247,25 +255,48 @@ impl PixelSampler {
         }
     }
 
+    /// Groups `group` and `group + 1` side by side: what two calls of [`PixelSampler::group`]
+    /// give, with the last steps of all eight dimensions in one pass (one 8-lane vector each
+    /// with AVX2).
+    fn two_groups(&self, group: u32) -> [f32; 8] {
+        if group + 1 >= SOBOL_GROUPS {
+            let [a, b] = [self.group(group), self.group(group + 1)];
+            return std::array::from_fn(|k| if k < 4 { a[k] } else { b[k - 4] });
+        }
+        let (first, second) = (self.group_points(group), self.group_points(group + 1));
+        let points = std::array::from_fn(|k| if k < 4 { first.0[k] } else { second.0[k - 4] });
+        scramble_eight(points, [first.1, second.1])
+    }
+
     /// The four dimensions of group `group` (dimensions `4 group` to `4 group + 3`).
     fn group(&self, group: u32) -> [f32; 4] {
         let mut out = [0.0; 4];
-        if group >= (PIXEL_DIMS + SOBOL_VERTICES * DIMS_PER_VERTEX) / 4 {
+        if group >= SOBOL_GROUPS {
             let h = hash2(hash2(self.pixel, self.index), group);
             for (d, v) in out.iter_mut().enumerate() {
                 *v = to_unit(hash2(h, d as u32));
             }
             return out;
         }
+        let (points, seed) = self.group_points(group);
+        scramble_four(points, seed)
+    }
+
+    /// A Sobol group's four points, still bit-reversed and unscrambled, and the seed of their
+    /// scrambles.
+    #[inline]
+    fn group_points(&self, group: u32) -> ([u32; 4], u32) {
         let seed = hash2(self.pixel, group.wrapping_mul(0x68e3_1da4));
         // Each group sees the samples in its own order, so that its points pair with the
         // other groups' at random while keeping their own stratification.
         // The shuffled index, and each point, stay bit-reversed until the last step.
         let index = owen_scramble_reversed(self.index_reversed, hash2(seed, 0xa511_e9b3));
-        let points: [u32; 4] = std::array::from_fn(|d| sobol_reversed(index, d));
-        scramble_four(points, seed)
+        (std::array::from_fn(|d| sobol_reversed(index, d)), seed)
     }
 }
+
+/// The groups that draw from the Sobol sequence; the ones after draw from a hash.
+const SOBOL_GROUPS: u32 = (PIXEL_DIMS + SOBOL_VERTICES * DIMS_PER_VERTEX) / 4;
 
 /// The last steps of a group's four dimensions, lane by lane with no branch, so that the
 /// compiler makes 4-wide vectors of them: each point's own scramble, seeded from `seed` and its
@@ -304,6 +335,42 @@ fn scramble_four(points: [u32; 4], seed: u32) -> [f32; 4] {
 #[target_feature(enable = "avx2")]
 fn scramble_four_avx2(points: [u32; 4], seed: u32) -> [f32; 4] {
     scramble_four_portable(points, seed)
+}
+
+/// [`scramble_four_portable`] of two groups at once: lanes 0–3 seeded by `seeds[0]`, lanes
+/// 4–7 by `seeds[1]`.
+#[inline(always)]
+fn scramble_eight_portable(points: [u32; 8], seeds: [u32; 2]) -> [f32; 8] {
+    let mut x = points;
+    let mut lane_seeds = [0u32; 8];
+    for (k, s) in lane_seeds.iter_mut().enumerate() {
+        *s = hash2(seeds[k / 4], (k % 4) as u32);
+    }
+    for l in 0..8 {
+        x[l] = owen_scramble_reversed(x[l], lane_seeds[l]);
+    }
+    let mut out = [0.0; 8];
+    for l in 0..8 {
+        out[l] = to_unit(x[l].reverse_bits());
+    }
+    out
+}
+
+/// [`scramble_eight_portable`], with AVX2 where the processor has it: the same bits.
+#[inline]
+fn scramble_eight(points: [u32; 8], seeds: [u32; 2]) -> [f32; 8] {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2, checked just above.
+        return unsafe { scramble_eight_avx2(points, seeds) };
+    }
+    scramble_eight_portable(points, seeds)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn scramble_eight_avx2(points: [u32; 8], seeds: [u32; 2]) -> [f32; 8] {
+    scramble_eight_portable(points, seeds)
 }
 
 /// A uniformly distributed direction on the unit sphere.
@@ -478,6 +545,43 @@ mod tests {
             let fast = scramble_four(points, seed);
             assert_eq!(fast.map(f32::to_bits), one_by_one.map(f32::to_bits));
             assert_eq!(scramble_four_portable(points, seed), one_by_one);
+            let other = [0; 4].map(|_: u32| rng.next_u32());
+            let second = rng.next_u32();
+            let eight: [u32; 8] =
+                std::array::from_fn(|k| if k < 4 { points[k] } else { other[k - 4] });
+            let both = scramble_eight(eight, [seed, second]);
+            let portable = scramble_eight_portable(eight, [seed, second]);
+            let apart = [scramble_four(points, seed), scramble_four(other, second)].concat();
+            assert_eq!(
+                both.map(f32::to_bits).to_vec(),
+                apart.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+            );
+            assert_eq!(portable.to_vec(), apart);
+        }
+    }
+
+    /// A vertex's numbers are its two groups', whether drawn together or one by one, from the
+    /// Sobol groups to the hashed ones past them.
+    #[test]
+    fn a_vertex_draws_its_two_groups() {
+        let pixel = PixelSampler::new(7, 3, 5, 0);
+        for index in [0, 1, 5, 1000] {
+            let sampler = pixel.with_index(index);
+            for vertex in [0, 1, SOBOL_VERTICES - 1, SOBOL_VERTICES, SOBOL_VERTICES + 3] {
+                let v = sampler.vertex(vertex);
+                let group = (PIXEL_DIMS + vertex * DIMS_PER_VERTEX) / 4;
+                let [a, b] = [sampler.group(group), sampler.group(group + 1)];
+                assert_eq!(
+                    [v.light[0], v.light[1], v.light_choice, v.pass_through],
+                    a,
+                    "vertex {vertex}"
+                );
+                assert_eq!(
+                    [v.bsdf[0], v.bsdf[1], v.bsdf_lobe, v.roulette],
+                    b,
+                    "vertex {vertex}"
+                );
+            }
         }
     }
 
