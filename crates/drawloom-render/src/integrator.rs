@@ -422,15 +422,19 @@ impl<'a> PathTracer<'a> {
     }
 
     /// The ray through film point `(fx, fy)` (pixels from the top left), and its differentials
-    /// to the next pixel right and down.
+    /// to the next pixel right and down. A differential `dd` is such that `d + dd` points
+    /// along the next pixel's ray: what the footprint needs (where those rays meet a plane),
+    /// from one normalisation where the two neighbours' own directions took three.
     fn film_ray(&self, fx: f32, fy: f32) -> (Vec3, Vec3, Vec3) {
         let (w, h) = self.size();
-        let film = |px: f32, py: f32| {
-            self.camera
-                .direction(2.0 * px / w as f32 - 1.0, 1.0 - 2.0 * py / h as f32)
-        };
-        let d = film(fx, fy);
-        (d, film(fx + 1.0, fy) - d, film(fx, fy + 1.0) - d)
+        let (w, h) = (w as f32, h as f32);
+        let c = self.camera.film_vector(2.0 * fx / w - 1.0, 1.0 - 2.0 * fy / h);
+        let inv = c.length_recip();
+        (
+            c * inv,
+            self.camera.film_step(2.0 / w, 0.0) * inv,
+            self.camera.film_step(0.0, -2.0 / h) * inv,
+        )
     }
 
     /// The ray through the centre of pixel `(x, y)`, with its differentials.

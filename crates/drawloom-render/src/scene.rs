@@ -75,10 +75,22 @@ impl Camera {
 
     /// The direction through film point `(sx, sy)`, each in `[−1, 1]` (`sy` up).
     pub fn direction(&self, sx: f32, sy: f32) -> Vec3 {
-        (self.forward
+        self.film_vector(sx, sy).normalize()
+    }
+
+    /// The unnormalised direction through film point `(sx, sy)`: the point on the film one
+    /// unit in front of the eye, from the eye.
+    #[inline]
+    pub(crate) fn film_vector(&self, sx: f32, sy: f32) -> Vec3 {
+        self.forward
             + self.right * (sx * self.tan_half * self.aspect)
-            + self.up * (sy * self.tan_half))
-            .normalize()
+            + self.up * (sy * self.tan_half)
+    }
+
+    /// How far [`Camera::film_vector`] moves for a step of `(dsx, dsy)` on the film.
+    #[inline]
+    pub(crate) fn film_step(&self, dsx: f32, dsy: f32) -> Vec3 {
+        self.right * (dsx * self.tan_half * self.aspect) + self.up * (dsy * self.tan_half)
     }
 }
 
