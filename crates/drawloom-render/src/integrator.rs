@@ -428,7 +428,9 @@ impl<'a> PathTracer<'a> {
     fn film_ray(&self, fx: f32, fy: f32) -> (Vec3, Vec3, Vec3) {
         let (w, h) = self.size();
         let (w, h) = (w as f32, h as f32);
-        let c = self.camera.film_vector(2.0 * fx / w - 1.0, 1.0 - 2.0 * fy / h);
+        let c = self
+            .camera
+            .film_vector(2.0 * fx / w - 1.0, 1.0 - 2.0 * fy / h);
         let inv = c.length_recip();
         (
             c * inv,
