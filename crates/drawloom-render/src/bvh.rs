@@ -996,6 +996,12 @@ mod tests {
             let o = Vec3::new(r() * 12.0 - 1.0, r() * 12.0 - 1.0, -2.0);
             let d = Vec3::new(r() - 0.5, r() - 0.5, 1.0).normalize();
             let fast = bvh.intersect(o, d, f32::INFINITY);
+            // The twin the processor did not pick (where it has AVX2) gives the same hit.
+            let portable = bvh.intersect_any_stack(o, d, f32::INFINITY);
+            assert_eq!(
+                fast.map(|h| (h.index, h.t.to_bits())),
+                portable.map(|h| (h.index, h.t.to_bits()))
+            );
             let slow = tris
                 .iter()
                 .filter_map(|t| {
