@@ -372,16 +372,21 @@ impl SphericalRect {
         }
         let (x0, y0) = (d.dot(x), d.dot(y));
         let (x1, y1) = (x0 + lu, y0 + lv);
-        let v00 = Vec3::new(x0, y0, z0);
-        let v01 = Vec3::new(x0, y1, z0);
-        let v10 = Vec3::new(x1, y0, z0);
-        let v11 = Vec3::new(x1, y1, z0);
-        let n0 = v00.cross(v10).normalize_or_zero();
-        let n1 = v10.cross(v11).normalize_or_zero();
-        let n2 = v11.cross(v01).normalize_or_zero();
-        let n3 = v01.cross(v00).normalize_or_zero();
-        let angle = |a: Vec3, b: Vec3| acos((-a.dot(b)).clamp(-1.0, 1.0));
-        let (g0, g1, g2, g3) = (angle(n0, n1), angle(n1, n2), angle(n2, n3), angle(n3, n0));
+        // The normals of the planes through `o` and each edge, `v00 × v10` and on round
+        // (`v00 = (x0, y0, z0)` the corner, in the rectangle's frame), have two components
+        // each: `n0 = (0, z0, −y0) / r(y0)`, `n1 = (−z0, 0, x1) / r(x1)`, `n2 = (0, −z0, y1) /
+        // r(y1)`, `n3 = (z0, 0, −x0) / r(x0)`, with `r(a) = √(a² + z0²)`. The angles between
+        // them follow from their coordinates, without the cross products.
+        let z2 = z0 * z0;
+        let [rx0, rx1, ry0, ry1] = [x0, x1, y0, y1].map(|a| (a * a + z2).sqrt());
+        let angle = |c: f32| acos(c.clamp(-1.0, 1.0));
+        let (g0, g1, g2, g3) = (
+            angle(y0 * x1 / (ry0 * rx1)),
+            angle(-x1 * y1 / (rx1 * ry1)),
+            angle(x0 * y1 / (ry1 * rx0)),
+            angle(-x0 * y0 / (rx0 * ry0)),
+        );
+        let (b0, b1) = (-y0 / ry0, y1 / ry1);
         let k = 2.0 * PI - g2 - g3;
         let solid_angle = g0 + g1 - k;
         if !(solid_angle.is_finite() && solid_angle > MIN_SPHERICAL_SOLID_ANGLE) {
@@ -397,8 +402,8 @@ impl SphericalRect {
             y0,
             y1,
             z0,
-            b0: n0.z,
-            b1: n2.z,
+            b0,
+            b1,
             k,
             solid_angle,
         })
