@@ -439,7 +439,8 @@ impl SphericalRect {
 #[inline]
 fn acos(x: f32) -> f32 {
     let a = x.abs().min(1.0);
-    let p = 1.570_796_3
+    // The fit's own constant term, 1.5707963050 (this `f32`), not π/2.
+    let p = 1.570_796_2
         + a * (-0.214_598_8
             + a * (0.088_978_99
                 + a * (-0.050_174_3
