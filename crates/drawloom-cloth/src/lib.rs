@@ -406,7 +406,8 @@ impl Bsdf<'_> {
         match self {
             Bsdf::Distant(b) => b.vertex(wo, light, u_lobe, u),
             Bsdf::CloseUp(b) => b.vertex(wo, light, u_lobe, u),
-            // Rare (the band between near and far) or cheap: the calls one by one.
+            Bsdf::Blend(b) => b.vertex(wo, light, u_lobe, u),
+            // Cheap: the calls one by one.
             _ => VertexScatter {
                 light: light.map(|(wl, with_pdf)| {
                     if with_pdf {

@@ -18,7 +18,7 @@ use crate::microfacet::{Population, TwoLobeHg};
 use crate::params::{ClothParams, ParamError};
 use crate::sampling::hash32 as hash;
 use crate::yarn::{Cache, ClassTables, YarnShape, body_factors, shared};
-use crate::{Bsdf, BsdfSample, Rgb};
+use crate::{Bsdf, BsdfSample, Rgb, VertexScatter};
 
 /// The footprint of a pixel on the cloth: two axes in fabric millimetres (ray differentials).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -80,14 +80,60 @@ impl Blend<'_> {
 
     /// Draw from one model or the other, in proportion to the blend.
     pub fn sample(&self, wo: Vec3, u_lobe: f32, u: [f32; 2]) -> Option<BsdfSample> {
-        let s = if u_lobe < self.w {
-            self.far.sample(wo, u_lobe / self.w, u)?
-        } else {
-            self.near
-                .sample(wo, (u_lobe - self.w) / (1.0 - self.w), u)?
+        self.vertex(wo, None, u_lobe, u).sample
+    }
+
+    /// [`crate::Bsdf::vertex`]: the light's value and a sample. The model drawn from gives
+    /// its value and density at its own sample and at the light in one call (sharing its
+    /// work of `wo`); the other model is asked about both directions. One by one, each
+    /// model worked out `wo` twice or three times: in the band between near and far (most
+    /// of the lamp under a dim sky at 160 × 120) that was a third of a sample.
+    pub fn vertex(
+        &self,
+        wo: Vec3,
+        light: Option<(Vec3, bool)>,
+        u_lobe: f32,
+        u: [f32; 2],
+    ) -> VertexScatter {
+        let w = self.w;
+        // The blend of the two models' `(value, density)`, near first.
+        let mix = |(fn_, pn): (Rgb, f32), (ff, pf): (Rgb, f32)| {
+            ((1.0 - w) * fn_ + w * ff, (1.0 - w) * pn + w * pf)
         };
-        let (f, pdf) = self.eval_pdf(wo, s.wi);
-        (pdf > 0.0).then_some(BsdfSample { f, pdf, ..s })
+        // `other(wi, with_pdf)`: the model not drawn from, its density only where asked for.
+        let at = |other: &dyn Fn(Vec3, bool) -> (Rgb, f32), v: VertexScatter, far_drawn: bool| {
+            let pair = |drawn: (Rgb, f32), theirs: (Rgb, f32)| {
+                if far_drawn {
+                    mix(theirs, drawn)
+                } else {
+                    mix(drawn, theirs)
+                }
+            };
+            VertexScatter {
+                light: light
+                    .zip(v.light)
+                    .map(|((wl, with_pdf), drawn)| pair(drawn, other(wl, with_pdf))),
+                sample: v.sample.and_then(|s| {
+                    let (f, pdf) = pair((s.f, s.pdf), other(s.wi, true));
+                    (pdf > 0.0).then_some(BsdfSample { f, pdf, ..s })
+                }),
+            }
+        };
+        if u_lobe < w {
+            let v = self.far.vertex(wo, light, u_lobe / w, u);
+            let near = |wi, with_pdf| match with_pdf {
+                true => self.near.eval_pdf(wo, wi),
+                false => (self.near.eval(wo, wi), 0.0),
+            };
+            at(&near, v, true)
+        } else {
+            let v = self.near.vertex(wo, light, (u_lobe - w) / (1.0 - w), u);
+            let far = |wi, with_pdf| match with_pdf {
+                true => self.far.eval_pdf(wo, wi),
+                false => (self.far.eval(wo, wi), 0.0),
+            };
+            at(&far, v, false)
+        }
     }
 
     /// Light straight through along `−wo`.
@@ -714,6 +760,72 @@ fn thread_axes(side: Side, kind: ThreadKind) -> (usize, Vec3, Vec3) {
 mod tests {
     use super::*;
     use crate::testing::Pcg;
+
+    /// In the band between near and far, a vertex's calls at once give what they give one
+    /// by one (the models' values and densities blended at the light and at a sample drawn
+    /// from one of them), bit for bit.
+    #[test]
+    fn a_blended_vertex_is_its_calls_one_by_one() {
+        let twill = crate::testing::drawdown(&crate::testing::TWILL);
+        let weave = Weave::from_drawdown(
+            &twill,
+            drawloom_wif::Rgb8([200, 40, 50]),
+            drawloom_wif::Rgb8([40, 60, 200]),
+            0.5,
+            0.85,
+        );
+        let m = ClothMaterial::new(&weave, ClothParams::default()).unwrap();
+        let mut rng = Pcg::new(9);
+        let dir = |rng: &mut Pcg| {
+            let z = rng.unit() * 2.0 - 1.0;
+            let phi = rng.unit() * 2.0 * PI;
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            Vec3::new(r * phi.cos(), r * phi.sin(), z)
+        };
+        let bits = |c: Rgb| c.to_array().map(f32::to_bits);
+        let mut blends = 0;
+        for k in 0..400 {
+            let (x, y) = (rng.unit() * 2.0, rng.unit() * 2.0);
+            let side = if k % 2 == 0 { Side::Front } else { Side::Back };
+            // Radii across the band, in cells.
+            let cells =
+                m.params.near_cells * (m.params.far_cells / m.params.near_cells).powf(rng.unit());
+            let Bsdf::Blend(b) = m.bsdf(side, x, y, Footprint::round(cells * m.maps.cell_mm()))
+            else {
+                continue;
+            };
+            blends += 1;
+            let (mut wo, wl) = (dir(&mut rng), dir(&mut rng));
+            wo.z = wo.z.abs();
+            let (u_lobe, u) = (rng.unit(), [rng.unit(), rng.unit()]);
+            for with_pdf in [false, true] {
+                let v = b.vertex(wo, Some((wl, with_pdf)), u_lobe, u);
+                let (f, p) = v.light.unwrap();
+                let (g, q) = if with_pdf {
+                    b.eval_pdf(wo, wl)
+                } else {
+                    (b.eval(wo, wl), 0.0)
+                };
+                assert_eq!((bits(f), p.to_bits()), (bits(g), q.to_bits()));
+                // The sample as drawing and then asking both models gives it.
+                let drawn = if u_lobe < b.w {
+                    b.far.sample(wo, u_lobe / b.w, u)
+                } else {
+                    b.near.sample(wo, (u_lobe - b.w) / (1.0 - b.w), u)
+                };
+                let want = drawn.and_then(|s| {
+                    let (f, pdf) = b.eval_pdf(wo, s.wi);
+                    (pdf > 0.0).then_some((s.wi, f, pdf))
+                });
+                let got = v.sample.map(|s| (s.wi, s.f, s.pdf));
+                assert_eq!(
+                    got.map(|(wi, f, p)| (wi.to_array().map(f32::to_bits), bits(f), p.to_bits())),
+                    want.map(|(wi, f, p)| (wi.to_array().map(f32::to_bits), bits(f), p.to_bits()))
+                );
+            }
+        }
+        assert!(blends > 100, "{blends} points in the band");
+    }
 
     /// Row by row, a chord sets the cells whose centres lie within half a width of it, and
     /// only those, wrapped round the period, as checking every cell's distance does.
