@@ -307,6 +307,44 @@ impl CloseUp<'_> {
         }
     }
 
+    twin! {
+        /// The value and density at the light's direction (the density where asked for) and
+        /// at a second direction, sharing the work of `wo`: what a blend asks of the model
+        /// it did not draw from.
+        pub fn answers(&self, wo: Vec3, light: Option<(Vec3, bool)>, wi: Option<Vec3>)
+            -> crate::Answers = answers_avx2 / answers_portable;
+    }
+
+    #[inline(always)]
+    pub(crate) fn answers_portable(
+        &self,
+        wo: Vec3,
+        light: Option<(Vec3, bool)>,
+        wi: Option<Vec3>,
+    ) -> crate::Answers {
+        if wo.z <= 0.0 {
+            return (
+                light.map(|_| (Rgb::ZERO, 0.0)),
+                wi.map(|_| (Rgb::ZERO, 0.0)),
+            );
+        }
+        let out = self.outgoing(wo);
+        (
+            light.map(|(wl, with_pdf)| {
+                let f = self.eval_from(&out, wo, wl);
+                (
+                    f,
+                    if with_pdf {
+                        self.pdf_from(&out, wo, wl)
+                    } else {
+                        0.0
+                    },
+                )
+            }),
+            wi.map(|wi| (self.eval_from(&out, wo, wi), self.pdf_from(&out, wo, wi))),
+        )
+    }
+
     /// The density of [`CloseUp::sample`].
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
         if wo.z <= 0.0 {

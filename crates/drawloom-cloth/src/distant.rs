@@ -488,6 +488,45 @@ impl Distant<'_> {
     }
 
     twin! {
+        /// The value and density at the light's direction (the density where asked for) and
+        /// at a second direction, sharing the lookups of `wo`: what a blend asks of the model
+        /// it did not draw from.
+        pub fn answers(&self, wo: Vec3, light: Option<(Vec3, bool)>, wi: Option<Vec3>)
+            -> crate::Answers = answers_avx2 / answers_portable;
+    }
+
+    #[inline(always)]
+    pub(crate) fn answers_portable(
+        &self,
+        wo: Vec3,
+        light: Option<(Vec3, bool)>,
+        wi: Option<Vec3>,
+    ) -> crate::Answers {
+        if wo.z <= 0.0 {
+            return (
+                light.map(|_| (Rgb::ZERO, 0.0)),
+                wi.map(|_| (Rgb::ZERO, 0.0)),
+            );
+        }
+        let (ao, s_o) = (self.mix.dirs(wo), self.slant.through(wo.z));
+        let w = self.weights(&ao, s_o);
+        (
+            light.map(|(wl, with_pdf)| {
+                let f = self.eval_with(wo, wl, &ao, s_o);
+                (
+                    f,
+                    if with_pdf {
+                        self.pdf_with(wo, wl, &w)
+                    } else {
+                        0.0
+                    },
+                )
+            }),
+            wi.map(|wi| (self.eval_with(wo, wi, &ao, s_o), self.pdf_with(wo, wi, &w))),
+        )
+    }
+
+    twin! {
         /// Draw a direction.
         pub fn sample(&self, wo: Vec3, u_lobe: f32, u: [f32; 2]) -> Option<BsdfSample>
             = sample_avx2 / sample_portable;

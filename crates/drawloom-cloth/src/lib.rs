@@ -158,6 +158,10 @@ pub struct BsdfSample {
     pub lobe: Lobe,
 }
 
+/// A model's `(value, density)` at a light's direction and at a second direction, each where
+/// asked for: what a [`Blend`] asks of the model it did not draw from.
+pub type Answers = (Option<(Rgb, f32)>, Option<(Rgb, f32)>);
+
 /// What a path vertex asks of a BSDF at once (see [`Bsdf::vertex`]): the value towards a
 /// light, and a sampled direction.
 #[derive(Clone, Copy, Debug, PartialEq)]

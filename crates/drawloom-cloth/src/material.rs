@@ -100,39 +100,31 @@ impl Blend<'_> {
         let mix = |(fn_, pn): (Rgb, f32), (ff, pf): (Rgb, f32)| {
             ((1.0 - w) * fn_ + w * ff, (1.0 - w) * pn + w * pf)
         };
-        // `other(wi, with_pdf)`: the model not drawn from, its density only where asked for.
-        let at = |other: &dyn Fn(Vec3, bool) -> (Rgb, f32), v: VertexScatter, far_drawn: bool| {
-            let pair = |drawn: (Rgb, f32), theirs: (Rgb, f32)| {
-                if far_drawn {
-                    mix(theirs, drawn)
-                } else {
-                    mix(drawn, theirs)
-                }
-            };
-            VertexScatter {
-                light: light
-                    .zip(v.light)
-                    .map(|((wl, with_pdf), drawn)| pair(drawn, other(wl, with_pdf))),
-                sample: v.sample.and_then(|s| {
-                    let (f, pdf) = pair((s.f, s.pdf), other(s.wi, true));
-                    (pdf > 0.0).then_some(BsdfSample { f, pdf, ..s })
-                }),
+        let far_drawn = u_lobe < w;
+        let drawn = if far_drawn {
+            self.far.vertex(wo, light, u_lobe / w, u)
+        } else {
+            self.near.vertex(wo, light, (u_lobe - w) / (1.0 - w), u)
+        };
+        let sampled = drawn.sample.as_ref().map(|s| s.wi);
+        let (at_light, at_sample) = if far_drawn {
+            self.near.answers(wo, light, sampled)
+        } else {
+            self.far.answers(wo, light, sampled)
+        };
+        let pair = |drawn: (Rgb, f32), theirs: (Rgb, f32)| {
+            if far_drawn {
+                mix(theirs, drawn)
+            } else {
+                mix(drawn, theirs)
             }
         };
-        if u_lobe < w {
-            let v = self.far.vertex(wo, light, u_lobe / w, u);
-            let near = |wi, with_pdf| match with_pdf {
-                true => self.near.eval_pdf(wo, wi),
-                false => (self.near.eval(wo, wi), 0.0),
-            };
-            at(&near, v, true)
-        } else {
-            let v = self.near.vertex(wo, light, (u_lobe - w) / (1.0 - w), u);
-            let far = |wi, with_pdf| match with_pdf {
-                true => self.far.eval_pdf(wo, wi),
-                false => (self.far.eval(wo, wi), 0.0),
-            };
-            at(&far, v, false)
+        VertexScatter {
+            light: drawn.light.zip(at_light).map(|(d, t)| pair(d, t)),
+            sample: drawn.sample.zip(at_sample).and_then(|(s, t)| {
+                let (f, pdf) = pair((s.f, s.pdf), t);
+                (pdf > 0.0).then_some(BsdfSample { f, pdf, ..s })
+            }),
         }
     }
 

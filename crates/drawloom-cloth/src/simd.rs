@@ -125,6 +125,17 @@ mod tests {
                                     );
                                 }
                                 assert_eq!(m.vertex(wo, None, u[0], [u[1], u[2]]).light, None);
+                                // A blend's questions to the model it did not draw from.
+                                for answers in [
+                                    m.answers(wo, Some((wi, true)), Some(wi)),
+                                    m.answers_portable(wo, Some((wi, true)), Some(wi)),
+                                ] {
+                                    let both = |a: Option<(Rgb, f32)>| {
+                                        a.map(|(f, p)| (bits(f), p.to_bits()))
+                                    };
+                                    let want = Some((bits(g), q.to_bits()));
+                                    assert_eq!((both(answers.0), both(answers.1)), (want, want));
+                                }
                             }};
                         }
                         match &bsdf {
