@@ -488,9 +488,7 @@ impl Distant<'_> {
     }
 
     twin! {
-        /// The value and density at the light's direction (the density where asked for) and
-        /// at a second direction, sharing the lookups of `wo`: what a blend asks of the model
-        /// it did not draw from.
+        /// [`crate::CloseUp::answers`] for the distant model, sharing the lookups of `wo`.
         pub fn answers(&self, wo: Vec3, light: Option<(Vec3, bool)>, wi: Option<Vec3>)
             -> crate::Answers = answers_avx2 / answers_portable;
     }

@@ -317,6 +317,32 @@ fn safe_inverse(d: Vec3A) -> [f32; 3] {
     [f(d.x), f(d.y), f(d.z)]
 }
 
+/// `body` with `stack` a traversal stack of at least `need` entries, filled with `zero`: on
+/// the machine stack, sized to the tree (clearing a big one costs a small scene more than
+/// its traversal), and on the heap only for a very deep tree. A macro, not a function taking
+/// a closure: through the closure a sample of the close-up bench took 3 % more instructions.
+macro_rules! on_stack {
+    ($need:expr, $zero:expr, |$stack:ident| $body:expr) => {{
+        let need = $need;
+        if need <= 16 {
+            let $stack = &mut [$zero; 16];
+            $body
+        } else if need <= 32 {
+            let $stack = &mut [$zero; 32];
+            $body
+        } else if need <= 64 {
+            let $stack = &mut [$zero; 64];
+            $body
+        } else if need <= 160 {
+            let $stack = &mut [$zero; 160];
+            $body
+        } else {
+            let $stack = &mut vec![$zero; need][..];
+            $body
+        }
+    }};
+}
+
 /// The hierarchy.
 #[derive(Clone, Debug)]
 pub struct Bvh {
@@ -432,20 +458,8 @@ impl Bvh {
 
     #[inline(always)]
     fn intersect_any_stack(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<TriHit> {
-        // The stack on the machine stack, sized to the tree (clearing a big one costs a
-        // small scene more than its traversal); on the heap only for a very deep tree.
-        let need = self.stack_need;
-        if need <= 16 {
-            self.intersect_in(&mut [(0, 0.0); 16], o, d, t_max)
-        } else if need <= 32 {
-            self.intersect_in(&mut [(0, 0.0); 32], o, d, t_max)
-        } else if need <= 64 {
-            self.intersect_in(&mut [(0, 0.0); 64], o, d, t_max)
-        } else if need <= 160 {
-            self.intersect_in(&mut [(0, 0.0); 160], o, d, t_max)
-        } else {
-            self.intersect_in(&mut vec![(0, 0.0); need], o, d, t_max)
-        }
+        on_stack!(self.stack_need, (0, 0.0), |stack| self
+            .intersect_in(stack, o, d, t_max))
     }
 
     /// [`Bvh::intersect`] with `stack` (at least `stack_need` entries) to work in.
@@ -561,18 +575,8 @@ impl Bvh {
         t_max: f32,
         visit: &mut dyn FnMut(&TriHit) -> bool,
     ) -> bool {
-        let need = self.stack_need;
-        if need <= 16 {
-            self.for_each_hit_in(&mut [0; 16], o, d, t_max, visit)
-        } else if need <= 32 {
-            self.for_each_hit_in(&mut [0; 32], o, d, t_max, visit)
-        } else if need <= 64 {
-            self.for_each_hit_in(&mut [0; 64], o, d, t_max, visit)
-        } else if need <= 160 {
-            self.for_each_hit_in(&mut [0; 160], o, d, t_max, visit)
-        } else {
-            self.for_each_hit_in(&mut vec![0; need], o, d, t_max, visit)
-        }
+        on_stack!(self.stack_need, 0, |stack| self
+            .for_each_hit_in(stack, o, d, t_max, visit))
     }
 
     /// [`Bvh::for_each_hit`] with `stack` (at least `stack_need` entries) to work in.

@@ -225,7 +225,7 @@ impl PixelSampler {
     pub fn pixel(&self) -> [f32; 2] {
         // A group of its own, seeded by the pixel; the last two lanes go unused.
         let point = |d| sobol_reversed(self.index_reversed, d);
-        let [a, b, _, _] = scramble_four([point(0), point(1), 0, 0], self.pixel);
+        let [a, b, _, _] = scramble([point(0), point(1), 0, 0], [self.pixel]);
         [a, b]
     }
 
@@ -265,7 +265,7 @@ impl PixelSampler {
         }
         let (first, second) = (self.group_points(group), self.group_points(group + 1));
         let points = std::array::from_fn(|k| if k < 4 { first.0[k] } else { second.0[k - 4] });
-        scramble_eight(points, [first.1, second.1])
+        scramble(points, [first.1, second.1])
     }
 
     /// The four dimensions of group `group` (dimensions `4 group` to `4 group + 3`).
@@ -279,7 +279,7 @@ impl PixelSampler {
             return out;
         }
         let (points, seed) = self.group_points(group);
-        scramble_four(points, seed)
+        scramble(points, [seed])
     }
 
     /// A Sobol group's four points, still bit-reversed and unscrambled, and the seed of their
@@ -298,79 +298,48 @@ impl PixelSampler {
 /// The groups that draw from the Sobol sequence; the ones after draw from a hash.
 const SOBOL_GROUPS: u32 = (PIXEL_DIMS + SOBOL_VERTICES * DIMS_PER_VERTEX) / 4;
 
-/// The last steps of a group's four dimensions, lane by lane with no branch, so that the
-/// compiler makes 4-wide vectors of them: each point's own scramble, seeded from `seed` and its
-/// dimension, then out of the reversed domain into `[0, 1)`.
+/// The last steps of `N` dimensions, four per group, lane by lane with no branch, so that
+/// the compiler makes vectors of them: each point's own scramble, seeded from its group's
+/// seed (`seeds[lane / 4]`, `G` groups of four) and its dimension in the group, then out of the reversed domain
+/// into `[0, 1)`.
 #[inline(always)]
-fn scramble_four_portable(points: [u32; 4], seed: u32) -> [f32; 4] {
+fn scramble_portable<const N: usize, const G: usize>(
+    points: [u32; N],
+    seeds: [u32; G],
+) -> [f32; N] {
+    const { assert!(N == 4 * G) };
     let mut x = points;
-    let mut seeds = [0u32; 4];
-    for (d, s) in seeds.iter_mut().enumerate() {
-        *s = hash2(seed, d as u32);
-    }
-    for l in 0..4 {
-        x[l] = owen_scramble_reversed(x[l], seeds[l]);
-    }
-    let mut out = [0.0; 4];
-    for l in 0..4 {
-        out[l] = to_unit(x[l].reverse_bits());
-    }
-    out
-}
-
-/// [`scramble_four_portable`] with AVX2 where the processor has it (its 32-bit lane multiply
-/// and byte shuffle make the hashes and the bit reversals one vector each; baseline x86-64
-/// has neither). The same bits.
-#[inline]
-fn scramble_four(points: [u32; 4], seed: u32) -> [f32; 4] {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the processor has AVX2, checked just above.
-        return unsafe { scramble_four_avx2(points, seed) };
-    }
-    scramble_four_portable(points, seed)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn scramble_four_avx2(points: [u32; 4], seed: u32) -> [f32; 4] {
-    scramble_four_portable(points, seed)
-}
-
-/// [`scramble_four_portable`] of two groups at once: lanes 0–3 seeded by `seeds[0]`, lanes
-/// 4–7 by `seeds[1]`.
-#[inline(always)]
-fn scramble_eight_portable(points: [u32; 8], seeds: [u32; 2]) -> [f32; 8] {
-    let mut x = points;
-    let mut lane_seeds = [0u32; 8];
+    let mut lane_seeds = [0u32; N];
     for (k, s) in lane_seeds.iter_mut().enumerate() {
         *s = hash2(seeds[k / 4], (k % 4) as u32);
     }
-    for l in 0..8 {
+    for l in 0..N {
         x[l] = owen_scramble_reversed(x[l], lane_seeds[l]);
     }
-    let mut out = [0.0; 8];
-    for l in 0..8 {
+    let mut out = [0.0; N];
+    for l in 0..N {
         out[l] = to_unit(x[l].reverse_bits());
     }
     out
 }
 
-/// [`scramble_eight_portable`], with AVX2 where the processor has it: the same bits.
+/// [`scramble_portable`] with AVX2 where the processor has it (its 32-bit lane multiply and
+/// byte shuffle make the hashes and the bit reversals one vector each, of eight lanes;
+/// baseline x86-64 has neither). The same bits.
 #[inline]
-fn scramble_eight(points: [u32; 8], seeds: [u32; 2]) -> [f32; 8] {
+fn scramble<const N: usize, const G: usize>(points: [u32; N], seeds: [u32; G]) -> [f32; N] {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the processor has AVX2, checked just above.
-        return unsafe { scramble_eight_avx2(points, seeds) };
+        return unsafe { scramble_avx2(points, seeds) };
     }
-    scramble_eight_portable(points, seeds)
+    scramble_portable(points, seeds)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn scramble_eight_avx2(points: [u32; 8], seeds: [u32; 2]) -> [f32; 8] {
-    scramble_eight_portable(points, seeds)
+fn scramble_avx2<const N: usize, const G: usize>(points: [u32; N], seeds: [u32; G]) -> [f32; N] {
+    scramble_portable(points, seeds)
 }
 
 /// A uniformly distributed direction on the unit sphere.
@@ -542,16 +511,16 @@ mod tests {
             let one_by_one: [f32; 4] = std::array::from_fn(|d| {
                 to_unit(owen_scramble_reversed(points[d], hash2(seed, d as u32)).reverse_bits())
             });
-            let fast = scramble_four(points, seed);
+            let fast = scramble(points, [seed]);
             assert_eq!(fast.map(f32::to_bits), one_by_one.map(f32::to_bits));
-            assert_eq!(scramble_four_portable(points, seed), one_by_one);
+            assert_eq!(scramble_portable(points, [seed]), one_by_one);
             let other = [0; 4].map(|_: u32| rng.next_u32());
             let second = rng.next_u32();
             let eight: [u32; 8] =
                 std::array::from_fn(|k| if k < 4 { points[k] } else { other[k - 4] });
-            let both = scramble_eight(eight, [seed, second]);
-            let portable = scramble_eight_portable(eight, [seed, second]);
-            let apart = [scramble_four(points, seed), scramble_four(other, second)].concat();
+            let both = scramble(eight, [seed, second]);
+            let portable = scramble_portable(eight, [seed, second]);
+            let apart = [scramble(points, [seed]), scramble(other, [second])].concat();
             assert_eq!(
                 both.map(f32::to_bits).to_vec(),
                 apart.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
