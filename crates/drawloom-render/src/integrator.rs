@@ -555,12 +555,14 @@ impl<'a> PathTracer<'a> {
             let hit = scene.intersect(path.o, path.d, f32::INFINITY);
             // Area lights seen along the ray.
             let t_surface = hit.map_or(f32::INFINITY, |h| h.t);
-            if let Some((t_light, le, pdf_light)) = self.lights.hit(path.o, path.last_n, path.d) {
-                if t_light < t_surface {
-                    let w = path.last_pdf.map_or(1.0, |p| power_heuristic(p, pdf_light));
-                    path.radiance += path.throughput * le * w;
-                    break;
-                }
+            let with_pdf = path.last_pdf.is_some();
+            if let Some((_, le, pdf_light)) =
+                self.lights
+                    .hit(path.o, path.last_n, path.d, t_surface, with_pdf)
+            {
+                let w = path.last_pdf.map_or(1.0, |p| power_heuristic(p, pdf_light));
+                path.radiance += path.throughput * le * w;
+                break;
             }
             let Some(hit) = hit else {
                 if let Some((le, pdf_env)) = self.lights.environment(path.o, path.last_n, path.d) {

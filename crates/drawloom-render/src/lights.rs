@@ -232,8 +232,26 @@ impl Emitter {
     /// What a ray from `o` along `d` sees of the emitter, where it meets it: the distance, the
     /// radiance and [`Emitter::pdf_li`] there. Delta lights are never seen.
     pub fn le(&self, o: Vec3, n: Vec3, d: Vec3) -> Option<(f32, Rgb, f32)> {
+        self.le_before(o, n, d, f32::INFINITY, true)
+    }
+
+    /// [`Emitter::le`] where the emitter is met before `t_max`, with the density only where
+    /// `with_pdf` asks for it (0 otherwise): a ray that meets a surface first, or a camera
+    /// ray, which takes no MIS weight, needs no spherical rectangle built. On the gaps lit
+    /// from behind, every camera ray's line meets the rectangle beyond the cloth.
+    pub fn le_before(
+        &self,
+        o: Vec3,
+        n: Vec3,
+        d: Vec3,
+        t_max: f32,
+        with_pdf: bool,
+    ) -> Option<(f32, Rgb, f32)> {
         match *self {
-            Emitter::Environment(ref env) => Some((f32::INFINITY, env.le(d), self.pdf_li(o, n, d))),
+            Emitter::Environment(ref env) => (t_max == f32::INFINITY).then(|| {
+                let pdf = if with_pdf { self.pdf_li(o, n, d) } else { 0.0 };
+                (f32::INFINITY, env.le(d), pdf)
+            }),
             Emitter::Light(Light::Rect {
                 corner,
                 edge_u,
@@ -248,7 +266,7 @@ impl Emitter {
                     return None; // seen from behind: it emits nothing that way
                 }
                 let t = n.dot(corner - o) / denom;
-                if t <= 1e-5 || !t.is_finite() {
+                if t <= 1e-5 || !t.is_finite() || t >= t_max {
                     return None;
                 }
                 let rel = o + d * t - corner;
@@ -259,9 +277,13 @@ impl Emitter {
                 if !(0.0..=1.0).contains(&s) || !(0.0..=1.0).contains(&r) {
                     return None;
                 }
-                let pdf = match SphericalRect::new(corner, edge_u, edge_v, o) {
-                    Some(sr) => 1.0 / sr.solid_angle,
-                    None => t * t / (area * (-denom)),
+                let pdf = if !with_pdf {
+                    0.0
+                } else {
+                    match SphericalRect::new(corner, edge_u, edge_v, o) {
+                        Some(sr) => 1.0 / sr.solid_angle,
+                        None => t * t / (area * (-denom)),
+                    }
                 };
                 Some((t, radiance, pdf))
             }
@@ -521,15 +543,22 @@ impl LightSet {
         })
     }
 
-    /// The nearest rectangle a ray from `o` along `d` meets: its distance, radiance, and the
-    /// density with which [`LightSet::sample`] would have drawn that direction.
-    pub fn hit(&self, o: Vec3, n: Vec3, d: Vec3) -> Option<(f32, Rgb, f32)> {
+    /// The nearest rectangle a ray from `o` along `d` meets before `t_max`: its distance,
+    /// radiance, and the density with which [`LightSet::sample`] would have drawn that
+    /// direction (where `with_pdf` asks for it; 0 otherwise).
+    pub fn hit(
+        &self,
+        o: Vec3,
+        n: Vec3,
+        d: Vec3,
+        t_max: f32,
+        with_pdf: bool,
+    ) -> Option<(f32, Rgb, f32)> {
         let mut best: Option<(f32, Rgb, f32)> = None;
         for &k in &self.areas {
-            if let Some((t, le, pdf)) = self.emitters[k].le(o, n, d) {
-                if best.is_none_or(|b| t < b.0) {
-                    best = Some((t, le, pdf * self.pmf(k)));
-                }
+            let before = best.map_or(t_max, |b| b.0);
+            if let Some((t, le, pdf)) = self.emitters[k].le_before(o, n, d, before, with_pdf) {
+                best = Some((t, le, pdf * self.pmf(k)));
             }
         }
         best
