@@ -330,17 +330,7 @@ impl CloseUp<'_> {
         }
         let out = self.outgoing(wo);
         (
-            light.map(|(wl, with_pdf)| {
-                let f = self.eval_from(&out, wo, wl);
-                (
-                    f,
-                    if with_pdf {
-                        self.pdf_from(&out, wo, wl)
-                    } else {
-                        0.0
-                    },
-                )
-            }),
+            light.map(|light| self.at_light(&out, wo, light)),
             wi.map(|wi| (self.eval_from(&out, wo, wi), self.pdf_from(&out, wo, wi))),
         )
     }
@@ -410,19 +400,24 @@ impl CloseUp<'_> {
         }
         let out = self.outgoing(wo);
         VertexScatter {
-            light: light.map(|(wl, with_pdf)| {
-                let f = self.eval_from(&out, wo, wl);
-                (
-                    f,
-                    if with_pdf {
-                        self.pdf_from(&out, wo, wl)
-                    } else {
-                        0.0
-                    },
-                )
-            }),
+            light: light.map(|light| self.at_light(&out, wo, light)),
             sample: self.sample_from(&out, wo, u_lobe, u),
         }
+    }
+
+    /// The value towards a light at `wl`, and the density there where `with_pdf` asks for
+    /// it (0 otherwise): what [`CloseUp::vertex`] and [`CloseUp::answers`] give for it.
+    #[inline(always)]
+    fn at_light(&self, out: &Outgoing, wo: Vec3, (wl, with_pdf): (Vec3, bool)) -> (Rgb, f32) {
+        let f = self.eval_from(out, wo, wl);
+        (
+            f,
+            if with_pdf {
+                self.pdf_from(out, wo, wl)
+            } else {
+                0.0
+            },
+        )
     }
 
     #[inline(always)]

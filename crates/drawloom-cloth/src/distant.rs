@@ -509,17 +509,7 @@ impl Distant<'_> {
         let (ao, s_o) = (self.mix.dirs(wo), self.slant.through(wo.z));
         let w = self.weights(&ao, s_o);
         (
-            light.map(|(wl, with_pdf)| {
-                let f = self.eval_with(wo, wl, &ao, s_o);
-                (
-                    f,
-                    if with_pdf {
-                        self.pdf_with(wo, wl, &w)
-                    } else {
-                        0.0
-                    },
-                )
-            }),
+            light.map(|light| self.at_light(wo, light, &ao, s_o, &w)),
             wi.map(|wi| (self.eval_with(wo, wi, &ao, s_o), self.pdf_with(wo, wi, &w))),
         )
     }
@@ -563,19 +553,31 @@ impl Distant<'_> {
         let s_o = self.slant.through(wo.z);
         let w = self.weights(&ao, s_o);
         VertexScatter {
-            light: light.map(|(wl, with_pdf)| {
-                let f = self.eval_with(wo, wl, &ao, s_o);
-                (
-                    f,
-                    if with_pdf {
-                        self.pdf_with(wo, wl, &w)
-                    } else {
-                        0.0
-                    },
-                )
-            }),
+            light: light.map(|light| self.at_light(wo, light, &ao, s_o, &w)),
             sample: self.sample_with(wo, &ao, s_o, &w, u_lobe, u),
         }
+    }
+
+    /// The value towards a light at `wl`, and the density there where `with_pdf` asks for
+    /// it (0 otherwise): what [`Distant::vertex`] and [`Distant::answers`] give for it.
+    #[inline(always)]
+    fn at_light(
+        &self,
+        wo: Vec3,
+        (wl, with_pdf): (Vec3, bool),
+        ao: &Dir,
+        s_o: f32,
+        w: &Weights,
+    ) -> (Rgb, f32) {
+        let f = self.eval_with(wo, wl, ao, s_o);
+        (
+            f,
+            if with_pdf {
+                self.pdf_with(wo, wl, w)
+            } else {
+                0.0
+            },
+        )
     }
 
     #[inline(always)]

@@ -411,8 +411,8 @@ impl Bsdf<'_> {
             Bsdf::Distant(b) => b.vertex(wo, light, u_lobe, u),
             Bsdf::CloseUp(b) => b.vertex(wo, light, u_lobe, u),
             Bsdf::Blend(b) => b.vertex(wo, light, u_lobe, u),
-            // Cheap: the calls one by one.
-            _ => VertexScatter {
+            // Lambertian, cheap: the calls one by one.
+            Bsdf::Diffuse(_) => VertexScatter {
                 light: light.map(|(wl, with_pdf)| {
                     if with_pdf {
                         self.eval_pdf(wo, wl)

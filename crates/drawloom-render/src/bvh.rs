@@ -449,7 +449,7 @@ impl Bvh {
         self.intersect_any_stack(o, d, t_max)
     }
 
-    /// [`Bvh::intersect`] compiled for AVX2: the box tests take one 8-lane vector.
+    /// [`Bvh::intersect`] compiled for AVX2 (its three-operand encodings and wider moves).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn intersect_avx2(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<TriHit> {

@@ -555,8 +555,9 @@ impl<'a> PathTracer<'a> {
             let hit = scene.intersect(path.o, path.d, f32::INFINITY);
             // Area lights seen along the ray.
             let t_surface = hit.map_or(f32::INFINITY, |h| h.t);
+            // A camera ray takes no MIS weight, so it asks for no density.
             let with_pdf = path.last_pdf.is_some();
-            if let Some((_, le, pdf_light)) =
+            if let Some((le, pdf_light)) =
                 self.lights
                     .hit(path.o, path.last_n, path.d, t_surface, with_pdf)
             {

@@ -543,17 +543,10 @@ impl LightSet {
         })
     }
 
-    /// The nearest rectangle a ray from `o` along `d` meets before `t_max`: its distance,
-    /// radiance, and the density with which [`LightSet::sample`] would have drawn that
-    /// direction (where `with_pdf` asks for it; 0 otherwise).
-    pub fn hit(
-        &self,
-        o: Vec3,
-        n: Vec3,
-        d: Vec3,
-        t_max: f32,
-        with_pdf: bool,
-    ) -> Option<(f32, Rgb, f32)> {
+    /// The nearest rectangle a ray from `o` along `d` meets before `t_max`: its radiance, and
+    /// the density with which [`LightSet::sample`] would have drawn that direction (where
+    /// `with_pdf` asks for it; 0 otherwise).
+    pub fn hit(&self, o: Vec3, n: Vec3, d: Vec3, t_max: f32, with_pdf: bool) -> Option<(Rgb, f32)> {
         let mut best: Option<(f32, Rgb, f32)> = None;
         for &k in &self.areas {
             let before = best.map_or(t_max, |b| b.0);
@@ -561,7 +554,7 @@ impl LightSet {
                 best = Some((t, le, pdf * self.pmf(k)));
             }
         }
-        best
+        best.map(|(_, le, pdf)| (le, pdf))
     }
 
     /// What a ray that leaves the scene along `d` from `o` sees of the environment, and the

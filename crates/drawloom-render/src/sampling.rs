@@ -298,10 +298,10 @@ impl PixelSampler {
 /// The groups that draw from the Sobol sequence; the ones after draw from a hash.
 const SOBOL_GROUPS: u32 = (PIXEL_DIMS + SOBOL_VERTICES * DIMS_PER_VERTEX) / 4;
 
-/// The last steps of `N` dimensions, four per group, lane by lane with no branch, so that
-/// the compiler makes vectors of them: each point's own scramble, seeded from its group's
-/// seed (`seeds[lane / 4]`, `G` groups of four) and its dimension in the group, then out of the reversed domain
-/// into `[0, 1)`.
+/// The last steps of `N` dimensions, `G` groups of four, lane by lane with no branch, so
+/// that the compiler makes vectors of them: each point's own scramble, seeded from its
+/// group's seed (`seeds[lane / 4]`) and its dimension in the group, then out of the
+/// reversed domain into `[0, 1)`.
 #[inline(always)]
 fn scramble_portable<const N: usize, const G: usize>(
     points: [u32; N],

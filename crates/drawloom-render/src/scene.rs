@@ -481,6 +481,8 @@ impl Scene {
         // The side facing the viewer: the front where the geometric normal faces it.
         let (side, frame) = self.frame(hit, d);
         let ng = if side == Side::Front { hit.ng } else { -hit.ng };
+        // Each arm builds the `Shading` round its BSDF in place: a BSDF built first and moved
+        // in was a 76-instruction copy a hit.
         match &self.materials[self.objects[hit.object].material] {
             Material::Diffuse(d) => Shading {
                 bsdf: Bsdf::Diffuse(*d),
