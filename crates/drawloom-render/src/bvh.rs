@@ -20,6 +20,19 @@
 //! leaf of four or fewer never straddling two packets; the padding costs about a fifth of the
 //! lanes.
 //!
+//! Rays that leave one point in nearly one direction (a pixel's camera rays) can be traced as a
+//! bundle of up to [`BUNDLE`] (`Bvh::intersect_bundle`): the bundle visits a node when any of
+//! its rays enters it, each box and each triangle is tested against all its rays at once
+//! (lane by lane, eight to an AVX2 register), and what depends on the triangle and the origin
+//! alone (`o − a` and `(o − a) × e1`) is worked out once for the bundle. Each ray's hit is the
+//! one it finds alone, bit for bit (the same operations on the same numbers; only between
+//! two triangles at exactly the same distance may the other be kept). Camera rays in bundles
+//! of a pixel's eight took 415 instructions a ray on the bench's 50,000-triangle drape,
+//! against 900 alone (where each visited 6.4 nodes and 1.1 leaf packets), and 133 against 340
+//! on the close-up: −6.4 % and −1.9 % of a sample's instructions, and 0.89 of the drape's
+//! time (callgrind, 180 × 144 at 8 spp; alternating timings at 16 spp). Without AVX2 a
+//! bundle is traced ray by ray.
+//!
 //! Intersection is Möller–Trumbore in `f32`, with the hit point recomputed from the
 //! barycentrics and the next ray started from it offset along the geometric normal by an
 //! amount that scales with the point's magnitude, so a surface never hits itself ("acne").
@@ -303,6 +316,22 @@ impl BoxRay {
     }
 }
 
+/// The most rays [`Bvh::intersect_bundle`] traces together: eight lanes of an AVX2 register.
+pub const BUNDLE: usize = 8;
+
+/// Rays from one origin whose directions share their signs, lane by lane: what a bundle's
+/// box and triangle tests take.
+#[cfg(target_arch = "x86_64")]
+struct BundleRays {
+    o: [f32; 3],
+    d: [[f32; BUNDLE]; 3],
+    inv_d: [[f32; BUNDLE]; 3],
+    negative: [bool; 3],
+    /// Where each ray's search ends: −∞ for a lane past the bundle's rays, which so never
+    /// meets anything.
+    t_max: [f32; BUNDLE],
+}
+
 /// `1/d`, kept finite: a zero component becomes a huge one of the same sign, so the slab
 /// test never meets `0 · ∞`.
 #[inline]
@@ -535,6 +564,55 @@ impl Bvh {
             }
         }
         best
+    }
+
+    /// The closest hit of each ray `o + t dirs[k]`, `t ∈ (0, t_max)`, for up to [`BUNDLE`]
+    /// rays from one origin (more is a caller's error): each what [`Bvh::intersect`] finds
+    /// for it, traced together with AVX2 where the processor has it and the directions share
+    /// their signs on every axis, one by one otherwise.
+    pub fn intersect_bundle(&self, o: Vec3, dirs: &[Vec3], t_max: f32) -> [Option<TriHit>; BUNDLE] {
+        assert!(dirs.len() <= BUNDLE, "a bundle holds at most {BUNDLE} rays");
+        #[cfg(target_arch = "x86_64")]
+        if dirs.len() > 1 && std::arch::is_x86_feature_detected!("avx2") {
+            let mut rays = BundleRays {
+                o: o.to_array(),
+                d: [[0.0; BUNDLE]; 3],
+                inv_d: [[0.0; BUNDLE]; 3],
+                negative: [false; 3],
+                t_max: [f32::NEG_INFINITY; BUNDLE],
+            };
+            let mut shared = true;
+            for (r, &d) in dirs.iter().enumerate() {
+                let inv_d = safe_inverse(d.into());
+                let negative = inv_d.map(|c| c < 0.0);
+                if r == 0 {
+                    rays.negative = negative;
+                }
+                shared &= negative == rays.negative;
+                for axis in 0..3 {
+                    rays.d[axis][r] = d[axis];
+                    rays.inv_d[axis][r] = inv_d[axis];
+                }
+                rays.t_max[r] = t_max;
+            }
+            if shared {
+                // SAFETY: the processor has AVX2, checked just above.
+                return unsafe { self.intersect_bundle_avx2(&rays) };
+            }
+        }
+        let mut out = [None; BUNDLE];
+        for (hit, &d) in out.iter_mut().zip(dirs) {
+            *hit = self.intersect(o, d, t_max);
+        }
+        out
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn intersect_bundle_avx2(&self, rays: &BundleRays) -> [Option<TriHit>; BUNDLE] {
+        on_stack!(self.stack_need, (0, 0.0), |stack| bundle::walk(
+            self, stack, rays
+        ))
     }
 
     /// Every hit along `o + t d`, `t ∈ (0, t_max)`, in no particular order, until `visit`
@@ -885,6 +963,231 @@ pub fn offset_origin(p: Vec3, ng: Vec3, d: Vec3) -> Vec3 {
     }
 }
 
+/// The bundle traversal in AVX2: eight rays to a register.
+///
+/// Each ray's tests are the single ray's, operation for operation: a slab's entry and exit
+/// are `max(t0, near)` and `min(t1, far)` (what `if t0 > near { t0 } else { near }` is, NaN
+/// and all), and each triangle test's comparisons take the predicate that, like the packet
+/// test, a NaN fails.
+#[cfg(target_arch = "x86_64")]
+mod bundle {
+    use std::arch::x86_64::*;
+
+    use super::{BUNDLE, BundleRays, Bvh, TriHit, WIDTH, set_bits};
+
+    #[target_feature(enable = "avx2")]
+    fn load(a: &[f32; BUNDLE]) -> __m256 {
+        // SAFETY: eight floats, read unaligned.
+        unsafe { _mm256_loadu_ps(a.as_ptr()) }
+    }
+
+    #[target_feature(enable = "avx2")]
+    fn store(v: __m256) -> [f32; BUNDLE] {
+        let mut a = [0.0; BUNDLE];
+        // SAFETY: eight floats, written unaligned.
+        unsafe { _mm256_storeu_ps(a.as_mut_ptr(), v) };
+        a
+    }
+
+    /// The lanes' bits, as integers.
+    #[target_feature(enable = "avx2")]
+    fn store_bits(v: __m256) -> [u32; BUNDLE] {
+        let mut a = [0u32; BUNDLE];
+        // SAFETY: eight 32-bit lanes, written unaligned.
+        unsafe { _mm256_storeu_si256(a.as_mut_ptr().cast(), _mm256_castps_si256(v)) };
+        a
+    }
+
+    /// The largest of eight lanes.
+    #[target_feature(enable = "avx2")]
+    fn max_lane(v: __m256) -> f32 {
+        let m = _mm_max_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
+        let m = _mm_max_ps(m, _mm_movehl_ps(m, m));
+        _mm_cvtss_f32(_mm_max_ss(m, _mm_shuffle_ps::<0b01>(m, m)))
+    }
+
+    /// The smallest of eight lanes.
+    #[target_feature(enable = "avx2")]
+    fn min_lane(v: __m256) -> f32 {
+        let m = _mm_min_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
+        let m = _mm_min_ps(m, _mm_movehl_ps(m, m));
+        _mm_cvtss_f32(_mm_min_ss(m, _mm_shuffle_ps::<0b01>(m, m)))
+    }
+
+    /// The nearest hit of each ray, kept lane by lane (object and index as the float lanes'
+    /// bits).
+    struct Best {
+        t: __m256,
+        b1: __m256,
+        b2: __m256,
+        object: __m256,
+        index: __m256,
+    }
+
+    /// [`Bvh::intersect_bundle`]'s walk: the bundle visits a node when any ray enters it
+    /// before its best hit, nearest (by the nearest ray's entry) first.
+    #[target_feature(enable = "avx2")]
+    pub(super) fn walk(
+        bvh: &Bvh,
+        stack: &mut [(u32, f32)],
+        rays: &BundleRays,
+    ) -> [Option<TriHit>; BUNDLE] {
+        let inv_d = rays.inv_d.map(|a| load(&a));
+        let d = rays.d.map(|a| load(&a));
+        let none = _mm256_castsi256_ps(_mm256_set1_epi32(-1));
+        let mut best = Best {
+            t: load(&rays.t_max),
+            b1: _mm256_setzero_ps(),
+            b2: _mm256_setzero_ps(),
+            object: _mm256_setzero_ps(),
+            index: none,
+        };
+        // The farthest any ray still looks: a node every ray enters beyond its best hit is
+        // skipped.
+        let mut reach = max_lane(best.t);
+        stack[0] = (0, 0.0);
+        let mut sp = 1usize;
+        while sp > 0 {
+            sp -= 1;
+            let (here, t_enter) = stack[sp];
+            if t_enter > reach {
+                continue;
+            }
+            let node = &bvh.nodes[here as usize];
+            let mut mask = 0u32;
+            let mut t_near = [f32::INFINITY; WIDTH];
+            for (lane, t_lane) in t_near.iter_mut().enumerate() {
+                let mut near = _mm256_setzero_ps();
+                let mut far = best.t;
+                for (axis, &inv_d) in inv_d.iter().enumerate() {
+                    let (first, second) = if rays.negative[axis] {
+                        (node.max[axis][lane], node.min[axis][lane])
+                    } else {
+                        (node.min[axis][lane], node.max[axis][lane])
+                    };
+                    let o = rays.o[axis];
+                    let t0 = _mm256_mul_ps(_mm256_set1_ps(first - o), inv_d);
+                    let t1 = _mm256_mul_ps(_mm256_set1_ps(second - o), inv_d);
+                    near = _mm256_max_ps(t0, near);
+                    far = _mm256_min_ps(t1, far);
+                }
+                let enters = _mm256_cmp_ps::<_CMP_LE_OQ>(near, far);
+                if _mm256_movemask_ps(enters) != 0 {
+                    mask |= 1 << lane;
+                    *t_lane = min_lane(_mm256_blendv_ps(
+                        _mm256_set1_ps(f32::INFINITY),
+                        near,
+                        enters,
+                    ));
+                }
+            }
+            let leaves = mask & u32::from(node.leaves);
+            for lane in set_bits(leaves) {
+                for (packet, lanes) in bvh.leaf(node, lane) {
+                    for l in set_bits(lanes) {
+                        let (ax, ay, az) = (packet.a[0][l], packet.a[1][l], packet.a[2][l]);
+                        let (e1x, e1y, e1z) = (packet.e1[0][l], packet.e1[1][l], packet.e1[2][l]);
+                        let (e2x, e2y, e2z) = (packet.e2[0][l], packet.e2[1][l], packet.e2[2][l]);
+                        // What the triangle and the shared origin give, once for all rays.
+                        let [ox, oy, oz] = rays.o;
+                        let (sx, sy, sz) = (ox - ax, oy - ay, oz - az);
+                        let (qx, qy, qz) = (
+                            sy * e1z - sz * e1y,
+                            sz * e1x - sx * e1z,
+                            sx * e1y - sy * e1x,
+                        );
+                        let e2q = e2x * qx + e2y * qy + e2z * qz;
+                        let s = _mm256_set1_ps;
+                        let (mul, add, sub) = (_mm256_mul_ps, _mm256_add_ps, _mm256_sub_ps);
+                        let px = sub(mul(d[1], s(e2z)), mul(d[2], s(e2y)));
+                        let py = sub(mul(d[2], s(e2x)), mul(d[0], s(e2z)));
+                        let pz = sub(mul(d[0], s(e2y)), mul(d[1], s(e2x)));
+                        let det = add(add(mul(s(e1x), px), mul(s(e1y), py)), mul(s(e1z), pz));
+                        let inv = _mm256_div_ps(s(1.0), det);
+                        let b1 = mul(
+                            add(add(mul(s(sx), px), mul(s(sy), py)), mul(s(sz), pz)),
+                            inv,
+                        );
+                        let b2 = mul(
+                            add(add(mul(d[0], s(qx)), mul(d[1], s(qy))), mul(d[2], s(qz))),
+                            inv,
+                        );
+                        let t = mul(s(e2q), inv);
+                        let abs_det = _mm256_andnot_ps(s(-0.0), det);
+                        let hit = _mm256_and_ps(
+                            _mm256_and_ps(
+                                _mm256_and_ps(
+                                    _mm256_cmp_ps::<_CMP_NLT_US>(abs_det, s(1e-12)),
+                                    _mm256_cmp_ps::<_CMP_GE_OQ>(b1, s(0.0)),
+                                ),
+                                _mm256_and_ps(
+                                    _mm256_cmp_ps::<_CMP_LE_OQ>(b1, s(1.0)),
+                                    _mm256_cmp_ps::<_CMP_NLT_US>(b2, s(0.0)),
+                                ),
+                            ),
+                            _mm256_and_ps(
+                                _mm256_and_ps(
+                                    _mm256_cmp_ps::<_CMP_NGT_US>(add(b1, b2), s(1.0)),
+                                    _mm256_cmp_ps::<_CMP_GT_OQ>(t, s(1e-7)),
+                                ),
+                                _mm256_cmp_ps::<_CMP_LT_OQ>(t, best.t),
+                            ),
+                        );
+                        if _mm256_movemask_ps(hit) == 0 {
+                            continue;
+                        }
+                        let bits = |x: u32| _mm256_castsi256_ps(_mm256_set1_epi32(x as i32));
+                        best.t = _mm256_blendv_ps(best.t, t, hit);
+                        best.b1 = _mm256_blendv_ps(best.b1, b1, hit);
+                        best.b2 = _mm256_blendv_ps(best.b2, b2, hit);
+                        best.object = _mm256_blendv_ps(best.object, bits(packet.object[l]), hit);
+                        best.index = _mm256_blendv_ps(best.index, bits(packet.index[l]), hit);
+                    }
+                }
+            }
+            if leaves != 0 {
+                reach = max_lane(best.t);
+            }
+            let inner = mask & u32::from(node.inner);
+            let mut order: [(f32, u32); WIDTH] = [(f32::INFINITY, 0); WIDTH];
+            let mut n = 0;
+            for lane in set_bits(inner) {
+                order[n] = (t_near[lane], node.child[lane]);
+                n += 1;
+            }
+            // Farthest first, so that the nearest is visited next.
+            for i in 1..n {
+                let mut j = i;
+                while j > 0 && order[j - 1].0 < order[j].0 {
+                    order.swap(j - 1, j);
+                    j -= 1;
+                }
+            }
+            for &(t_in, child) in &order[..n] {
+                if t_in <= reach && sp < stack.len() {
+                    stack[sp] = (child, t_in);
+                    sp += 1;
+                }
+            }
+        }
+        let (t, b1, b2) = (store(best.t), store(best.b1), store(best.b2));
+        let (object, index) = (store_bits(best.object), store_bits(best.index));
+        let mut out = [None; BUNDLE];
+        for (r, hit) in out.iter_mut().enumerate() {
+            if index[r] != u32::MAX {
+                *hit = Some(TriHit {
+                    t: t[r],
+                    object: object[r],
+                    index: index[r],
+                    b1: b1[r],
+                    b2: b2[r],
+                });
+            }
+        }
+        out
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1014,6 +1317,56 @@ mod tests {
                 .min_by(|a, b| a.0.total_cmp(&b.0));
             assert_eq!(fast.map(|h| h.index), slow.map(|h| h.1));
         }
+    }
+
+    /// A bundle's rays find, each, what the ray finds alone, bit for bit: bundles of every
+    /// size, narrow ones (a pixel's rays) and wide ones whose signs differ (traced one by
+    /// one), rays that miss, rays along an axis, and a search cut short by `t_max`.
+    #[test]
+    fn a_bundle_finds_what_each_ray_finds_alone() {
+        let mut r = stream(11);
+        let tris = cloud(&mut r, 3000, 10.0, 0.6);
+        let bvh = Bvh::new(tris);
+        let key = |h: Option<TriHit>| {
+            h.map(|h| {
+                (
+                    h.object,
+                    h.index,
+                    h.t.to_bits(),
+                    h.b1.to_bits(),
+                    h.b2.to_bits(),
+                )
+            })
+        };
+        let mut bundled = 0;
+        for trial in 0..600 {
+            let o = Vec3::new(r() * 12.0 - 1.0, r() * 12.0 - 1.0, -2.0);
+            let centre = Vec3::new(r() - 0.5, r() - 0.5, 1.0);
+            // Narrow bundles mostly; every tenth is wide enough to straddle an axis.
+            let spread = if trial % 10 == 0 { 1.5 } else { 0.01 };
+            let n = 1 + trial % BUNDLE;
+            let dirs: Vec<Vec3> = (0..n)
+                .map(|k| {
+                    if trial % 37 == 0 && k == 0 {
+                        return Vec3::Z; // along an axis
+                    }
+                    let jitter = Vec3::new(r() - 0.5, r() - 0.5, 0.0) * spread;
+                    (centre + jitter).normalize()
+                })
+                .collect();
+            let t_max = if trial % 5 == 0 { 4.0 } else { f32::INFINITY };
+            let hits = bvh.intersect_bundle(o, &dirs, t_max);
+            for (k, &d) in dirs.iter().enumerate() {
+                assert_eq!(
+                    key(hits[k]),
+                    key(bvh.intersect(o, d, t_max)),
+                    "trial {trial}, ray {k}"
+                );
+                bundled += usize::from(hits[k].is_some());
+            }
+            assert!(hits[n..].iter().all(Option::is_none));
+        }
+        assert!(bundled > 500, "most rays meet the cloud: {bundled}");
     }
 
     #[test]

@@ -31,7 +31,7 @@ use drawloom_cloth::{Rgb, luminance};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-use crate::bvh::offset_origin;
+use crate::bvh::{BUNDLE, TriHit, offset_origin};
 use crate::lights::{LightSample, LightSet};
 pub use crate::sampling::Filter;
 use crate::sampling::{PixelSampler, power_heuristic};
@@ -514,7 +514,8 @@ impl<'a> PathTracer<'a> {
     }
 
     /// Radiance along a camera ray with direction differentials `ddx`, `ddy` (per pixel), and
-    /// what the ray meets first, for the denoiser's guides.
+    /// what the ray meets first, for the denoiser's guides; `first` is that first surface
+    /// (found with the pixel's other rays, [`Scene::intersect_bundle`]).
     fn radiance(
         &self,
         o: Vec3,
@@ -522,6 +523,7 @@ impl<'a> PathTracer<'a> {
         ddx: Vec3,
         ddy: Vec3,
         sampler: &PixelSampler,
+        first: Option<TriHit>,
     ) -> (Rgb, Guide) {
         let path = PathState {
             o,
@@ -534,25 +536,30 @@ impl<'a> PathTracer<'a> {
             vertex: 0,
             layers: 0,
         };
-        self.trace(path, ddx, ddy, sampler)
+        self.trace(path, ddx, ddy, sampler, Some(first))
     }
 
     /// Follow `path` to its end. At the first surface a camera ray meets, a gap both passes
     /// the path on and scatters it (splitting, each branch weighted by what it carries), so
     /// that a pixel seeing light through the gaps is not a coin toss between the light
-    /// behind and the threads; deeper gaps are passed or not at random.
+    /// behind and the threads; deeper gaps are passed or not at random. `known` is what the
+    /// path's first segment meets, where the caller has found it already.
     fn trace(
         &self,
         mut path: PathState,
         ddx: Vec3,
         ddy: Vec3,
         sampler: &PixelSampler,
+        mut known: Option<Option<TriHit>>,
     ) -> (Rgb, Guide) {
         let mut guide = Guide::default();
         let Settings { max_depth, lod, .. } = self.settings;
         let scene = self.scene;
         loop {
-            let hit = scene.intersect(path.o, path.d, f32::INFINITY);
+            let hit = match known.take() {
+                Some(hit) => hit.map(|h| scene.hit_geometry(&h)),
+                None => scene.intersect(path.o, path.d, f32::INFINITY),
+            };
             // Area lights seen along the ray.
             let t_surface = hit.map_or(f32::INFINITY, |h| h.t);
             // A camera ray takes no MIS weight, so it asks for no density.
@@ -597,7 +604,7 @@ impl<'a> PathTracer<'a> {
                     layers: path.layers + 1,
                     ..path
                 };
-                path.radiance += self.trace(through, ddx, ddy, sampler).0;
+                path.radiance += self.trace(through, ddx, ddy, sampler, None).0;
             } else if q > 0.0 && path.layers < MAX_LAYERS {
                 if v.pass_through < q {
                     path.throughput *= pass / q;
@@ -737,19 +744,37 @@ impl<'a> PathTracer<'a> {
                             };
                         }
                         let pixel = PixelSampler::new(seed, x, y, first);
-                        for index in first..first + count {
-                            if first == 0 && index == count / 2 {
-                                half = (index, f64::from(luminance(sum)));
+                        // The pixel's camera rays leave one point in nearly one direction:
+                        // they meet the scene as bundles, then each path goes on alone.
+                        let end = first + count;
+                        for start in (first..end).step_by(BUNDLE) {
+                            let n = (end - start).min(BUNDLE as u32) as usize;
+                            let mut rays = [(Vec3::ZERO, Vec3::ZERO, Vec3::ZERO); BUNDLE];
+                            let mut dirs = [Vec3::ZERO; BUNDLE];
+                            for k in 0..n {
+                                let [jx, jy] = pixel.with_index(start + k as u32).pixel();
+                                let (ox, oy) = filter.offset(jx, jy);
+                                rays[k] = self.film_ray(x as f32 + 0.5 + ox, y as f32 + 0.5 + oy);
+                                dirs[k] = rays[k].0;
                             }
-                            let sampler = pixel.with_index(index);
-                            let [jx, jy] = sampler.pixel();
-                            let (ox, oy) = filter.offset(jx, jy);
-                            let (d, ddx, ddy) =
-                                self.film_ray(x as f32 + 0.5 + ox, y as f32 + 0.5 + oy);
-                            let (l, g) = self.radiance(cam.position, d, ddx, ddy, &sampler);
-                            sum += l;
-                            sum_sq += f64::from(luminance(l)).powi(2);
-                            guides += g;
+                            let hits = self.scene.intersect_bundle(
+                                cam.position,
+                                &dirs[..n],
+                                f32::INFINITY,
+                            );
+                            for k in 0..n {
+                                let index = start + k as u32;
+                                if first == 0 && index == count / 2 {
+                                    half = (index, f64::from(luminance(sum)));
+                                }
+                                let sampler = pixel.with_index(index);
+                                let (d, ddx, ddy) = rays[k];
+                                let (l, g) =
+                                    self.radiance(cam.position, d, ddx, ddy, &sampler, hits[k]);
+                                sum += l;
+                                sum_sq += f64::from(luminance(l)).powi(2);
+                                guides += g;
+                            }
                         }
                         PixelPass {
                             sum,

@@ -379,6 +379,18 @@ impl Scene {
         Some(self.hit_geometry(&h))
     }
 
+    /// The closest triangle along each of up to [`crate::bvh::BUNDLE`] rays from `o`, traced
+    /// together ([`crate::bvh::Bvh::intersect_bundle`]); [`Scene::hit_geometry`] makes each
+    /// what [`Scene::intersect`] finds.
+    pub fn intersect_bundle(
+        &self,
+        o: Vec3,
+        dirs: &[Vec3],
+        t_max: f32,
+    ) -> [Option<TriHit>; crate::bvh::BUNDLE] {
+        self.bvh.intersect_bundle(o, dirs, t_max)
+    }
+
     /// Every surface along the ray before `t_max`, in no particular order, until `visit`
     /// returns false.
     pub fn for_each_hit(&self, o: Vec3, d: Vec3, t_max: f32, visit: &mut dyn FnMut(&Hit) -> bool) {
@@ -386,7 +398,8 @@ impl Scene {
             .for_each_hit(o, d, t_max, &mut |h| visit(&self.hit_geometry(h)));
     }
 
-    fn hit_geometry(&self, h: &TriHit) -> Hit {
+    /// The geometry of a triangle hit.
+    pub fn hit_geometry(&self, h: &TriHit) -> Hit {
         let (object, index) = (h.object as usize, h.index as usize);
         let mesh = &self.objects[object].mesh;
         let [i0, i1, i2] = mesh.triangles[index].map(|v| v as usize);
