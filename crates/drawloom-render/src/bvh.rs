@@ -332,6 +332,18 @@ struct BundleRays {
     t_max: [f32; BUNDLE],
 }
 
+/// Rays with origins of their own whose directions share their signs, lane by lane: what
+/// [`Bvh::for_each_hit_bundle`] takes.
+#[cfg(target_arch = "x86_64")]
+struct SegmentRays {
+    o: [[f32; BUNDLE]; 3],
+    d: [[f32; BUNDLE]; 3],
+    inv_d: [[f32; BUNDLE]; 3],
+    negative: [bool; 3],
+    /// Where each ray's search ends (−∞ past the bundle's rays).
+    t_max: [f32; BUNDLE],
+}
+
 /// `1/d`, kept finite: a zero component becomes a huge one of the same sign, so the slab
 /// test never meets `0 · ∞`.
 #[inline]
@@ -612,6 +624,68 @@ impl Bvh {
     fn intersect_bundle_avx2(&self, rays: &BundleRays) -> [Option<TriHit>; BUNDLE] {
         on_stack!(self.stack_need, (0, 0.0), |stack| bundle::walk(
             self, stack, rays
+        ))
+    }
+
+    /// [`Bvh::for_each_hit`] for up to [`BUNDLE`] segments `(o, d, t_max)` at once (a
+    /// pixel's shadow rays to one lamp): `visit(k, hit)` is given every hit of segment `k`, in
+    /// no particular order, until it returns false for that segment. Traced together with
+    /// AVX2 where the processor has it and the directions share their signs on every axis,
+    /// one by one otherwise; each segment's hits are those it finds alone, bit for bit.
+    pub fn for_each_hit_bundle(
+        &self,
+        segments: &[(Vec3, Vec3, f32)],
+        visit: &mut dyn FnMut(usize, &TriHit) -> bool,
+    ) {
+        assert!(
+            segments.len() <= BUNDLE,
+            "a bundle holds at most {BUNDLE} rays"
+        );
+        #[cfg(target_arch = "x86_64")]
+        if segments.len() > 1 && std::arch::is_x86_feature_detected!("avx2") {
+            let mut rays = SegmentRays {
+                o: [[0.0; BUNDLE]; 3],
+                d: [[0.0; BUNDLE]; 3],
+                inv_d: [[0.0; BUNDLE]; 3],
+                negative: [false; 3],
+                t_max: [f32::NEG_INFINITY; BUNDLE],
+            };
+            let mut shared = true;
+            for (r, &(o, d, t_max)) in segments.iter().enumerate() {
+                let inv_d = safe_inverse(d.into());
+                let negative = inv_d.map(|c| c < 0.0);
+                if r == 0 {
+                    rays.negative = negative;
+                }
+                shared &= negative == rays.negative;
+                for axis in 0..3 {
+                    rays.o[axis][r] = o[axis];
+                    rays.d[axis][r] = d[axis];
+                    rays.inv_d[axis][r] = inv_d[axis];
+                }
+                rays.t_max[r] = t_max;
+            }
+            if shared {
+                // SAFETY: the processor has AVX2, checked just above.
+                unsafe { self.for_each_hit_bundle_avx2(&rays, segments.len(), visit) };
+                return;
+            }
+        }
+        for (k, &(o, d, t_max)) in segments.iter().enumerate() {
+            self.for_each_hit(o, d, t_max, &mut |h| visit(k, h));
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn for_each_hit_bundle_avx2(
+        &self,
+        rays: &SegmentRays,
+        n: usize,
+        visit: &mut dyn FnMut(usize, &TriHit) -> bool,
+    ) {
+        on_stack!(self.stack_need, 0, |stack| bundle::each_hit(
+            self, stack, rays, n, visit
         ))
     }
 
@@ -973,7 +1047,7 @@ pub fn offset_origin(p: Vec3, ng: Vec3, d: Vec3) -> Vec3 {
 mod bundle {
     use std::arch::x86_64::*;
 
-    use super::{BUNDLE, BundleRays, Bvh, TriHit, WIDTH, set_bits};
+    use super::{BUNDLE, BundleRays, Bvh, SegmentRays, TriHit, WIDTH, set_bits};
 
     #[target_feature(enable = "avx2")]
     fn load(a: &[f32; BUNDLE]) -> __m256 {
@@ -1186,6 +1260,137 @@ mod bundle {
         }
         out
     }
+
+    /// The lanes of `mask` as a lane mask (all bits set where a bit of `mask` is).
+    #[target_feature(enable = "avx2")]
+    fn lanes(mask: u32) -> __m256 {
+        let bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+        let m = _mm256_and_si256(_mm256_set1_epi32(mask as i32), bit);
+        _mm256_castsi256_ps(_mm256_cmpeq_epi32(m, bit))
+    }
+
+    /// [`Bvh::for_each_hit_bundle`]'s walk over the first `n` lanes of `rays`: nodes in stack
+    /// order, as [`Bvh::for_each_hit`] takes them, while any ray still searches.
+    #[target_feature(enable = "avx2")]
+    pub(super) fn each_hit(
+        bvh: &Bvh,
+        stack: &mut [u32],
+        rays: &SegmentRays,
+        n: usize,
+        visit: &mut dyn FnMut(usize, &TriHit) -> bool,
+    ) {
+        let o = rays.o.map(|a| load(&a));
+        let d = rays.d.map(|a| load(&a));
+        let inv_d = rays.inv_d.map(|a| load(&a));
+        let mut searching = (1u32 << n) - 1;
+        // A ray that is done searches up to −∞: it enters no box and meets nothing.
+        let mut t_max = _mm256_blendv_ps(
+            _mm256_set1_ps(f32::NEG_INFINITY),
+            load(&rays.t_max),
+            lanes(searching),
+        );
+        stack[0] = 0;
+        let mut sp = 1usize;
+        while sp > 0 {
+            sp -= 1;
+            let node = &bvh.nodes[stack[sp] as usize];
+            let mut mask = 0u32;
+            for lane in 0..WIDTH {
+                let mut near = _mm256_setzero_ps();
+                let mut far = t_max;
+                for (axis, (&o, &inv_d)) in o.iter().zip(&inv_d).enumerate() {
+                    let (first, second) = if rays.negative[axis] {
+                        (node.max[axis][lane], node.min[axis][lane])
+                    } else {
+                        (node.min[axis][lane], node.max[axis][lane])
+                    };
+                    let t0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(first), o), inv_d);
+                    let t1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(second), o), inv_d);
+                    near = _mm256_max_ps(t0, near);
+                    far = _mm256_min_ps(t1, far);
+                }
+                let enters = _mm256_cmp_ps::<_CMP_LE_OQ>(near, far);
+                mask |= u32::from(_mm256_movemask_ps(enters) != 0) << lane;
+            }
+            for lane in set_bits(mask & u32::from(node.leaves)) {
+                for (packet, lanes_in) in bvh.leaf(node, lane) {
+                    for l in set_bits(lanes_in) {
+                        let s = _mm256_set1_ps;
+                        let (mul, add, sub) = (_mm256_mul_ps, _mm256_add_ps, _mm256_sub_ps);
+                        let (e1x, e1y, e1z) =
+                            (s(packet.e1[0][l]), s(packet.e1[1][l]), s(packet.e1[2][l]));
+                        let (e2x, e2y, e2z) =
+                            (s(packet.e2[0][l]), s(packet.e2[1][l]), s(packet.e2[2][l]));
+                        let px = sub(mul(d[1], e2z), mul(d[2], e2y));
+                        let py = sub(mul(d[2], e2x), mul(d[0], e2z));
+                        let pz = sub(mul(d[0], e2y), mul(d[1], e2x));
+                        let det = add(add(mul(e1x, px), mul(e1y, py)), mul(e1z, pz));
+                        let inv = _mm256_div_ps(s(1.0), det);
+                        let sx = sub(o[0], s(packet.a[0][l]));
+                        let sy = sub(o[1], s(packet.a[1][l]));
+                        let sz = sub(o[2], s(packet.a[2][l]));
+                        let b1 = mul(add(add(mul(sx, px), mul(sy, py)), mul(sz, pz)), inv);
+                        let qx = sub(mul(sy, e1z), mul(sz, e1y));
+                        let qy = sub(mul(sz, e1x), mul(sx, e1z));
+                        let qz = sub(mul(sx, e1y), mul(sy, e1x));
+                        let b2 = mul(add(add(mul(d[0], qx), mul(d[1], qy)), mul(d[2], qz)), inv);
+                        let t = mul(add(add(mul(e2x, qx), mul(e2y, qy)), mul(e2z, qz)), inv);
+                        let abs_det = _mm256_andnot_ps(s(-0.0), det);
+                        let hit = _mm256_and_ps(
+                            _mm256_and_ps(
+                                _mm256_and_ps(
+                                    _mm256_cmp_ps::<_CMP_NLT_US>(abs_det, s(1e-12)),
+                                    _mm256_cmp_ps::<_CMP_GE_OQ>(b1, s(0.0)),
+                                ),
+                                _mm256_and_ps(
+                                    _mm256_cmp_ps::<_CMP_LE_OQ>(b1, s(1.0)),
+                                    _mm256_cmp_ps::<_CMP_NLT_US>(b2, s(0.0)),
+                                ),
+                            ),
+                            _mm256_and_ps(
+                                _mm256_and_ps(
+                                    _mm256_cmp_ps::<_CMP_NGT_US>(add(b1, b2), s(1.0)),
+                                    _mm256_cmp_ps::<_CMP_GT_OQ>(t, s(1e-7)),
+                                ),
+                                _mm256_cmp_ps::<_CMP_LT_OQ>(t, t_max),
+                            ),
+                        );
+                        let hits = _mm256_movemask_ps(hit) as u32 & searching;
+                        if hits == 0 {
+                            continue;
+                        }
+                        let (t, b1, b2) = (store(t), store(b1), store(b2));
+                        for r in set_bits(hits) {
+                            let h = TriHit {
+                                t: t[r],
+                                object: packet.object[l],
+                                index: packet.index[l],
+                                b1: b1[r],
+                                b2: b2[r],
+                            };
+                            if !visit(r, &h) {
+                                searching &= !(1 << r);
+                            }
+                        }
+                        if searching == 0 {
+                            return;
+                        }
+                        t_max = _mm256_blendv_ps(
+                            _mm256_set1_ps(f32::NEG_INFINITY),
+                            t_max,
+                            lanes(searching),
+                        );
+                    }
+                }
+            }
+            for lane in set_bits(mask & u32::from(node.inner)) {
+                if sp < stack.len() {
+                    stack[sp] = node.child[lane];
+                    sp += 1;
+                }
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -1367,6 +1572,66 @@ mod tests {
             assert!(hits[n..].iter().all(Option::is_none));
         }
         assert!(bundled > 500, "most rays meet the cloud: {bundled}");
+    }
+
+    /// A bundle of segments finds, for each, every hit it finds alone, bit for bit: narrow
+    /// bundles from nearby origins (a pixel's shadow rays to a lamp), wide ones (traced one by
+    /// one), every bundle size; and a segment whose visit says stop is visited no more.
+    #[test]
+    fn a_bundle_of_segments_finds_every_hit_each_finds_alone() {
+        let mut r = stream(13);
+        let tris = cloud(&mut r, 3000, 10.0, 0.6);
+        let bvh = Bvh::new(tris);
+        let key = |h: &TriHit| {
+            (
+                h.object,
+                h.index,
+                h.t.to_bits(),
+                h.b1.to_bits(),
+                h.b2.to_bits(),
+            )
+        };
+        let mut total = 0;
+        for trial in 0..400 {
+            let lamp = Vec3::new(r() * 10.0, r() * 10.0, 14.0);
+            let centre = Vec3::new(r() * 10.0, r() * 10.0, -1.0);
+            let spread = if trial % 10 == 0 { 12.0 } else { 0.05 };
+            let n = 1 + trial % BUNDLE;
+            let segments: Vec<(Vec3, Vec3, f32)> = (0..n)
+                .map(|_| {
+                    let o = centre + Vec3::new(r() - 0.5, r() - 0.5, 0.0) * spread;
+                    let to = lamp - o;
+                    (o, to.normalize(), to.length() * 0.999)
+                })
+                .collect();
+            let mut together: Vec<Vec<_>> = vec![Vec::new(); n];
+            bvh.for_each_hit_bundle(&segments, &mut |k, h| {
+                together[k].push(key(h));
+                true
+            });
+            for (k, &(o, d, t_max)) in segments.iter().enumerate() {
+                let mut alone = Vec::new();
+                bvh.for_each_hit(o, d, t_max, &mut |h| {
+                    alone.push(key(h));
+                    true
+                });
+                alone.sort_unstable();
+                together[k].sort_unstable();
+                assert_eq!(together[k], alone, "trial {trial}, segment {k}");
+                total += alone.len();
+            }
+            // Stopping a segment at its first hit: it is visited once, the others go on.
+            let mut visits = vec![0usize; n];
+            bvh.for_each_hit_bundle(&segments, &mut |k, _| {
+                visits[k] += 1;
+                k != 0
+            });
+            assert!(visits[0] <= 1);
+            for k in 1..n {
+                assert_eq!(visits[k], together[k].len());
+            }
+        }
+        assert!(total > 1000, "the segments cross the cloud: {total} hits");
     }
 
     #[test]

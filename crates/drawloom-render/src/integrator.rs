@@ -23,6 +23,17 @@
 //! - **Footprints**: the camera ray's differentials give each primary hit its footprint in UV
 //!   units, which picks the cloth's level of detail; after the first bounce the footprint is
 //!   taken wide (the distant model), as a diffuse bounce blurs the weave anyway.
+//! - **Bundles**: a pixel's paths go eight at a time. Their camera rays meet the scene
+//!   together ([`Scene::intersect_bundle`]), and so do the shadow rays of their first
+//!   vertices, which leave nearby points for one lamp nearly one way
+//!   ([`Scene::for_each_hit_bundle`]): each path leaves its first light sample with its
+//!   shadow ray untraced (`Shadowed`), and its light is added once the eight are traced. Each
+//!   ray meets what it meets alone; only the order in which a sample's terms are added
+//!   changes (by 2·10⁻⁹ of the drape's mean at 16 spp). On the bench's drape the two bundles
+//!   took a sample from 6,341 instructions to 5,655 (callgrind, 180 × 144 at 8 spp) and its
+//!   time to 0.85 (fastest) and 0.91 (median) of what it was (alternating runs at 16 spp,
+//!   720 × 576); on the close-up, whose rays meet one node each, from 6,205 to 6,098, the
+//!   same time.
 //! - **Determinism**: each pixel's random numbers come from a hash of its position, the seed
 //!   and the sample's index, so the image does not depend on the thread count or the
 //!   schedule, and passes of samples ([`Accumulator`]) add up to one render of them all.
@@ -498,32 +509,44 @@ impl<'a> PathTracer<'a> {
     fn transmittance(&self, p: Vec3, ng: Vec3, d: Vec3, dist: f32) -> Rgb {
         // The product of the layers' pass-through does not depend on their order, so any hit
         // will do, and the first opaque one ends the search.
-        let o = offset_origin(p, ng, d);
-        let mut t = Rgb::ONE;
-        let mut layers = 0;
+        let (o, d, t_max) = shadow_segment(p, ng, d, dist);
+        let mut through = Through::default();
         self.scene
-            .for_each_hit(o, d, dist * (1.0 - 1e-4), &mut |hit| {
-                layers += 1;
-                let pass = self
-                    .scene
-                    .pass_through(hit, d, Vec2::splat(SECONDARY_FOOTPRINT_UV));
-                t *= pass;
-                pass.max_element() > 0.0 && layers < MAX_LAYERS
-            });
-        if layers >= MAX_LAYERS { Rgb::ZERO } else { t }
+            .for_each_hit(o, d, t_max, &mut |hit| self.cross(&mut through, hit, d));
+        through.value()
     }
 
-    /// Radiance along a camera ray with direction differentials `ddx`, `ddy` (per pixel), and
-    /// what the ray meets first, for the denoiser's guides; `first` is that first surface
-    /// (found with the pixel's other rays, [`Scene::intersect_bundle`]).
+    /// [`PathTracer::transmittance`] along each of up to [`BUNDLE`] shadow segments, traced
+    /// together.
+    fn transmittances(&self, segments: &[(Vec3, Vec3, f32)]) -> [Rgb; BUNDLE] {
+        let mut through = [Through::default(); BUNDLE];
+        self.scene.for_each_hit_bundle(segments, &mut |k, hit| {
+            self.cross(&mut through[k], hit, segments[k].1)
+        });
+        through.map(|t| t.value())
+    }
+
+    /// A shadow ray along `d` crosses the surface at `hit`: whether it goes on.
+    fn cross(&self, through: &mut Through, hit: &Hit, d: Vec3) -> bool {
+        through.layers += 1;
+        let pass = self
+            .scene
+            .pass_through(hit, d, Vec2::splat(SECONDARY_FOOTPRINT_UV));
+        through.t *= pass;
+        pass.max_element() > 0.0 && through.layers < MAX_LAYERS
+    }
+
+    /// Radiance along a camera ray from `o`, `(d, ddx, ddy)` its direction and differentials
+    /// (per pixel), and what the ray meets first, for the denoiser's guides; `first` is that
+    /// first surface (found with the pixel's other rays, [`Scene::intersect_bundle`]), and
+    /// `pending` takes the first vertex's light sample (see [`PathTracer::trace`]).
     fn radiance(
         &self,
         o: Vec3,
-        d: Vec3,
-        ddx: Vec3,
-        ddy: Vec3,
+        (d, ddx, ddy): (Vec3, Vec3, Vec3),
         sampler: &PixelSampler,
         first: Option<TriHit>,
+        pending: &mut Option<Shadowed>,
     ) -> (Rgb, Guide) {
         let path = PathState {
             o,
@@ -536,14 +559,17 @@ impl<'a> PathTracer<'a> {
             vertex: 0,
             layers: 0,
         };
-        self.trace(path, ddx, ddy, sampler, Some(first))
+        self.trace(path, ddx, ddy, sampler, Some(first), Some(pending))
     }
 
     /// Follow `path` to its end. At the first surface a camera ray meets, a gap both passes
     /// the path on and scatters it (splitting, each branch weighted by what it carries), so
     /// that a pixel seeing light through the gaps is not a coin toss between the light
     /// behind and the threads; deeper gaps are passed or not at random. `known` is what the
-    /// path's first segment meets, where the caller has found it already.
+    /// path's first segment meets, where the caller has found it already; where `pending` is
+    /// given, the light sample at the path's first vertex is left in it with its shadow ray
+    /// untraced (its light is not in the radiance returned), for the caller to trace with
+    /// other paths'. The radiance may not be finite: the caller checks.
     fn trace(
         &self,
         mut path: PathState,
@@ -551,6 +577,7 @@ impl<'a> PathTracer<'a> {
         ddy: Vec3,
         sampler: &PixelSampler,
         mut known: Option<Option<TriHit>>,
+        mut pending: Option<&mut Option<Shadowed>>,
     ) -> (Rgb, Guide) {
         let mut guide = Guide::default();
         let Settings { max_depth, lod, .. } = self.settings;
@@ -604,7 +631,10 @@ impl<'a> PathTracer<'a> {
                     layers: path.layers + 1,
                     ..path
                 };
-                path.radiance += self.trace(through, ddx, ddy, sampler, None).0;
+                let behind = self.trace(through, ddx, ddy, sampler, None, None).0;
+                if behind.is_finite() {
+                    path.radiance += behind;
+                }
             } else if q > 0.0 && path.layers < MAX_LAYERS {
                 if v.pass_through < q {
                     path.throughput *= pass / q;
@@ -626,8 +656,23 @@ impl<'a> PathTracer<'a> {
             let towards = light.as_ref().map(|ls| (s.to_local(ls.wi), !ls.delta));
             let scatter = s.bsdf.vertex(wo, towards, v.bsdf_lobe, v.bsdf);
             if let (Some(ls), Some((wl, _)), Some((f, bsdf_pdf))) = (&light, towards, scatter.light)
+                && let Some(lit) = self.direct(&hit, &s, ls, wl, f, bsdf_pdf)
             {
-                path.radiance += path.throughput * self.direct(&hit, &s, ls, wl, f, bsdf_pdf);
+                match pending.take() {
+                    Some(slot) => {
+                        *slot = Some(Shadowed {
+                            throughput: path.throughput,
+                            ..lit
+                        });
+                    }
+                    None => {
+                        let (p, ng, d, dist) = lit.ray;
+                        let vis = self.transmittance(p, ng, d, dist);
+                        if vis.max_element() > 0.0 {
+                            path.radiance += path.throughput * lit.with(vis);
+                        }
+                    }
+                }
             }
             let Some(bs) = scatter.sample else {
                 break;
@@ -650,17 +695,13 @@ impl<'a> PathTracer<'a> {
                 path.throughput /= p;
             }
         }
-        let radiance = if path.radiance.is_finite() {
-            path.radiance
-        } else {
-            Rgb::ZERO
-        };
-        (radiance, guide)
+        (path.radiance, guide)
     }
 
     /// Light arriving directly at `hit` from the light sample `ls` (local direction `wl`) and
     /// scattered to `wo`, given the BSDF's value `f` towards it and its density `bsdf_pdf` (for
-    /// MIS against the BSDF, which area lights and the environment take; 0 for a delta light).
+    /// MIS against the BSDF, which area lights and the environment take; 0 for a delta light),
+    /// before its shadow ray: `None` where it brings nothing.
     fn direct(
         &self,
         hit: &Hit,
@@ -669,21 +710,52 @@ impl<'a> PathTracer<'a> {
         wl: Vec3,
         f: Rgb,
         bsdf_pdf: f32,
-    ) -> Rgb {
+    ) -> Option<Shadowed> {
         if f.max_element() <= 0.0 {
-            return Rgb::ZERO;
+            return None;
         }
         let ng = if ls.wi.dot(s.ng) >= 0.0 { s.ng } else { -s.ng };
-        let vis = self.transmittance(hit.p, ng, ls.wi, ls.dist);
-        if vis.max_element() <= 0.0 {
-            return Rgb::ZERO;
-        }
         let w = if ls.delta {
             1.0
         } else {
             power_heuristic(ls.pdf, bsdf_pdf)
         };
-        f * wl.z.abs() * ls.li * vis * (w / ls.pdf)
+        Some(Shadowed {
+            ray: (hit.p, ng, ls.wi, ls.dist),
+            throughput: Rgb::ONE,
+            lit: f * wl.z.abs() * ls.li,
+            scale: w / ls.pdf,
+        })
+    }
+
+    /// Trace the shadow rays `pending` left (one slot a path) together, and add each one's
+    /// light to its path's radiance in `found`.
+    fn add_shadowed(&self, pending: &[Option<Shadowed>], found: &mut [(Rgb, Guide); BUNDLE]) {
+        let mut lanes = [0usize; BUNDLE];
+        let mut segments = [(Vec3::ZERO, Vec3::ZERO, 0.0); BUNDLE];
+        let mut n = 0;
+        for (k, shadowed) in pending.iter().enumerate() {
+            if let Some(Shadowed {
+                ray: (p, ng, d, dist),
+                ..
+            }) = *shadowed
+            {
+                lanes[n] = k;
+                segments[n] = shadow_segment(p, ng, d, dist);
+                n += 1;
+            }
+        }
+        if n == 0 {
+            return;
+        }
+        let vis = self.transmittances(&segments[..n]);
+        for (&k, vis) in lanes[..n].iter().zip(vis) {
+            if let Some(lit) = &pending[k]
+                && vis.max_element() > 0.0
+            {
+                found[k].0 += lit.throughput * lit.with(vis);
+            }
+        }
     }
 
     /// Render every sample.
@@ -762,18 +834,30 @@ impl<'a> PathTracer<'a> {
                                 &dirs[..n],
                                 f32::INFINITY,
                             );
+                            let mut found = [(Rgb::ZERO, Guide::default()); BUNDLE];
+                            let mut pending = [None; BUNDLE];
                             for k in 0..n {
+                                let sampler = pixel.with_index(start + k as u32);
+                                found[k] = self.radiance(
+                                    cam.position,
+                                    rays[k],
+                                    &sampler,
+                                    hits[k],
+                                    &mut pending[k],
+                                );
+                            }
+                            // The first vertices' shadow rays, from nearby points (to one
+                            // lamp, nearly one way), traced together.
+                            self.add_shadowed(&pending[..n], &mut found);
+                            for (k, (l, g)) in found[..n].iter().enumerate() {
                                 let index = start + k as u32;
                                 if first == 0 && index == count / 2 {
                                     half = (index, f64::from(luminance(sum)));
                                 }
-                                let sampler = pixel.with_index(index);
-                                let (d, ddx, ddy) = rays[k];
-                                let (l, g) =
-                                    self.radiance(cam.position, d, ddx, ddy, &sampler, hits[k]);
+                                let l = if l.is_finite() { *l } else { Rgb::ZERO };
                                 sum += l;
                                 sum_sq += f64::from(luminance(l)).powi(2);
-                                guides += g;
+                                guides += *g;
                             }
                         }
                         PixelPass {
@@ -811,6 +895,63 @@ impl<'a> PathTracer<'a> {
         }
         acc.samples = acc.counts.iter().copied().min().unwrap_or(0);
     }
+}
+
+/// A light sample's contribution before its shadow ray: what reaches the camera is
+/// `throughput · (lit · vis · scale)`, `vis` the transmittance along `ray`, in that order of
+/// products (so that tracing the shadow ray later, with other paths', changes no bits of it).
+#[derive(Clone, Copy, Debug)]
+struct Shadowed {
+    /// The point lit, the geometric normal on the light's side, the direction to the light
+    /// and its distance.
+    ray: (Vec3, Vec3, Vec3, f32),
+    /// The path's throughput at the point.
+    throughput: Rgb,
+    /// `f · |cos θ| · L`.
+    lit: Rgb,
+    /// The MIS weight over the sample's density.
+    scale: f32,
+}
+
+impl Shadowed {
+    /// The light scattered, given the transmittance `vis` of its shadow ray.
+    fn with(&self, vis: Rgb) -> Rgb {
+        self.lit * vis * self.scale
+    }
+}
+
+/// What a shadow ray has crossed: the product of the layers' pass-through, and their count.
+#[derive(Clone, Copy, Debug)]
+struct Through {
+    t: Rgb,
+    layers: usize,
+}
+
+impl Default for Through {
+    fn default() -> Self {
+        Through {
+            t: Rgb::ONE,
+            layers: 0,
+        }
+    }
+}
+
+impl Through {
+    /// The transmittance: none past [`MAX_LAYERS`] layers.
+    fn value(self) -> Rgb {
+        if self.layers >= MAX_LAYERS {
+            Rgb::ZERO
+        } else {
+            self.t
+        }
+    }
+}
+
+/// The shadow segment `(o, d, t_max)` from `p` (on a surface of geometric normal `ng` on the
+/// light's side) towards a light at `dist` along `d`: started off the surface, and stopped
+/// short of the light.
+fn shadow_segment(p: Vec3, ng: Vec3, d: Vec3, dist: f32) -> (Vec3, Vec3, f32) {
+    (offset_origin(p, ng, d), d, dist * (1.0 - 1e-4))
 }
 
 /// Solve `dp = du ∂p/∂u + dv ∂p/∂v` in the least-squares sense.

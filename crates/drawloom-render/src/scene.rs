@@ -398,6 +398,18 @@ impl Scene {
             .for_each_hit(o, d, t_max, &mut |h| visit(&self.hit_geometry(h)));
     }
 
+    /// [`Scene::for_each_hit`] for up to [`crate::bvh::BUNDLE`] segments `(o, d, t_max)`
+    /// traced together ([`crate::bvh::Bvh::for_each_hit_bundle`]): `visit(k, hit)` is given
+    /// segment `k`'s surfaces, in no particular order, until it returns false for `k`.
+    pub fn for_each_hit_bundle(
+        &self,
+        segments: &[(Vec3, Vec3, f32)],
+        visit: &mut dyn FnMut(usize, &Hit) -> bool,
+    ) {
+        self.bvh
+            .for_each_hit_bundle(segments, &mut |k, h| visit(k, &self.hit_geometry(h)));
+    }
+
     /// The geometry of a triangle hit.
     pub fn hit_geometry(&self, h: &TriHit) -> Hit {
         let (object, index) = (h.object as usize, h.index as usize);
