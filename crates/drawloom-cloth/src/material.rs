@@ -9,7 +9,7 @@ use std::f32::consts::PI;
 
 use std::sync::{Arc, OnceLock};
 
-use drawloom_weave::{Region, Side, Texel, ThreadKind, Weave, WeaveMaps};
+use drawloom_weave::{Region, Side, Texel, ThreadKind, Weave, WeaveMaps, fast_floor};
 use glam::Vec3;
 
 use crate::closeup::{CloseUp, GapProbe, Hiding, Surface};
@@ -40,8 +40,9 @@ impl Footprint {
 
     /// The radius of the round footprint of the same area.
     pub fn radius(&self) -> f32 {
-        let la = self.a[0].hypot(self.a[1]);
-        let lb = self.b[0].hypot(self.b[1]);
+        // Not `hypot`, a library call: a footprint's axes are far from overflowing.
+        let la = (self.a[0] * self.a[0] + self.a[1] * self.a[1]).sqrt();
+        let lb = (self.b[0] * self.b[0] + self.b[1] * self.b[1]).sqrt();
         (la * lb).sqrt()
     }
 }
@@ -271,7 +272,7 @@ impl FibreMask {
         let mask = &self.bits[usize::from(side == Side::Back)];
         let n = self.res as i64;
         let (fx, fy) = (x * scale - 0.5, y * scale - 0.5);
-        let (x0, y0) = (fx.floor(), fy.floor());
+        let (x0, y0) = (fast_floor(fx), fast_floor(fy));
         let (tx, ty) = (fx - x0, fy - y0);
         let bit = |cx: usize, cy: usize| {
             let k = cy * self.res + cx;

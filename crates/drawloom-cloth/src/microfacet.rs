@@ -398,12 +398,14 @@ impl Population {
         if h.z <= 0.0 {
             return 0.0;
         }
-        let b = h.x.clamp(-1.0, 1.0).asin();
+        let sin_b = h.x.clamp(-1.0, 1.0);
+        let b = sin_b.asin();
         let bw = PI / BETA_BINS as f32;
         let bin = (((b + FRAC_PI_2) / bw) as usize).min(BETA_BINS - 1);
         let mass = self.cdf[bin + 1] - self.cdf[bin];
-        // density in β is mass / bw; γ is uniform over π; dω = cos β dβ dγ.
-        mass / bw / PI / b.cos().max(1e-6)
+        // density in β is mass / bw; γ is uniform over π; dω = cos β dβ dγ, with
+        // cos β = √(1 − sin² β) for β in [−π/2, π/2] (no second library call).
+        mass / bw / PI / (1.0 - sin_b * sin_b).max(0.0).sqrt().max(1e-6)
     }
 }
 

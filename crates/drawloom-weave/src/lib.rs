@@ -18,7 +18,8 @@ pub mod sett;
 mod weave;
 
 pub use maps::{
-    FloatPlace, Level, PointQuery, Region, SEGMENTS, Segment, Texel, ThreadKind, Visible, WeaveMaps,
+    FloatPlace, Level, PointQuery, Region, SEGMENTS, Segment, Texel, ThreadKind, Visible,
+    WeaveMaps, fast_floor,
 };
 pub use sett::{Sett, SettOverrides, sett};
 pub use weave::{FloatAt, FloatReport, Floats, Side, Thread, Weave, WeaveOptions};

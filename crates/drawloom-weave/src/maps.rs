@@ -622,7 +622,7 @@ impl SlotIndex {
         let p = self.period();
         let mut x = x;
         if !(0.0..p).contains(&x) {
-            x -= p * (x / p).floor();
+            x -= p * fast_floor(x / p);
             if !(0.0..p).contains(&x) {
                 x = 0.0; // rounding at the top edge, or a NaN input
             }
@@ -817,7 +817,7 @@ impl WeaveMaps {
     fn trilinear_at(&self, side: Side, x: f32, y: f32, level: f32) -> Texel {
         let (c0, x) = self.cols.find(x);
         let (r0, y) = self.rows.find(y);
-        let lo = level.floor() as usize;
+        let lo = fast_floor(level) as usize;
         let f = level - lo as f32;
         let mut t = self.bilinear(side, lo, c0, x, r0, y);
         if f > 0.0 && lo + 1 < self.levels.len() {
@@ -843,11 +843,12 @@ impl WeaveMaps {
     /// The maps filtered over an elliptical footprint with axes `a` and `b` (mm vectors in the
     /// fabric plane), by up to eight probes along the longer axis.
     pub fn lookup_aniso(&self, side: Side, x: f32, y: f32, a: [f32; 2], b: [f32; 2]) -> Texel {
-        let la = a[0].hypot(a[1]);
-        let lb = b[0].hypot(b[1]);
+        // Neither `hypot` nor `ceil`, library calls here: a footprint is far from overflowing.
+        let la = (a[0] * a[0] + a[1] * a[1]).sqrt();
+        let lb = (b[0] * b[0] + b[1] * b[1]).sqrt();
         let (major, lmaj, lmin) = if la >= lb { (a, la, lb) } else { (b, lb, la) };
         let minor = lmin.max(lmaj / 8.0);
-        let probes = ((lmaj / minor.max(f32::MIN_POSITIVE)).ceil() as usize).clamp(1, 8);
+        let probes = (-fast_floor(-lmaj / minor.max(f32::MIN_POSITIVE)) as usize).clamp(1, 8);
         let level = self.level_for(minor);
         if probes == 1 {
             return self.trilinear_at(side, x, y, level);
@@ -1046,12 +1047,59 @@ fn prefix(widths: &[f32]) -> Vec<f32> {
     out
 }
 
+/// `x.floor()`, bit for bit (the sign of a zero, infinities and NaN included), without a call:
+/// the baseline x86-64 has no rounding instruction, so `f32::floor` is a library call, four of
+/// them a close-up sample. A float of magnitude 2²³ or more is an integer, and a NaN fails the
+/// comparison: both are their own floor; below, truncation is exact.
+#[inline]
+pub fn fast_floor(x: f32) -> f32 {
+    if x.abs() < 8_388_608.0 {
+        let t = x as i32 as f32;
+        (if t > x { t - 1.0 } else { t }).copysign(x)
+    } else {
+        x
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     /// The slots an interval overlaps share its whole length, across the period's ends too,
     /// and each the part it holds.
+    /// The fast floor is `f32::floor`, bit for bit, over ranges of both signs, the integers
+    /// and their neighbours, zeros, the large, the infinite and NaN.
+    #[test]
+    fn the_fast_floor_is_floor() {
+        let mut xs = vec![
+            0.0f32,
+            -0.0,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            f32::MAX,
+            f32::MIN,
+        ];
+        for k in -300_000..300_000 {
+            let x = k as f32 * 0.001_7;
+            xs.extend([x, x.next_up(), x.next_down()]);
+        }
+        for e in 0..40 {
+            let x = 2f32.powi(e);
+            xs.extend([
+                x,
+                -x,
+                x.next_up(),
+                x.next_down(),
+                -x.next_up(),
+                -x.next_down(),
+            ]);
+        }
+        for x in xs {
+            assert_eq!(fast_floor(x).to_bits(), x.floor().to_bits(), "{x:e}");
+        }
+    }
+
     #[test]
     fn an_interval_is_shared_among_the_slots_it_overlaps() {
         let axis = SlotIndex::new([1.0f32, 2.5, 0.5].into_iter());
