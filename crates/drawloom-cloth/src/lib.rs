@@ -335,7 +335,7 @@ fn slant_mean(t: f32) -> f32 {
         })
     });
     let x = t.clamp(0.0, 1.0) * (N - 1) as f32;
-    let i = (x as usize).min(N - 2);
+    let i = crate::simd::table_index(x, N - 2);
     let f = x - i as f32;
     table[i] * (1.0 - f) + table[i + 1] * f
 }

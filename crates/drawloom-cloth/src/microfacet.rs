@@ -25,6 +25,8 @@ use std::f32::consts::{FRAC_PI_2, PI};
 
 use glam::Vec3;
 
+use crate::simd::table_index;
+
 const BETA_BINS: usize = 256;
 const TAB_COS: usize = 24;
 const TAB_PHI: usize = 9;
@@ -302,7 +304,7 @@ impl Population {
     pub(crate) fn d_along(&self, h_axis: f32) -> f32 {
         // `x` in [0, D_TABLE), so `i + 1` is always within the fixed-size table.
         let x = h_axis.abs().min(1.0 - 1e-7) * D_TABLE as f32;
-        let i = (x as usize).min(D_TABLE - 1);
+        let i = table_index(x, D_TABLE - 1);
         let f = x - i as f32;
         self.d_table[i] * (1.0 - f) + self.d_table[i + 1] * f
     }
@@ -401,7 +403,7 @@ impl Population {
         let sin_b = h.x.clamp(-1.0, 1.0);
         let b = sin_b.asin();
         let bw = PI / BETA_BINS as f32;
-        let bin = (((b + FRAC_PI_2) / bw) as usize).min(BETA_BINS - 1);
+        let bin = table_index((b + FRAC_PI_2) / bw, BETA_BINS - 1);
         let mass = self.cdf[bin + 1] - self.cdf[bin];
         // density in β is mass / bw; γ is uniform over π; dω = cos β dβ dγ, with
         // cos β = √(1 − sin² β) for β in [−π/2, π/2] (no second library call).

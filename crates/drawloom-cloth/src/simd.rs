@@ -50,6 +50,18 @@ macro_rules! twin {
 }
 pub(crate) use twin;
 
+/// `x` clamped to `[0, last]` and truncated: the cell of a table a coordinate falls in, the
+/// same index as `(x as usize).min(last)` (a NaN gives 0), without the dozen instructions the
+/// saturating conversion to `usize` takes on a processor without AVX-512.
+#[inline(always)]
+pub(crate) fn table_index(x: f32, last: usize) -> usize {
+    debug_assert!(last < 1 << 24, "an index a float holds exactly");
+    // `max` takes the number where one side is NaN.
+    let x = x.max(0.0).min(last as f32);
+    // SAFETY: `x` is finite and within [0, last], which a u32 holds.
+    unsafe { x.to_int_unchecked::<u32>() as usize }
+}
+
 #[cfg(test)]
 mod tests {
     use crate::testing::Pcg;
