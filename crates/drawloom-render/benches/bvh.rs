@@ -2,7 +2,9 @@
 //! `make_scenes.py` makes it), and closest-hit and every-hit queries per second.
 //!
 //! `cargo bench -p drawloom-render --bench bvh`. Baseline in the same run: one pass over the
-//! triangles computing their boxes (what any build must at least do).
+//! triangles computing their boxes (what any build must at least do). Rays in bundles of a
+//! pixel's eight (`Bvh::intersect_bundle`, `Bvh::for_each_hit_bundle`) are timed against the
+//! same rays one by one.
 
 #[path = "../../../tests/support/common.rs"]
 mod common;
@@ -10,7 +12,7 @@ mod common;
 use std::hint::black_box;
 
 use drawloom_render::Mesh;
-use drawloom_render::bvh::{Bvh, Tri};
+use drawloom_render::bvh::{BUNDLE, Bvh, Tri};
 use glam::{Vec3, Vec3A};
 
 fn main() {
@@ -94,5 +96,81 @@ fn main() {
         closest / rays.len() as f64 * 1e9,
         rays.len() as f64 / every / 1e6,
         every / rays.len() as f64 * 1e9
+    );
+
+    // A pixel's rays: eight within one pixel of the bench's images (720 pixels across 42°),
+    // from the camera; and shadow rays from eight points 3 mm apart to one lamp.
+    let pixel = (42.0f32 / 720.0).to_radians();
+    let bundles: Vec<[Vec3; BUNDLE]> = rays
+        .chunks(BUNDLE)
+        .map(|c| {
+            let d = c[0].1;
+            std::array::from_fn(|_| {
+                (d + Vec3::new(r() - 0.5, r() - 0.5, r() - 0.5) * pixel).normalize()
+            })
+        })
+        .collect();
+    let o = rays[0].0;
+    let alone = common::best_of(5, || {
+        let mut hits = 0usize;
+        for b in &bundles {
+            for &d in b {
+                hits += usize::from(bvh.intersect(o, d, f32::INFINITY).is_some());
+            }
+        }
+        black_box(hits);
+    });
+    let together = common::best_of(5, || {
+        let mut hits = 0usize;
+        for b in &bundles {
+            let found = bvh.intersect_bundle(o, b, f32::INFINITY);
+            hits += found.iter().filter(|h| h.is_some()).count();
+        }
+        black_box(hits);
+    });
+    let lamp = Vec3::new(1.5, 1.0, 3.0);
+    let segments: Vec<[(Vec3, Vec3, f32); BUNDLE]> = bundles
+        .iter()
+        .map(|b| {
+            let p = o + b[0] * 2.5;
+            std::array::from_fn(|_| {
+                let from = p + Vec3::new(r() - 0.5, r() - 0.5, r() - 0.5) * 0.003;
+                let to = lamp - from;
+                (from, to.normalize(), to.length())
+            })
+        })
+        .collect();
+    let shadow_alone = common::best_of(5, || {
+        let mut hits = 0usize;
+        for b in &segments {
+            for &(o, d, t) in b {
+                bvh.for_each_hit(o, d, t, &mut |_| {
+                    hits += 1;
+                    true
+                });
+            }
+        }
+        black_box(hits);
+    });
+    let shadow_together = common::best_of(5, || {
+        let mut hits = 0usize;
+        for b in &segments {
+            bvh.for_each_hit_bundle(b, &mut |_, _| {
+                hits += 1;
+                true
+            });
+        }
+        black_box(hits);
+    });
+    let n = (bundles.len() * BUNDLE) as f64;
+    println!(
+        "a pixel's camera rays: {:.0} ns a ray alone, {:.0} ns in bundles ({:.2}×); shadow rays \
+         to a lamp: {:.0} ns alone, {:.0} ns in bundles ({:.2}×)",
+        alone / n * 1e9,
+        together / n * 1e9,
+        alone / together,
+        shadow_alone / n * 1e9,
+        shadow_together / n * 1e9,
+        shadow_alone / shadow_together
     );
 }

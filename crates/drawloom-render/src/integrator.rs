@@ -437,17 +437,35 @@ impl<'a> PathTracer<'a> {
     /// along the next pixel's ray: what the footprint needs (where those rays meet a plane),
     /// from one normalisation where the two neighbours' own directions took three.
     fn film_ray(&self, fx: f32, fy: f32) -> (Vec3, Vec3, Vec3) {
+        self.film_ray_stepped(fx, fy, self.film_steps())
+    }
+
+    /// How far the film vector moves for a pixel right and a pixel down: the same for every
+    /// ray, worked out once a pass.
+    fn film_steps(&self) -> (Vec3, Vec3) {
+        let (w, h) = self.size();
+        let (w, h) = (w as f32, h as f32);
+        (
+            self.camera.film_step(2.0 / w, 0.0),
+            self.camera.film_step(0.0, -2.0 / h),
+        )
+    }
+
+    /// [`PathTracer::film_ray`] with its [`PathTracer::film_steps`] given.
+    #[inline]
+    fn film_ray_stepped(
+        &self,
+        fx: f32,
+        fy: f32,
+        (right, down): (Vec3, Vec3),
+    ) -> (Vec3, Vec3, Vec3) {
         let (w, h) = self.size();
         let (w, h) = (w as f32, h as f32);
         let c = self
             .camera
             .film_vector(2.0 * fx / w - 1.0, 1.0 - 2.0 * fy / h);
         let inv = c.length_recip();
-        (
-            c * inv,
-            self.camera.film_step(2.0 / w, 0.0) * inv,
-            self.camera.film_step(0.0, -2.0 / h) * inv,
-        )
+        (c * inv, right * inv, down * inv)
     }
 
     /// The ray through the centre of pixel `(x, y)`, with its differentials.
@@ -797,6 +815,7 @@ impl<'a> PathTracer<'a> {
         let filter = self.settings.filter;
         let seed = self.settings.seed;
         let cam = self.camera;
+        let steps = self.film_steps();
         let rows: Vec<Vec<PixelPass>> = (0..h)
             .into_par_iter()
             .map(|y| {
@@ -826,7 +845,11 @@ impl<'a> PathTracer<'a> {
                             for k in 0..n {
                                 let [jx, jy] = pixel.with_index(start + k as u32).pixel();
                                 let (ox, oy) = filter.offset(jx, jy);
-                                rays[k] = self.film_ray(x as f32 + 0.5 + ox, y as f32 + 0.5 + oy);
+                                rays[k] = self.film_ray_stepped(
+                                    x as f32 + 0.5 + ox,
+                                    y as f32 + 0.5 + oy,
+                                    steps,
+                                );
                                 dirs[k] = rays[k].0;
                             }
                             let hits = self.scene.intersect_bundle(
