@@ -228,6 +228,42 @@ fn leaf_packets(first: usize, count: usize) -> impl Iterator<Item = (usize, u32)
     })
 }
 
+/// Push onto `stack` (its top at `sp`; the new top is returned) the children of `node` in the
+/// lanes `inner`, two or more, each with the distance `t[lane]` at which the ray (or the
+/// bundle's nearest ray) enters it, those entered before `reach`: farthest first, so that
+/// the nearest is visited next.
+#[inline(always)]
+fn push_ordered(
+    stack: &mut [(u32, f32)],
+    mut sp: usize,
+    node: &WideNode,
+    inner: u32,
+    t: &[f32; WIDTH],
+    reach: f32,
+) -> usize {
+    let mut order: [(f32, u32); WIDTH] = [(f32::INFINITY, 0); WIDTH];
+    let mut n = 0;
+    for lane in set_bits(inner) {
+        order[n] = (t[lane], node.child[lane]);
+        n += 1;
+    }
+    // Farthest first: an insertion sort of at most WIDTH.
+    for i in 1..n {
+        let mut j = i;
+        while j > 0 && order[j - 1].0 < order[j].0 {
+            order.swap(j - 1, j);
+            j -= 1;
+        }
+    }
+    for &(t_in, child) in &order[..n] {
+        if t_in <= reach && sp < stack.len() {
+            stack[sp] = (child, t_in);
+            sp += 1;
+        }
+    }
+    sp
+}
+
 /// Children per node of the traversal tree.
 const WIDTH: usize = 4;
 
@@ -319,11 +355,11 @@ impl BoxRay {
 /// The most rays [`Bvh::intersect_bundle`] traces together: eight lanes of an AVX2 register.
 pub const BUNDLE: usize = 8;
 
-/// Rays from one origin whose directions share their signs, lane by lane: what a bundle's
-/// box and triangle tests take.
+/// Rays whose directions share their signs, lane by lane: what a bundle's box and triangle
+/// tests take. The camera bundle's rays share lane 0's origin.
 #[cfg(target_arch = "x86_64")]
 struct BundleRays {
-    o: [f32; 3],
+    o: [[f32; BUNDLE]; 3],
     d: [[f32; BUNDLE]; 3],
     inv_d: [[f32; BUNDLE]; 3],
     negative: [bool; 3],
@@ -332,16 +368,37 @@ struct BundleRays {
     t_max: [f32; BUNDLE],
 }
 
-/// Rays with origins of their own whose directions share their signs, lane by lane: what
-/// [`Bvh::for_each_hit_bundle`] takes.
 #[cfg(target_arch = "x86_64")]
-struct SegmentRays {
-    o: [[f32; BUNDLE]; 3],
-    d: [[f32; BUNDLE]; 3],
-    inv_d: [[f32; BUNDLE]; 3],
-    negative: [bool; 3],
-    /// Where each ray's search ends (−∞ past the bundle's rays).
-    t_max: [f32; BUNDLE],
+impl BundleRays {
+    /// Rays `ray(0..n)`, `(o, d, t_max)` each, up to [`BUNDLE`], lane by lane, or `None` where their directions'
+    /// signs differ on some axis (the box tests take each axis's planes in one order).
+    #[inline(always)]
+    fn new(n: usize, ray: impl Fn(usize) -> (Vec3, Vec3, f32)) -> Option<BundleRays> {
+        let mut lanes = BundleRays {
+            o: [[0.0; BUNDLE]; 3],
+            d: [[0.0; BUNDLE]; 3],
+            inv_d: [[0.0; BUNDLE]; 3],
+            negative: [false; 3],
+            t_max: [f32::NEG_INFINITY; BUNDLE],
+        };
+        let mut shared = true;
+        for r in 0..n.min(BUNDLE) {
+            let (o, d, t_max) = ray(r);
+            let inv_d = safe_inverse(d.into());
+            let negative = inv_d.map(|c| c < 0.0);
+            if r == 0 {
+                lanes.negative = negative;
+            }
+            shared &= negative == lanes.negative;
+            for axis in 0..3 {
+                lanes.o[axis][r] = o[axis];
+                lanes.d[axis][r] = d[axis];
+                lanes.inv_d[axis][r] = inv_d[axis];
+            }
+            lanes.t_max[r] = t_max;
+        }
+        shared.then_some(lanes)
+    }
 }
 
 /// `1/d`, kept finite: a zero component becomes a huge one of the same sign, so the slab
@@ -554,26 +611,7 @@ impl Bvh {
                 }
                 continue;
             }
-            let mut order: [(f32, u32); WIDTH] = [(f32::INFINITY, 0); WIDTH];
-            let mut n = 0;
-            for lane in set_bits(inner) {
-                order[n] = (t[lane], node.child[lane]);
-                n += 1;
-            }
-            // Farthest first: an insertion sort of at most WIDTH.
-            for i in 1..n {
-                let mut j = i;
-                while j > 0 && order[j - 1].0 < order[j].0 {
-                    order.swap(j - 1, j);
-                    j -= 1;
-                }
-            }
-            for &(t_in, child) in &order[..n] {
-                if t_in <= t_best && sp < stack.len() {
-                    stack[sp] = (child, t_in);
-                    sp += 1;
-                }
-            }
+            sp = push_ordered(stack, sp, node, inner, &t, t_best);
         }
         best
     }
@@ -585,32 +623,12 @@ impl Bvh {
     pub fn intersect_bundle(&self, o: Vec3, dirs: &[Vec3], t_max: f32) -> [Option<TriHit>; BUNDLE] {
         assert!(dirs.len() <= BUNDLE, "a bundle holds at most {BUNDLE} rays");
         #[cfg(target_arch = "x86_64")]
-        if dirs.len() > 1 && std::arch::is_x86_feature_detected!("avx2") {
-            let mut rays = BundleRays {
-                o: o.to_array(),
-                d: [[0.0; BUNDLE]; 3],
-                inv_d: [[0.0; BUNDLE]; 3],
-                negative: [false; 3],
-                t_max: [f32::NEG_INFINITY; BUNDLE],
-            };
-            let mut shared = true;
-            for (r, &d) in dirs.iter().enumerate() {
-                let inv_d = safe_inverse(d.into());
-                let negative = inv_d.map(|c| c < 0.0);
-                if r == 0 {
-                    rays.negative = negative;
-                }
-                shared &= negative == rays.negative;
-                for axis in 0..3 {
-                    rays.d[axis][r] = d[axis];
-                    rays.inv_d[axis][r] = inv_d[axis];
-                }
-                rays.t_max[r] = t_max;
-            }
-            if shared {
-                // SAFETY: the processor has AVX2, checked just above.
-                return unsafe { self.intersect_bundle_avx2(&rays) };
-            }
+        if dirs.len() > 1
+            && std::arch::is_x86_feature_detected!("avx2")
+            && let Some(rays) = BundleRays::new(dirs.len(), |r| (o, dirs[r], t_max))
+        {
+            // SAFETY: the processor has AVX2, checked just above.
+            return unsafe { self.intersect_bundle_avx2(&rays) };
         }
         let mut out = [None; BUNDLE];
         for (hit, &d) in out.iter_mut().zip(dirs) {
@@ -642,34 +660,13 @@ impl Bvh {
             "a bundle holds at most {BUNDLE} rays"
         );
         #[cfg(target_arch = "x86_64")]
-        if segments.len() > 1 && std::arch::is_x86_feature_detected!("avx2") {
-            let mut rays = SegmentRays {
-                o: [[0.0; BUNDLE]; 3],
-                d: [[0.0; BUNDLE]; 3],
-                inv_d: [[0.0; BUNDLE]; 3],
-                negative: [false; 3],
-                t_max: [f32::NEG_INFINITY; BUNDLE],
-            };
-            let mut shared = true;
-            for (r, &(o, d, t_max)) in segments.iter().enumerate() {
-                let inv_d = safe_inverse(d.into());
-                let negative = inv_d.map(|c| c < 0.0);
-                if r == 0 {
-                    rays.negative = negative;
-                }
-                shared &= negative == rays.negative;
-                for axis in 0..3 {
-                    rays.o[axis][r] = o[axis];
-                    rays.d[axis][r] = d[axis];
-                    rays.inv_d[axis][r] = inv_d[axis];
-                }
-                rays.t_max[r] = t_max;
-            }
-            if shared {
-                // SAFETY: the processor has AVX2, checked just above.
-                unsafe { self.for_each_hit_bundle_avx2(&rays, segments.len(), visit) };
-                return;
-            }
+        if segments.len() > 1
+            && std::arch::is_x86_feature_detected!("avx2")
+            && let Some(rays) = BundleRays::new(segments.len(), |r| segments[r])
+        {
+            // SAFETY: the processor has AVX2, checked just above.
+            unsafe { self.for_each_hit_bundle_avx2(&rays, segments.len(), visit) };
+            return;
         }
         for (k, &(o, d, t_max)) in segments.iter().enumerate() {
             self.for_each_hit(o, d, t_max, &mut |h| visit(k, h));
@@ -680,7 +677,7 @@ impl Bvh {
     #[target_feature(enable = "avx2")]
     fn for_each_hit_bundle_avx2(
         &self,
-        rays: &SegmentRays,
+        rays: &BundleRays,
         n: usize,
         visit: &mut dyn FnMut(usize, &TriHit) -> bool,
     ) {
@@ -1047,15 +1044,17 @@ pub fn offset_origin(p: Vec3, ng: Vec3, d: Vec3) -> Vec3 {
 mod bundle {
     use std::arch::x86_64::*;
 
-    use super::{BUNDLE, BundleRays, Bvh, SegmentRays, TriHit, WIDTH, set_bits};
+    use super::{BUNDLE, BundleRays, Bvh, TriHit, WIDTH, push_ordered, set_bits};
 
     #[target_feature(enable = "avx2")]
+    #[inline]
     fn load(a: &[f32; BUNDLE]) -> __m256 {
         // SAFETY: eight floats, read unaligned.
         unsafe { _mm256_loadu_ps(a.as_ptr()) }
     }
 
     #[target_feature(enable = "avx2")]
+    #[inline]
     fn store(v: __m256) -> [f32; BUNDLE] {
         let mut a = [0.0; BUNDLE];
         // SAFETY: eight floats, written unaligned.
@@ -1065,6 +1064,7 @@ mod bundle {
 
     /// The lanes' bits, as integers.
     #[target_feature(enable = "avx2")]
+    #[inline]
     fn store_bits(v: __m256) -> [u32; BUNDLE] {
         let mut a = [0u32; BUNDLE];
         // SAFETY: eight 32-bit lanes, written unaligned.
@@ -1074,6 +1074,7 @@ mod bundle {
 
     /// The largest of eight lanes.
     #[target_feature(enable = "avx2")]
+    #[inline]
     fn max_lane(v: __m256) -> f32 {
         let m = _mm_max_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
         let m = _mm_max_ps(m, _mm_movehl_ps(m, m));
@@ -1082,10 +1083,41 @@ mod bundle {
 
     /// The smallest of eight lanes.
     #[target_feature(enable = "avx2")]
+    #[inline]
     fn min_lane(v: __m256) -> f32 {
         let m = _mm_min_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
         let m = _mm_min_ps(m, _mm_movehl_ps(m, m));
         _mm_cvtss_f32(_mm_min_ss(m, _mm_shuffle_ps::<0b01>(m, m)))
+    }
+
+    /// The lanes where a Möller–Trumbore test of determinant `det`, barycentrics `b1`, `b2`
+    /// and distance `t` is a hit before `t_max`: the packet test's conditions, each with the
+    /// predicate that a NaN fails as it does there.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn accepted(det: __m256, b1: __m256, b2: __m256, t: __m256, t_max: __m256) -> __m256 {
+        let s = _mm256_set1_ps;
+        let abs_det = _mm256_andnot_ps(s(-0.0), det);
+        let and = _mm256_and_ps;
+        and(
+            and(
+                and(
+                    _mm256_cmp_ps::<_CMP_NLT_US>(abs_det, s(1e-12)),
+                    _mm256_cmp_ps::<_CMP_GE_OQ>(b1, s(0.0)),
+                ),
+                and(
+                    _mm256_cmp_ps::<_CMP_LE_OQ>(b1, s(1.0)),
+                    _mm256_cmp_ps::<_CMP_NLT_US>(b2, s(0.0)),
+                ),
+            ),
+            and(
+                and(
+                    _mm256_cmp_ps::<_CMP_NGT_US>(_mm256_add_ps(b1, b2), s(1.0)),
+                    _mm256_cmp_ps::<_CMP_GT_OQ>(t, s(1e-7)),
+                ),
+                _mm256_cmp_ps::<_CMP_LT_OQ>(t, t_max),
+            ),
+        )
     }
 
     /// The nearest hit of each ray, kept lane by lane (object and index as the float lanes'
@@ -1106,6 +1138,8 @@ mod bundle {
         stack: &mut [(u32, f32)],
         rays: &BundleRays,
     ) -> [Option<TriHit>; BUNDLE] {
+        // The bundle's one origin, lane 0's.
+        let origin = [rays.o[0][0], rays.o[1][0], rays.o[2][0]];
         let inv_d = rays.inv_d.map(|a| load(&a));
         let d = rays.d.map(|a| load(&a));
         let none = _mm256_castsi256_ps(_mm256_set1_epi32(-1));
@@ -1139,7 +1173,7 @@ mod bundle {
                     } else {
                         (node.min[axis][lane], node.max[axis][lane])
                     };
-                    let o = rays.o[axis];
+                    let o = origin[axis];
                     let t0 = _mm256_mul_ps(_mm256_set1_ps(first - o), inv_d);
                     let t1 = _mm256_mul_ps(_mm256_set1_ps(second - o), inv_d);
                     near = _mm256_max_ps(t0, near);
@@ -1163,7 +1197,7 @@ mod bundle {
                         let (e1x, e1y, e1z) = (packet.e1[0][l], packet.e1[1][l], packet.e1[2][l]);
                         let (e2x, e2y, e2z) = (packet.e2[0][l], packet.e2[1][l], packet.e2[2][l]);
                         // What the triangle and the shared origin give, once for all rays.
-                        let [ox, oy, oz] = rays.o;
+                        let [ox, oy, oz] = origin;
                         let (sx, sy, sz) = (ox - ax, oy - ay, oz - az);
                         let (qx, qy, qz) = (
                             sy * e1z - sz * e1y,
@@ -1187,26 +1221,7 @@ mod bundle {
                             inv,
                         );
                         let t = mul(s(e2q), inv);
-                        let abs_det = _mm256_andnot_ps(s(-0.0), det);
-                        let hit = _mm256_and_ps(
-                            _mm256_and_ps(
-                                _mm256_and_ps(
-                                    _mm256_cmp_ps::<_CMP_NLT_US>(abs_det, s(1e-12)),
-                                    _mm256_cmp_ps::<_CMP_GE_OQ>(b1, s(0.0)),
-                                ),
-                                _mm256_and_ps(
-                                    _mm256_cmp_ps::<_CMP_LE_OQ>(b1, s(1.0)),
-                                    _mm256_cmp_ps::<_CMP_NLT_US>(b2, s(0.0)),
-                                ),
-                            ),
-                            _mm256_and_ps(
-                                _mm256_and_ps(
-                                    _mm256_cmp_ps::<_CMP_NGT_US>(add(b1, b2), s(1.0)),
-                                    _mm256_cmp_ps::<_CMP_GT_OQ>(t, s(1e-7)),
-                                ),
-                                _mm256_cmp_ps::<_CMP_LT_OQ>(t, best.t),
-                            ),
-                        );
+                        let hit = accepted(det, b1, b2, t, best.t);
                         if _mm256_movemask_ps(hit) == 0 {
                             continue;
                         }
@@ -1223,26 +1238,7 @@ mod bundle {
                 reach = max_lane(best.t);
             }
             let inner = mask & u32::from(node.inner);
-            let mut order: [(f32, u32); WIDTH] = [(f32::INFINITY, 0); WIDTH];
-            let mut n = 0;
-            for lane in set_bits(inner) {
-                order[n] = (t_near[lane], node.child[lane]);
-                n += 1;
-            }
-            // Farthest first, so that the nearest is visited next.
-            for i in 1..n {
-                let mut j = i;
-                while j > 0 && order[j - 1].0 < order[j].0 {
-                    order.swap(j - 1, j);
-                    j -= 1;
-                }
-            }
-            for &(t_in, child) in &order[..n] {
-                if t_in <= reach && sp < stack.len() {
-                    stack[sp] = (child, t_in);
-                    sp += 1;
-                }
-            }
+            sp = push_ordered(stack, sp, node, inner, &t_near, reach);
         }
         let (t, b1, b2) = (store(best.t), store(best.b1), store(best.b2));
         let (object, index) = (store_bits(best.object), store_bits(best.index));
@@ -1263,6 +1259,7 @@ mod bundle {
 
     /// The lanes of `mask` as a lane mask (all bits set where a bit of `mask` is).
     #[target_feature(enable = "avx2")]
+    #[inline]
     fn lanes(mask: u32) -> __m256 {
         let bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
         let m = _mm256_and_si256(_mm256_set1_epi32(mask as i32), bit);
@@ -1275,7 +1272,7 @@ mod bundle {
     pub(super) fn each_hit(
         bvh: &Bvh,
         stack: &mut [u32],
-        rays: &SegmentRays,
+        rays: &BundleRays,
         n: usize,
         visit: &mut dyn FnMut(usize, &TriHit) -> bool,
     ) {
@@ -1335,26 +1332,7 @@ mod bundle {
                         let qz = sub(mul(sx, e1y), mul(sy, e1x));
                         let b2 = mul(add(add(mul(d[0], qx), mul(d[1], qy)), mul(d[2], qz)), inv);
                         let t = mul(add(add(mul(e2x, qx), mul(e2y, qy)), mul(e2z, qz)), inv);
-                        let abs_det = _mm256_andnot_ps(s(-0.0), det);
-                        let hit = _mm256_and_ps(
-                            _mm256_and_ps(
-                                _mm256_and_ps(
-                                    _mm256_cmp_ps::<_CMP_NLT_US>(abs_det, s(1e-12)),
-                                    _mm256_cmp_ps::<_CMP_GE_OQ>(b1, s(0.0)),
-                                ),
-                                _mm256_and_ps(
-                                    _mm256_cmp_ps::<_CMP_LE_OQ>(b1, s(1.0)),
-                                    _mm256_cmp_ps::<_CMP_NLT_US>(b2, s(0.0)),
-                                ),
-                            ),
-                            _mm256_and_ps(
-                                _mm256_and_ps(
-                                    _mm256_cmp_ps::<_CMP_NGT_US>(add(b1, b2), s(1.0)),
-                                    _mm256_cmp_ps::<_CMP_GT_OQ>(t, s(1e-7)),
-                                ),
-                                _mm256_cmp_ps::<_CMP_LT_OQ>(t, t_max),
-                            ),
-                        );
+                        let hit = accepted(det, b1, b2, t, t_max);
                         let hits = _mm256_movemask_ps(hit) as u32 & searching;
                         if hits == 0 {
                             continue;
@@ -1524,6 +1502,17 @@ mod tests {
         }
     }
 
+    /// A hit as its bits, for comparing hits exactly.
+    fn hit_bits(h: &TriHit) -> (u32, u32, u32, u32, u32) {
+        (
+            h.object,
+            h.index,
+            h.t.to_bits(),
+            h.b1.to_bits(),
+            h.b2.to_bits(),
+        )
+    }
+
     /// A bundle's rays find, each, what the ray finds alone, bit for bit: bundles of every
     /// size, narrow ones (a pixel's rays) and wide ones whose signs differ (traced one by
     /// one), rays that miss, rays along an axis, and a search cut short by `t_max`.
@@ -1532,17 +1521,7 @@ mod tests {
         let mut r = stream(11);
         let tris = cloud(&mut r, 3000, 10.0, 0.6);
         let bvh = Bvh::new(tris);
-        let key = |h: Option<TriHit>| {
-            h.map(|h| {
-                (
-                    h.object,
-                    h.index,
-                    h.t.to_bits(),
-                    h.b1.to_bits(),
-                    h.b2.to_bits(),
-                )
-            })
-        };
+        let key = |h: Option<TriHit>| h.as_ref().map(hit_bits);
         let mut bundled = 0;
         for trial in 0..600 {
             let o = Vec3::new(r() * 12.0 - 1.0, r() * 12.0 - 1.0, -2.0);
@@ -1582,15 +1561,7 @@ mod tests {
         let mut r = stream(13);
         let tris = cloud(&mut r, 3000, 10.0, 0.6);
         let bvh = Bvh::new(tris);
-        let key = |h: &TriHit| {
-            (
-                h.object,
-                h.index,
-                h.t.to_bits(),
-                h.b1.to_bits(),
-                h.b2.to_bits(),
-            )
-        };
+        let key = hit_bits;
         let mut total = 0;
         for trial in 0..400 {
             let lamp = Vec3::new(r() * 10.0, r() * 10.0, 14.0);
