@@ -27,11 +27,11 @@
 //! alone (`o − a` and `(o − a) × e1`) is worked out once for the bundle. Each ray's hit is the
 //! one it finds alone, bit for bit (the same operations on the same numbers; only between
 //! two triangles at exactly the same distance may the other be kept). Camera rays in bundles
-//! of a pixel's eight took 415 instructions a ray on the bench's 50,000-triangle drape,
-//! against 900 alone (where each visited 6.4 nodes and 1.1 leaf packets), and 133 against 340
-//! on the close-up: −6.4 % and −1.9 % of a sample's instructions, and 0.89 of the drape's
-//! time (callgrind, 180 × 144 at 8 spp; alternating timings at 16 spp). Without AVX2 a
-//! bundle is traced ray by ray.
+//! of a pixel's eight take 439 instructions a ray on the bench's 50,000-triangle drape,
+//! against 900 alone (where each visits 6.4 nodes and 1.1 leaf packets), and 153 against 340
+//! on the close-up (callgrind, 180 × 144 at 8 spp); they took the drape to 0.89 of its time
+//! (alternating runs at 16 spp). `cargo bench -p drawloom-render --bench bvh` times bundles
+//! against the same rays one by one. Without AVX2 a bundle is traced ray by ray.
 //!
 //! Intersection is Möller–Trumbore in `f32`, with the hit point recomputed from the
 //! barycentrics and the next ray started from it offset along the geometric normal by an
