@@ -323,10 +323,7 @@ impl CloseUp<'_> {
         wi: Option<Vec3>,
     ) -> crate::Answers {
         if wo.z <= 0.0 {
-            return (
-                light.map(|_| (Rgb::ZERO, 0.0)),
-                wi.map(|_| (Rgb::ZERO, 0.0)),
-            );
+            return crate::no_answers(light, wi);
         }
         let out = self.outgoing(wo);
         (

@@ -501,10 +501,7 @@ impl Distant<'_> {
         wi: Option<Vec3>,
     ) -> crate::Answers {
         if wo.z <= 0.0 {
-            return (
-                light.map(|_| (Rgb::ZERO, 0.0)),
-                wi.map(|_| (Rgb::ZERO, 0.0)),
-            );
+            return crate::no_answers(light, wi);
         }
         let (ao, s_o) = (self.mix.dirs(wo), self.slant.through(wo.z));
         let w = self.weights(&ao, s_o);

@@ -162,6 +162,15 @@ pub struct BsdfSample {
 /// asked for: what a [`Blend`] asks of the model it did not draw from.
 pub type Answers = (Option<(Rgb, f32)>, Option<(Rgb, f32)>);
 
+/// The [`Answers`] of a model seen from below (`wo` under the surface): zero value and density
+/// for each direction asked about.
+pub(crate) fn no_answers<T, U>(light: Option<T>, wi: Option<U>) -> Answers {
+    (
+        light.map(|_| (Rgb::ZERO, 0.0)),
+        wi.map(|_| (Rgb::ZERO, 0.0)),
+    )
+}
+
 /// What a path vertex asks of a BSDF at once (see [`Bsdf::vertex`]): the value towards a
 /// light, and a sampled direction.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -522,12 +522,11 @@ impl<'a> PathTracer<'a> {
         }
     }
 
-    /// How much light gets from `p` a distance `dist` along `d`: 1 through empty space, the
-    /// pass-through weights through cloth, 0 through anything else.
-    fn transmittance(&self, p: Vec3, ng: Vec3, d: Vec3, dist: f32) -> Rgb {
+    /// How much light gets along the shadow segment `(o, d, t_max)` (see [`shadow_segment`]):
+    /// 1 through empty space, the pass-through weights through cloth, 0 through anything else.
+    fn transmittance(&self, (o, d, t_max): (Vec3, Vec3, f32)) -> Rgb {
         // The product of the layers' pass-through does not depend on their order, so any hit
         // will do, and the first opaque one ends the search.
-        let (o, d, t_max) = shadow_segment(p, ng, d, dist);
         let mut through = Through::default();
         self.scene
             .for_each_hit(o, d, t_max, &mut |hit| self.cross(&mut through, hit, d));
@@ -676,18 +675,16 @@ impl<'a> PathTracer<'a> {
             if let (Some(ls), Some((wl, _)), Some((f, bsdf_pdf))) = (&light, towards, scatter.light)
                 && let Some(lit) = self.direct(&hit, &s, ls, wl, f, bsdf_pdf)
             {
+                let lit = Shadowed {
+                    throughput: path.throughput,
+                    ..lit
+                };
                 match pending.take() {
-                    Some(slot) => {
-                        *slot = Some(Shadowed {
-                            throughput: path.throughput,
-                            ..lit
-                        });
-                    }
+                    Some(slot) => *slot = Some(lit),
                     None => {
-                        let (p, ng, d, dist) = lit.ray;
-                        let vis = self.transmittance(p, ng, d, dist);
+                        let vis = self.transmittance(lit.segment);
                         if vis.max_element() > 0.0 {
-                            path.radiance += path.throughput * lit.with(vis);
+                            path.radiance += lit.light(vis);
                         }
                     }
                 }
@@ -739,7 +736,7 @@ impl<'a> PathTracer<'a> {
             power_heuristic(ls.pdf, bsdf_pdf)
         };
         Some(Shadowed {
-            ray: (hit.p, ng, ls.wi, ls.dist),
+            segment: shadow_segment(hit.p, ng, ls.wi, ls.dist),
             throughput: Rgb::ONE,
             lit: f * wl.z.abs() * ls.li,
             scale: w / ls.pdf,
@@ -753,13 +750,9 @@ impl<'a> PathTracer<'a> {
         let mut segments = [(Vec3::ZERO, Vec3::ZERO, 0.0); BUNDLE];
         let mut n = 0;
         for (k, shadowed) in pending.iter().enumerate() {
-            if let Some(Shadowed {
-                ray: (p, ng, d, dist),
-                ..
-            }) = *shadowed
-            {
+            if let Some(lit) = shadowed {
                 lanes[n] = k;
-                segments[n] = shadow_segment(p, ng, d, dist);
+                segments[n] = lit.segment;
                 n += 1;
             }
         }
@@ -771,7 +764,7 @@ impl<'a> PathTracer<'a> {
             if let Some(lit) = &pending[k]
                 && vis.max_element() > 0.0
             {
-                found[k].0 += lit.throughput * lit.with(vis);
+                found[k].0 += lit.light(vis);
             }
         }
     }
@@ -921,13 +914,13 @@ impl<'a> PathTracer<'a> {
 }
 
 /// A light sample's contribution before its shadow ray: what reaches the camera is
-/// `throughput · (lit · vis · scale)`, `vis` the transmittance along `ray`, in that order of
-/// products (so that tracing the shadow ray later, with other paths', changes no bits of it).
+/// `throughput · (lit · vis · scale)`, `vis` the transmittance along `segment`, in that order
+/// of products (so that tracing the shadow ray later, with other paths', changes no bits of
+/// it).
 #[derive(Clone, Copy, Debug)]
 struct Shadowed {
-    /// The point lit, the geometric normal on the light's side, the direction to the light
-    /// and its distance.
-    ray: (Vec3, Vec3, Vec3, f32),
+    /// The shadow ray, `(o, d, t_max)` ([`shadow_segment`]).
+    segment: (Vec3, Vec3, f32),
     /// The path's throughput at the point.
     throughput: Rgb,
     /// `f · |cos θ| · L`.
@@ -937,9 +930,9 @@ struct Shadowed {
 }
 
 impl Shadowed {
-    /// The light scattered, given the transmittance `vis` of its shadow ray.
-    fn with(&self, vis: Rgb) -> Rgb {
-        self.lit * vis * self.scale
+    /// The light that reaches the camera, given the transmittance `vis` of the shadow ray.
+    fn light(&self, vis: Rgb) -> Rgb {
+        self.throughput * (self.lit * vis * self.scale)
     }
 }
 
