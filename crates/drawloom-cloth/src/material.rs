@@ -9,7 +9,8 @@ use std::f32::consts::PI;
 
 use std::sync::{Arc, OnceLock};
 
-use drawloom_weave::{Region, Side, Texel, ThreadKind, Weave, WeaveMaps, fast_floor};
+use drawloom_weave::fastmath::floor as fast_floor;
+use drawloom_weave::{Region, Side, Texel, ThreadKind, Weave, WeaveMaps};
 use glam::Vec3;
 
 use crate::closeup::{CloseUp, GapProbe, Hiding, Surface};

@@ -23,6 +23,7 @@
 
 use std::f32::consts::{FRAC_PI_2, PI};
 
+use drawloom_weave::fastmath;
 use glam::Vec3;
 
 use crate::simd::table_index;
@@ -366,8 +367,8 @@ impl Population {
         let d = (u[1] - 0.5) * FRAC_PI_2;
         let (sd, cd) = d.sin_cos();
         let (sin_g, cos_g) = (sin_half * cd + cos_half * sd, cos_half * cd - sin_half * sd);
-        let cb = b.cos();
-        Vec3::new(b.sin(), cb * sin_g, cb * cos_g)
+        let (sb, cb) = b.sin_cos();
+        Vec3::new(sb, cb * sin_g, cb * cos_g)
     }
 
     /// The solid-angle density with which [`Population::sample_h_seen`] draws `h` for `wo`.
@@ -401,7 +402,7 @@ impl Population {
             return 0.0;
         }
         let sin_b = h.x.clamp(-1.0, 1.0);
-        let b = sin_b.asin();
+        let b = fastmath::asin(sin_b);
         let bw = PI / BETA_BINS as f32;
         let bin = table_index((b + FRAC_PI_2) / bw, BETA_BINS - 1);
         let mass = self.cdf[bin + 1] - self.cdf[bin];
@@ -454,7 +455,8 @@ impl TwoLobeHg {
         let sin = (1.0 - c * c).max(0.0).sqrt();
         let phi = 2.0 * PI * u[1];
         let (t, b) = axis.any_orthonormal_pair();
-        (axis * c + t * (sin * phi.cos()) + b * (sin * phi.sin())).normalize()
+        let (sp, cp) = phi.sin_cos();
+        (axis * c + t * (sin * cp) + b * (sin * sp)).normalize()
     }
 
     /// A direction `wi` on the far side for light leaving towards `wo` after passing through:

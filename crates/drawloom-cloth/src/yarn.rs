@@ -73,7 +73,7 @@
 use std::f32::consts::PI;
 use std::sync::{Arc, Mutex, OnceLock};
 
-use drawloom_weave::{SEGMENTS, Segment};
+use drawloom_weave::{SEGMENTS, Segment, fastmath};
 use glam::Vec3;
 
 use crate::microfacet::{Population, cell_of};
@@ -260,7 +260,7 @@ impl YarnShape {
         let u = u.clamp(-1.0, 1.0);
         let c = c.clamp(-1.0, 1.0);
         let e = c.abs();
-        let alpha = self.flatness[pop] * u.asin();
+        let alpha = self.flatness[pop] * fastmath::asin(u);
         let beta = match segment {
             Segment::Rise | Segment::Dive => self.crimp * c,
             Segment::Flat => 0.0,

@@ -46,6 +46,7 @@ use std::f32::consts::PI;
 use std::sync::Arc;
 
 use drawloom_cloth::{Rgb, luminance};
+use drawloom_weave::fastmath::acos;
 use glam::Vec3;
 
 use crate::envmap::EnvMap;
@@ -453,25 +454,6 @@ impl SphericalRect {
     }
 }
 
-/// `acos x` for `x ∈ [−1, 1]`: Abramowitz and Stegun's 4.4.46, `√(1 − |x|)` times a
-/// polynomial of degree 7 (within 2·10⁻⁸ of `acos` in exact arithmetic), reflected for
-/// `x < 0`. A rectangle seen from a point takes four of these (its corners' angles): the
-/// library's took 7 % of a sample on the gaps lit from behind, a rectangle under the cloth.
-/// The sampling and the density both take the angles from here, so they agree.
-#[inline]
-fn acos(x: f32) -> f32 {
-    let a = x.abs().min(1.0);
-    // The fit's own constant term, 1.5707963050 (this `f32`), not π/2.
-    let p = 1.570_796_2
-        + a * (-0.214_598_8
-            + a * (0.088_978_99
-                + a * (-0.050_174_3
-                    + a * (0.030_891_88
-                        + a * (-0.017_088_126 + a * (0.006_670_09 + a * -0.001_262_491))))));
-    let r = (1.0 - a).sqrt() * p;
-    if x < 0.0 { PI - r } else { r }
-}
-
 /// Every emitter of a scene, chosen in proportion to power.
 #[derive(Clone, Debug)]
 pub struct LightSet {
@@ -570,19 +552,6 @@ impl LightSet {
 mod tests {
     use super::*;
     use crate::sampling::Pcg;
-
-    /// The polynomial `acos` is the library's to a few `f32` ulps of π.
-    #[test]
-    fn the_fast_acos_is_acos() {
-        let n = 100_000;
-        let worst = (0..=n)
-            .map(|k| {
-                let x = (-1.0 + 2.0 * k as f64 / n as f64) as f32;
-                (f64::from(acos(x)) - f64::from(x).acos()).abs()
-            })
-            .fold(0.0f64, f64::max);
-        assert!(worst < 1e-6, "{worst}");
-    }
 
     /// Directions drawn by solid angle land on the rectangle, and its solid angle is what
     /// integrating `cos / d²` over its area gives.

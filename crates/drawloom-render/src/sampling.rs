@@ -347,8 +347,8 @@ fn scramble_avx2<const N: usize, const G: usize>(points: [u32; N], seeds: [u32; 
 pub fn sample_sphere(u: [f32; 2]) -> Vec3 {
     let z = 1.0 - 2.0 * u[0];
     let r = (1.0 - z * z).max(0.0).sqrt();
-    let phi = 2.0 * std::f32::consts::PI * u[1];
-    Vec3::new(r * phi.cos(), r * phi.sin(), z)
+    let (sin, cos) = (2.0 * std::f32::consts::PI * u[1]).sin_cos();
+    Vec3::new(r * cos, r * sin, z)
 }
 
 /// The power heuristic (β = 2) of multiple importance sampling, for the strategy of density

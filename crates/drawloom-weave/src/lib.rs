@@ -13,13 +13,13 @@
 #![warn(missing_docs)]
 
 pub mod color;
+pub mod fastmath;
 mod maps;
 pub mod sett;
 mod weave;
 
 pub use maps::{
-    FloatPlace, Level, PointQuery, Region, SEGMENTS, Segment, Texel, ThreadKind, Visible,
-    WeaveMaps, fast_floor,
+    FloatPlace, Level, PointQuery, Region, SEGMENTS, Segment, Texel, ThreadKind, Visible, WeaveMaps,
 };
 pub use sett::{Sett, SettOverrides, sett};
 pub use weave::{FloatAt, FloatReport, Floats, Side, Thread, Weave, WeaveOptions};

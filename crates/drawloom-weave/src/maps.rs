@@ -47,6 +47,7 @@
 // Texels hold parallel arrays (channels, populations, segments) indexed together.
 #![allow(clippy::needless_range_loop)]
 
+use crate::fastmath::floor as fast_floor;
 use crate::weave::{Side, Weave};
 
 /// What one texel holds, for one side of the cloth. Everything here averages linearly.
@@ -1047,59 +1048,12 @@ fn prefix(widths: &[f32]) -> Vec<f32> {
     out
 }
 
-/// `x.floor()`, bit for bit (the sign of a zero, infinities and NaN included), without a call:
-/// the baseline x86-64 has no rounding instruction, so `f32::floor` is a library call, four of
-/// them a close-up sample. A float of magnitude 2²³ or more is an integer, and a NaN fails the
-/// comparison: both are their own floor; below, truncation is exact.
-#[inline]
-pub fn fast_floor(x: f32) -> f32 {
-    if x.abs() < 8_388_608.0 {
-        let t = x as i32 as f32;
-        (if t > x { t - 1.0 } else { t }).copysign(x)
-    } else {
-        x
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     /// The slots an interval overlaps share its whole length, across the period's ends too,
     /// and each the part it holds.
-    /// The fast floor is `f32::floor`, bit for bit, over ranges of both signs, the integers
-    /// and their neighbours, zeros, the large, the infinite and NaN.
-    #[test]
-    fn the_fast_floor_is_floor() {
-        let mut xs = vec![
-            0.0f32,
-            -0.0,
-            f32::INFINITY,
-            f32::NEG_INFINITY,
-            f32::NAN,
-            f32::MAX,
-            f32::MIN,
-        ];
-        for k in -300_000..300_000 {
-            let x = k as f32 * 0.001_7;
-            xs.extend([x, x.next_up(), x.next_down()]);
-        }
-        for e in 0..40 {
-            let x = 2f32.powi(e);
-            xs.extend([
-                x,
-                -x,
-                x.next_up(),
-                x.next_down(),
-                -x.next_up(),
-                -x.next_down(),
-            ]);
-        }
-        for x in xs {
-            assert_eq!(fast_floor(x).to_bits(), x.floor().to_bits(), "{x:e}");
-        }
-    }
-
     #[test]
     fn an_interval_is_shared_among_the_slots_it_overlaps() {
         let axis = SlotIndex::new([1.0f32, 2.5, 0.5].into_iter());
