@@ -274,10 +274,8 @@ const WIDTH: usize = 4;
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 struct WideNode {
-    /// `[axis][lane]` lower corners.
-    min: [[f32; WIDTH]; 3],
-    /// `[axis][lane]` upper corners.
-    max: [[f32; WIDTH]; 3],
+    /// `[corner][axis][lane]`: the lower corners, then the upper.
+    planes: [[[f32; WIDTH]; 3]; 2],
     /// Per lane: the child node (inner) or the leaf's first lane among the packets (leaf).
     child: [u32; WIDTH],
     /// Per lane: triangles in a leaf (at most [`MAX_LEAF`]), 0 for an inner child or an empty
@@ -293,13 +291,22 @@ const _: () = assert!(WIDTH <= u8::BITS as usize);
 
 impl WideNode {
     const EMPTY: WideNode = WideNode {
-        min: [[f32::INFINITY; WIDTH]; 3],
-        max: [[f32::NEG_INFINITY; WIDTH]; 3],
+        planes: [[[f32::INFINITY; WIDTH]; 3], [[f32::NEG_INFINITY; WIDTH]; 3]],
         child: [u32::MAX; WIDTH],
         count: [0; WIDTH],
         leaves: 0,
         inner: 0,
     };
+
+    /// The planes a ray meets first and last on `axis`, lane by lane: the lower corners then
+    /// the upper where it runs up the axis (`negative` false), the other way round where it
+    /// runs down. The sign indexes the two, where choosing them took a comparison and two
+    /// selects an axis at every node.
+    #[inline(always)]
+    fn slabs(&self, axis: usize, negative: bool) -> (&[f32; WIDTH], &[f32; WIDTH]) {
+        let first = usize::from(negative);
+        (&self.planes[first][axis], &self.planes[first ^ 1][axis])
+    }
 
     /// The entry distance of the ray into each lane's box, and a bit mask of the lanes it
     /// enters before `t_max`. Written lane by lane without branches, for the compiler to
@@ -310,11 +317,7 @@ impl WideNode {
         let mut near = [0.0f32; WIDTH];
         let mut far = [t_max; WIDTH];
         for axis in 0..3 {
-            let (first, second) = if ray.negative[axis] {
-                (&self.max[axis], &self.min[axis])
-            } else {
-                (&self.min[axis], &self.max[axis])
-            };
+            let (first, second) = self.slabs(axis, ray.negative[axis]);
             let (o, inv_d) = (ray.o[axis], ray.inv_d[axis]);
             for lane in 0..WIDTH {
                 let t0 = (first[lane] - o) * inv_d;
@@ -805,8 +808,8 @@ fn collapse(bin: &[Node], root: usize, out: &mut Vec<WideNode>) -> (u32, usize) 
         };
         let node = &mut out[here];
         for axis in 0..3 {
-            node.min[axis][lane] = b.min[axis];
-            node.max[axis][lane] = b.max[axis];
+            node.planes[0][axis][lane] = b.min[axis];
+            node.planes[1][axis][lane] = b.max[axis];
         }
         node.child[lane] = child;
         // A leaf holds at most MAX_LEAF triangles (see `build`).
@@ -1168,11 +1171,8 @@ mod bundle {
                 let mut near = _mm256_setzero_ps();
                 let mut far = best.t;
                 for (axis, &inv_d) in inv_d.iter().enumerate() {
-                    let (first, second) = if rays.negative[axis] {
-                        (node.max[axis][lane], node.min[axis][lane])
-                    } else {
-                        (node.min[axis][lane], node.max[axis][lane])
-                    };
+                    let (first, second) = node.slabs(axis, rays.negative[axis]);
+                    let (first, second) = (first[lane], second[lane]);
                     let o = origin[axis];
                     let t0 = _mm256_mul_ps(_mm256_set1_ps(first - o), inv_d);
                     let t1 = _mm256_mul_ps(_mm256_set1_ps(second - o), inv_d);
@@ -1296,11 +1296,8 @@ mod bundle {
                 let mut near = _mm256_setzero_ps();
                 let mut far = t_max;
                 for (axis, (&o, &inv_d)) in o.iter().zip(&inv_d).enumerate() {
-                    let (first, second) = if rays.negative[axis] {
-                        (node.max[axis][lane], node.min[axis][lane])
-                    } else {
-                        (node.min[axis][lane], node.max[axis][lane])
-                    };
+                    let (first, second) = node.slabs(axis, rays.negative[axis]);
+                    let (first, second) = (first[lane], second[lane]);
                     let t0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(first), o), inv_d);
                     let t1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(second), o), inv_d);
                     near = _mm256_max_ps(t0, near);
