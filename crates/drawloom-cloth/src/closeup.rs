@@ -46,11 +46,11 @@
 //!   `f cos / pdf` at a point from 1.38 to 0.43 (`cargo bench -p drawloom-cloth --bench
 //!   sampling`, which prints each lobe's share of the draws beside its share of the light).
 
-use std::f32::consts::PI;
+use std::f32::consts::FRAC_1_PI;
 
 use glam::Vec3;
 
-use crate::distant::{FlatWeft, warp_seen};
+use crate::distant::{FlatWeft, WeftFrom, warp_seen};
 use crate::microfacet::{Population, TwoLobeHg, schlick};
 use crate::simd::twin;
 use crate::yarn::{lobe_albedos, lobe_bound, to_frame};
@@ -93,13 +93,18 @@ pub(crate) enum Surface {
 }
 
 /// The part of an evaluation that depends on `wo` alone: `wo` in the thread's frame, the
-/// lobe's albedo seen from there, what a slanted path lets through that way, and the lobe
-/// weights of [`CloseUp::sample`].
+/// lobe's albedo seen from there, what a slanted path lets through that way, the lobe
+/// weights of [`CloseUp::sample`] and the inverse of their sum (0 where it is not positive),
+/// and on a warp point the share the raised picks leave seen with, where they hide some, the
+/// flat weft's own part.
 struct Outgoing {
     lo: Vec3,
     e_o: f32,
     s_o: f32,
     w: [f32; 3],
+    inv_total: f32,
+    seen: f32,
+    weft: Option<WeftFrom>,
 }
 
 /// Everything the close-up model needs at one point, by value.
@@ -164,6 +169,13 @@ impl GapProbe<'_> {
     }
 }
 
+/// `1 / Σ w`, or 0 where the sum is not positive (no lobe to draw from).
+#[inline(always)]
+fn inverse_sum(w: &[f32; 3]) -> f32 {
+    let total: f32 = w.iter().sum();
+    if total > 0.0 { 1.0 / total } else { 0.0 }
+}
+
 impl CloseUp<'_> {
     /// What depends on `wo` alone, computed once for every `wi` asked about it.
     #[inline(always)]
@@ -196,19 +208,40 @@ impl CloseUp<'_> {
                         + 1e-3,
                     thread * (1.0 - e_o) * luminance(*body_t) * s_o + 1e-3,
                 ];
-                Outgoing { lo, e_o, s_o, w }
+                let (seen, weft) = match &self.hiding {
+                    Some(hide) => {
+                        let seen = warp_seen(hide.depth, wo);
+                        (seen, (seen < 1.0).then(|| hide.weft.from(wo)))
+                    }
+                    None => (1.0, None),
+                };
+                Outgoing {
+                    lo,
+                    e_o,
+                    s_o,
+                    w,
+                    inv_total: inverse_sum(&w),
+                    seen,
+                    weft,
+                }
             }
             Surface::Fibre { .. } => Outgoing {
                 lo: wo,
                 e_o: 0.0,
                 s_o: 1.0,
                 w: [0.0, 1.0, 0.0],
+                inv_total: 1.0,
+                seen: 1.0,
+                weft: None,
             },
             Surface::Gap => Outgoing {
                 lo: wo,
                 e_o: 0.0,
                 s_o: 1.0,
                 w: [0.0; 3],
+                inv_total: 0.0,
+                seen: 1.0,
+                weft: None,
             },
         }
     }
@@ -246,7 +279,7 @@ impl CloseUp<'_> {
             Surface::Gap => Rgb::ZERO,
             Surface::Fibre { albedo } => {
                 if wi.z > 0.0 {
-                    *albedo / PI
+                    *albedo * FRAC_1_PI
                 } else {
                     Rgb::ZERO
                 }
@@ -279,23 +312,33 @@ impl CloseUp<'_> {
                     let e_i = lobe_bound(self.fibre_pop, frame, wi, *f0_bound);
                     let coupling = (1.0 - e_o) * (1.0 - e_i) * inv_rest;
                     let back = slant.turned_back(s_o, slant.through(wi.z));
-                    let own = *mask * spec + (*body_r + *body_t * back) * (coupling / PI);
+                    let own = *mask * spec + (*body_r + *body_t * back) * (coupling * FRAC_1_PI);
                     let seen = match &self.hiding {
                         Some(hide) => {
-                            let (so, si) = (warp_seen(hide.depth, wo), warp_seen(hide.depth, wi));
-                            if so * si < 1.0 {
-                                so * si * own
-                                    + (1.0 - so) * (1.0 - si) * hide.weft.reflect(wo, wi, back)
-                            } else {
-                                own
+                            let (so, si) = (out.seen, warp_seen(hide.depth, wi));
+                            match &out.weft {
+                                // Hidden from `wo`: the flat weft is seen in the share hidden.
+                                Some(from) => {
+                                    so * si * own
+                                        + (1.0 - so)
+                                            * (1.0 - si)
+                                            * hide.weft.reflect(from, wi, back)
+                                }
+                                // Seen whole from `wo`: only `wi` can be hidden, and the weft
+                                // is seen in none of the point (its share, `(1 − so)(1 − si)`,
+                                // is 0).
+                                None if si < 1.0 => so * si * own,
+                                None => own,
                             }
                         }
                         None => own,
                     };
-                    thread * seen + (*fibre / PI) * *fibre_albedo
+                    thread * seen + (*fibre * FRAC_1_PI) * *fibre_albedo
                 } else if wi.z < 0.0 {
                     let c = (-wi).dot(wo);
-                    thread * *body_t / PI
+                    thread
+                        * *body_t
+                        * FRAC_1_PI
                         * self.hg.eval(c)
                         * self.hg_norm
                         * (1.0 - e_o)
@@ -343,8 +386,7 @@ impl CloseUp<'_> {
     #[inline(always)]
     fn pdf_from(&self, out: &Outgoing, wo: Vec3, wi: Vec3) -> f32 {
         let w = &out.w;
-        let total: f32 = w.iter().sum();
-        if total <= 0.0 {
+        if out.inv_total <= 0.0 {
             return 0.0;
         }
         let mut pdf = 0.0;
@@ -357,11 +399,11 @@ impl CloseUp<'_> {
                     pdf += w[0] * self.fibre_pop.pdf_h_seen(lo, h) / (4.0 * oh);
                 }
             }
-            pdf += w[1] * wi.z / PI;
+            pdf += w[1] * wi.z * FRAC_1_PI;
         } else if wi.z < 0.0 {
             pdf += w[2] * self.hg.pdf_transmission(wo, wi);
         }
-        pdf / total
+        pdf * out.inv_total
     }
 
     twin! {

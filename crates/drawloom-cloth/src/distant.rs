@@ -287,15 +287,36 @@ pub(crate) struct FlatWeft<'a> {
     pub cross: Rgb,
 }
 
+/// What [`FlatWeft::reflect`] reads off its tables for `wo` alone: `wo` in the class's
+/// frame and the class's direction table there, worked out once for every `wi` asked about.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct WeftFrom {
+    ot: Vec3,
+    o: [f32; GROUPS + 1],
+}
+
 impl FlatWeft<'_> {
-    /// Reflection, with `back` the slant's turned-back factor.
+    /// The part of [`FlatWeft::reflect`] that depends on `wo` alone.
     #[inline(always)]
-    pub(crate) fn reflect(&self, wo: Vec3, wi: Vec3, back: f32) -> Rgb {
+    pub(crate) fn from(&self, wo: Vec3) -> WeftFrom {
         let t = &self.tables.classes[1][Segment::Flat as usize];
-        let [ot, it] = [wo, wi].map(|w| to_table(self.side, 1, w));
+        let ot = to_table(self.side, 1, wo);
+        WeftFrom {
+            ot,
+            o: t.dir.at_dir(ot),
+        }
+    }
+
+    /// Reflection from `wo` (as [`FlatWeft::from`] gave it) to `wi`, with `back` the slant's
+    /// turned-back factor.
+    #[inline(always)]
+    pub(crate) fn reflect(&self, from: &WeftFrom, wi: Vec3, back: f32) -> Rgb {
+        let t = &self.tables.classes[1][Segment::Flat as usize];
+        let (ot, o) = (from.ot, from.o);
+        let it = to_table(self.side, 1, wi);
         let h = (ot + it).normalize_or_zero();
         let oh = ot.dot(h);
-        let (o, i) = (t.dir.at_dir(ot), t.dir.at_dir(it));
+        let i = t.dir.at_dir(it);
         let mut spec = 0.0;
         if oh > 0.0 {
             let v = t.d.at_dir(h);

@@ -175,6 +175,8 @@ pub struct Population {
     k: f32,
     /// `⟨h·n⟩`.
     pub mean_cos: f32,
+    /// `1 / ⟨h·n⟩`, what the lobe multiplies by.
+    inv_mean_cos: f32,
     /// `D` over `|h·axis|`, for lookups without `asin` and `exp`.
     d_table: Box<[f32; D_TABLE + 1]>,
     /// The Cook–Torrance lobe's albedo for `F = 1` and `F = (1 − cos)⁵`.
@@ -221,6 +223,7 @@ impl Population {
             sigma,
             k,
             mean_cos,
+            inv_mean_cos: 1.0 / mean_cos,
             d_table: Box::new([0.0; D_TABLE + 1]),
             ct: HemiTable { v: Vec::new() },
             ct_mean: (0.0, 0.0),
@@ -320,8 +323,9 @@ impl Population {
         let nh = h.z;
         let oh = wo.dot(h).max(1e-6);
         let ih = wi.dot(h).max(1e-6);
-        let g = (2.0 * nh * wo.z / oh).min(2.0 * nh * wi.z / ih).min(1.0);
-        self.d(h) / self.mean_cos * g / (4.0 * wi.z * wo.z)
+        // `min(2 nh wo.z / oh, 2 nh wi.z / ih)` over one division (both cosines positive).
+        let g = (2.0 * nh * (wo.z * ih).min(wi.z * oh) / (oh * ih)).min(1.0);
+        self.d(h) * self.inv_mean_cos * g / (4.0 * wi.z * wo.z)
     }
 
     /// Directional albedo of the Cook–Torrance lobe for base reflectance `f0`.
@@ -403,12 +407,12 @@ impl Population {
         }
         let sin_b = h.x.clamp(-1.0, 1.0);
         let b = fastmath::asin(sin_b);
-        let bw = PI / BETA_BINS as f32;
-        let bin = table_index((b + FRAC_PI_2) / bw, BETA_BINS - 1);
+        // Bins of width bw = π / BETA_BINS, by a product with a constant, not a division.
+        let bin = table_index((b + FRAC_PI_2) * (BETA_BINS as f32 / PI), BETA_BINS - 1);
         let mass = self.cdf[bin + 1] - self.cdf[bin];
         // density in β is mass / bw; γ is uniform over π; dω = cos β dβ dγ, with
         // cos β = √(1 − sin² β) for β in [−π/2, π/2] (no second library call).
-        mass / bw / PI / (1.0 - sin_b * sin_b).max(0.0).sqrt().max(1e-6)
+        mass * (BETA_BINS as f32 / (PI * PI)) / (1.0 - sin_b * sin_b).max(0.0).sqrt().max(1e-6)
     }
 }
 
