@@ -186,6 +186,9 @@ fn unit(h: u32) -> f32 {
 struct FibreMask {
     period_mm: f32,
     res: usize,
+    /// `res / period_mm` and `1 / res`, worked out once, not at every point.
+    cells_per_mm: f32,
+    inv_res: f32,
     bits: [Vec<u64>; 2],
 }
 
@@ -248,6 +251,8 @@ impl FibreMask {
         Some(FibreMask {
             period_mm,
             res,
+            cells_per_mm: res as f32 / period_mm,
+            inv_res: 1.0 / res as f32,
             bits,
         })
     }
@@ -265,13 +270,33 @@ impl FibreMask {
         self.cover(side, x, y) >= 0.5
     }
 
+    /// The cell `c mod res` of an integral cell coordinate `c`, as `(c as i64).rem_euclid(res)`
+    /// gives it, without its 64-bit integer division (the dearest instruction of a close-up
+    /// sample, two a point): below 2²⁴ every step is exact in `f32` (the quotient from a
+    /// product may be one off, which the comparisons put right); beyond, the division.
+    #[inline(always)]
+    fn wrap(&self, c: f32) -> usize {
+        let n = self.res as f32;
+        if !(c.abs() < 16_777_216.0) {
+            return (c as i64).rem_euclid(self.res as i64) as usize;
+        }
+        let r = c - fast_floor(c * self.inv_res) * n;
+        let r = if r < 0.0 {
+            r + n
+        } else if r >= n {
+            r - n
+        } else {
+            r
+        };
+        r as usize
+    }
+
     /// The share of `(x, y)` a fibre covers: the mask's cells interpolated bilinearly, so a
     /// fibre's edge is soft over one cell (a few µm), and the mean over the layer is the mask's.
     #[inline]
     fn cover(&self, side: Side, x: f32, y: f32) -> f32 {
-        let scale = self.res as f32 / self.period_mm;
+        let scale = self.cells_per_mm;
         let mask = &self.bits[usize::from(side == Side::Back)];
-        let n = self.res as i64;
         let (fx, fy) = (x * scale - 0.5, y * scale - 0.5);
         let (x0, y0) = (fast_floor(fx), fast_floor(fy));
         let (tx, ty) = (fx - x0, fy - y0);
@@ -279,12 +304,8 @@ impl FibreMask {
             let k = cy * self.res + cx;
             f32::from(u8::from(mask[k / 64] >> (k % 64) & 1 != 0))
         };
-        // Each axis wraps once (an integer division, the dearest instruction here); the next
-        // cell wraps by a comparison.
-        let (cx, cy) = (
-            (x0 as i64).rem_euclid(n) as usize,
-            (y0 as i64).rem_euclid(n) as usize,
-        );
+        // Each axis wraps once; the next cell wraps by a comparison.
+        let (cx, cy) = (self.wrap(x0), self.wrap(y0));
         let next = |c: usize| if c + 1 == self.res { 0 } else { c + 1 };
         let (cx1, cy1) = (next(cx), next(cy));
         let lo = bit(cx, cy) * (1.0 - tx) + bit(cx1, cy) * tx;
