@@ -272,12 +272,13 @@ impl FibreMask {
 
     /// The cell `c mod res` of an integral cell coordinate `c`, as `(c as i64).rem_euclid(res)`
     /// gives it, without its 64-bit integer division (the dearest instruction of a close-up
-    /// sample, two a point): below 2²⁴ every step is exact in `f32` (the quotient from a
-    /// product may be one off, which the comparisons put right); beyond, the division.
+    /// sample, two a point): below 2²³, with `res` below 2²³ too, every step is exact in `f32`
+    /// (the quotient from a product may be one off, which the comparisons put right, and its
+    /// product with `res` stays below 2²⁴); beyond, the division.
     #[inline(always)]
     fn wrap(&self, c: f32) -> usize {
         let n = self.res as f32;
-        if !(c.abs() < 16_777_216.0) {
+        if !(c.abs() < 8_388_608.0) || self.res >= 1 << 23 {
             return (c as i64).rem_euclid(self.res as i64) as usize;
         }
         let r = c - fast_floor(c * self.inv_res) * n;
@@ -775,6 +776,35 @@ fn thread_axes(side: Side, kind: ThreadKind) -> (usize, Vec3, Vec3) {
 mod tests {
     use super::*;
     use crate::testing::Pcg;
+
+    /// A fibre-mask cell wraps round the period to the cell the integer remainder gives, for
+    /// every size of mask, over both signs, near the limit of exact floats and past it, and
+    /// for NaN.
+    #[test]
+    fn a_mask_cell_wraps_as_the_remainder_does() {
+        for res in [1usize, 2, 3, 37, 64, 1000, 4099] {
+            let mask = FibreMask {
+                period_mm: 1.0,
+                res,
+                cells_per_mm: res as f32,
+                inv_res: 1.0 / res as f32,
+                bits: [Vec::new(), Vec::new()],
+            };
+            let mut cs: Vec<f32> = (-20_000..20_000).map(|c| c as f32).collect();
+            for big in [8_388_607.0f32, 8_388_608.0, 16_777_215.0, 3e9, 1e20] {
+                cs.extend([big, -big, big - 1.0, -(big - 1.0)]);
+            }
+            for k in 1..2000 {
+                cs.push((k * res) as f32);
+                cs.push(-((k * res) as f32));
+            }
+            for c in cs {
+                let want = (c as i64).rem_euclid(res as i64) as usize;
+                assert_eq!(mask.wrap(c), want, "{c} mod {res}");
+            }
+            assert_eq!(mask.wrap(f32::NAN), 0);
+        }
+    }
 
     /// In the band between near and far, a vertex's calls at once give what they give one
     /// by one (the models' values and densities blended at the light and at a sample drawn
