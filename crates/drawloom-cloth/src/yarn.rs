@@ -268,10 +268,14 @@ impl YarnShape {
         };
         let (sa, ca) = alpha.sin_cos();
         let (sb, cb) = beta.sin_cos();
-        let n_t = (Vec3::Z * (ca * cb) + across * sa + axis * (ca * sb)).normalize();
+        // Unit lengths by construction, so only `a_t` is normalised: `axis`, `across` and `z`
+        // are orthonormal, so `|n_t|² = c_α² c_β² + s_α² + c_α² s_β² = 1`; `a_t ⊥ right`,
+        // both unit, and the lean is ±1, so `|fibre|² = cos² ψ + sin² ψ = 1`. (Each
+        // normalisation was a square root and a division on the point's chain.)
+        let n_t = Vec3::Z * (ca * cb) + across * sa + axis * (ca * sb);
         let a_t = (axis - axis.dot(n_t) * n_t).normalize();
         let right = a_t.cross(n_t);
-        let fibre = (a_t * self.cos_psi[pop] + right * self.lean_sin_psi[pop]).normalize();
+        let fibre = a_t * self.cos_psi[pop] + right * self.lean_sin_psi[pop];
         let frame = [fibre, n_t.cross(fibre), n_t];
         let ends = match segment {
             Segment::Rise | Segment::Dive => 1.0 - self.shadow * (1.0 - smoothstep(1.0 - e)),
