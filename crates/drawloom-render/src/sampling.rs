@@ -178,6 +178,37 @@ pub struct PixelSampler {
     index: u32,
     /// `index`, bit-reversed: what the scrambles take.
     index_reversed: u32,
+    /// What depends on the pixel alone, hashed once for all its samples: the film position's
+    /// two scramble seeds, and the seeds of the first vertex's two groups, which nearly every
+    /// sample draws (eight hashes a sample, before).
+    film_lanes: [u32; 2],
+    first_vertex: [GroupSeeds; 2],
+}
+
+/// The seeds of one group of four dimensions: the shuffle of the sample index, and each
+/// dimension's own scramble.
+#[derive(Clone, Copy, Debug)]
+struct GroupSeeds {
+    shuffle: u32,
+    lanes: [u32; 4],
+}
+
+impl GroupSeeds {
+    /// Group `group`'s seeds in the pixel hashed to `pixel`.
+    #[inline]
+    fn new(pixel: u32, group: u32) -> GroupSeeds {
+        let seed = hash2(pixel, group.wrapping_mul(0x68e3_1da4));
+        GroupSeeds {
+            shuffle: hash2(seed, 0xa511_e9b3),
+            lanes: lane_seeds(seed),
+        }
+    }
+}
+
+/// The scramble seeds of a group's four dimensions, from the group's seed.
+#[inline]
+fn lane_seeds(seed: u32) -> [u32; 4] {
+    std::array::from_fn(|d| hash2(seed, d as u32))
 }
 
 /// What one path vertex draws: the light to sample and a point on it, whether to pass
@@ -202,10 +233,18 @@ impl PixelSampler {
     /// Sample `index` of the pixel at `(x, y)`, for `seed`.
     pub fn new(seed: u64, x: usize, y: usize, index: u32) -> PixelSampler {
         let s = hash2(seed as u32, (seed >> 32) as u32);
+        let pixel = hash2(hash2(s, x as u32), y as u32);
+        let [film_0, film_1, _, _] = lane_seeds(pixel);
+        let first = PIXEL_DIMS / 4;
         PixelSampler {
-            pixel: hash2(hash2(s, x as u32), y as u32),
+            pixel,
             index,
             index_reversed: index.reverse_bits(),
+            film_lanes: [film_0, film_1],
+            first_vertex: [
+                GroupSeeds::new(pixel, first),
+                GroupSeeds::new(pixel, first + 1),
+            ],
         }
     }
 
@@ -214,9 +253,9 @@ impl PixelSampler {
     #[inline]
     pub fn with_index(&self, index: u32) -> PixelSampler {
         PixelSampler {
-            pixel: self.pixel,
             index,
             index_reversed: index.reverse_bits(),
+            ..*self
         }
     }
 
@@ -225,7 +264,8 @@ impl PixelSampler {
     pub fn pixel(&self) -> [f32; 2] {
         // A group of its own, seeded by the pixel; the last two lanes go unused.
         let point = |d| sobol_reversed(self.index_reversed, d);
-        let [a, b, _, _] = scramble([point(0), point(1), 0, 0], [self.pixel]);
+        let [f0, f1] = self.film_lanes;
+        let [a, b, _, _] = scramble([point(0), point(1), 0, 0], [f0, f1, 0, 0]);
         [a, b]
     }
 
@@ -244,7 +284,7 @@ impl PixelSampler {
             bsdf_u1,
             bsdf_lobe,
             roulette,
-        ] = self.two_groups(group);
+        ] = self.two_groups(group, vertex == 0);
         VertexSamples {
             light_choice,
             light: [light_u0, light_u1],
@@ -258,14 +298,24 @@ impl PixelSampler {
     /// Groups `group` and `group + 1` side by side: what two calls of [`PixelSampler::group`]
     /// give, with the last steps of all eight dimensions in one pass (one 8-lane vector each
     /// with AVX2).
-    fn two_groups(&self, group: u32) -> [f32; 8] {
+    /// `first_vertex`: the groups are the first vertex's, whose seeds the sampler holds.
+    fn two_groups(&self, group: u32, first_vertex: bool) -> [f32; 8] {
         if group + 1 >= SOBOL_GROUPS {
             let [a, b] = [self.group(group), self.group(group + 1)];
             return std::array::from_fn(|k| if k < 4 { a[k] } else { b[k - 4] });
         }
-        let (first, second) = (self.group_points(group), self.group_points(group + 1));
-        let points = std::array::from_fn(|k| if k < 4 { first.0[k] } else { second.0[k - 4] });
-        scramble(points, [first.1, second.1])
+        let [a, b] = if first_vertex {
+            self.first_vertex
+        } else {
+            [
+                GroupSeeds::new(self.pixel, group),
+                GroupSeeds::new(self.pixel, group + 1),
+            ]
+        };
+        let (first, second) = (self.group_points(&a), self.group_points(&b));
+        let points = std::array::from_fn(|k| if k < 4 { first[k] } else { second[k - 4] });
+        let lanes = std::array::from_fn(|k| if k < 4 { a.lanes[k] } else { b.lanes[k - 4] });
+        scramble(points, lanes)
     }
 
     /// The four dimensions of group `group` (dimensions `4 group` to `4 group + 3`).
@@ -278,41 +328,30 @@ impl PixelSampler {
             }
             return out;
         }
-        let (points, seed) = self.group_points(group);
-        scramble(points, [seed])
+        let seeds = GroupSeeds::new(self.pixel, group);
+        scramble(self.group_points(&seeds), seeds.lanes)
     }
 
-    /// A Sobol group's four points, still bit-reversed and unscrambled, and the seed of their
-    /// scrambles.
+    /// A Sobol group's four points, still bit-reversed and unscrambled.
     #[inline]
-    fn group_points(&self, group: u32) -> ([u32; 4], u32) {
-        let seed = hash2(self.pixel, group.wrapping_mul(0x68e3_1da4));
+    fn group_points(&self, seeds: &GroupSeeds) -> [u32; 4] {
         // Each group sees the samples in its own order, so that its points pair with the
         // other groups' at random while keeping their own stratification.
         // The shuffled index, and each point, stay bit-reversed until the last step.
-        let index = owen_scramble_reversed(self.index_reversed, hash2(seed, 0xa511_e9b3));
-        (std::array::from_fn(|d| sobol_reversed(index, d)), seed)
+        let index = owen_scramble_reversed(self.index_reversed, seeds.shuffle);
+        std::array::from_fn(|d| sobol_reversed(index, d))
     }
 }
 
 /// The groups that draw from the Sobol sequence; the ones after draw from a hash.
 const SOBOL_GROUPS: u32 = (PIXEL_DIMS + SOBOL_VERTICES * DIMS_PER_VERTEX) / 4;
 
-/// The last steps of `N` dimensions, `G` groups of four, lane by lane with no branch, so
-/// that the compiler makes vectors of them: each point's own scramble, seeded from its
-/// group's seed (`seeds[lane / 4]`) and its dimension in the group, then out of the
-/// reversed domain into `[0, 1)`.
+/// The last steps of `N` dimensions, lane by lane with no branch, so that the compiler makes
+/// vectors of them: each point's own scramble, seeded by `lane_seeds` (its group's
+/// [`lane_seeds`]), then out of the reversed domain into `[0, 1)`.
 #[inline(always)]
-fn scramble_portable<const N: usize, const G: usize>(
-    points: [u32; N],
-    seeds: [u32; G],
-) -> [f32; N] {
-    const { assert!(N == 4 * G) };
+fn scramble_portable<const N: usize>(points: [u32; N], lane_seeds: [u32; N]) -> [f32; N] {
     let mut x = points;
-    let mut lane_seeds = [0u32; N];
-    for (k, s) in lane_seeds.iter_mut().enumerate() {
-        *s = hash2(seeds[k / 4], (k % 4) as u32);
-    }
     for l in 0..N {
         x[l] = owen_scramble_reversed(x[l], lane_seeds[l]);
     }
@@ -327,19 +366,19 @@ fn scramble_portable<const N: usize, const G: usize>(
 /// byte shuffle make the hashes and the bit reversals one vector each, of eight lanes;
 /// baseline x86-64 has neither). The same bits.
 #[inline]
-fn scramble<const N: usize, const G: usize>(points: [u32; N], seeds: [u32; G]) -> [f32; N] {
+fn scramble<const N: usize>(points: [u32; N], lane_seeds: [u32; N]) -> [f32; N] {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the processor has AVX2, checked just above.
-        return unsafe { scramble_avx2(points, seeds) };
+        return unsafe { scramble_avx2(points, lane_seeds) };
     }
-    scramble_portable(points, seeds)
+    scramble_portable(points, lane_seeds)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn scramble_avx2<const N: usize, const G: usize>(points: [u32; N], seeds: [u32; G]) -> [f32; N] {
-    scramble_portable(points, seeds)
+fn scramble_avx2<const N: usize>(points: [u32; N], lane_seeds: [u32; N]) -> [f32; N] {
+    scramble_portable(points, lane_seeds)
 }
 
 /// A uniformly distributed direction on the unit sphere.
@@ -511,16 +550,18 @@ mod tests {
             let one_by_one: [f32; 4] = std::array::from_fn(|d| {
                 to_unit(owen_scramble_reversed(points[d], hash2(seed, d as u32)).reverse_bits())
             });
-            let fast = scramble(points, [seed]);
+            let fast = scramble(points, lane_seeds(seed));
             assert_eq!(fast.map(f32::to_bits), one_by_one.map(f32::to_bits));
-            assert_eq!(scramble_portable(points, [seed]), one_by_one);
+            assert_eq!(scramble_portable(points, lane_seeds(seed)), one_by_one);
             let other = [0; 4].map(|_: u32| rng.next_u32());
             let second = rng.next_u32();
             let eight: [u32; 8] =
                 std::array::from_fn(|k| if k < 4 { points[k] } else { other[k - 4] });
-            let both = scramble(eight, [seed, second]);
-            let portable = scramble_portable(eight, [seed, second]);
-            let apart = [scramble(points, [seed]), scramble(other, [second])].concat();
+            let (a, b) = (lane_seeds(seed), lane_seeds(second));
+            let lanes: [u32; 8] = std::array::from_fn(|k| if k < 4 { a[k] } else { b[k - 4] });
+            let both = scramble(eight, lanes);
+            let portable = scramble_portable(eight, lanes);
+            let apart = [scramble(points, a), scramble(other, b)].concat();
             assert_eq!(
                 both.map(f32::to_bits).to_vec(),
                 apart.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
