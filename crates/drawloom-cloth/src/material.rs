@@ -278,7 +278,7 @@ impl FibreMask {
     #[inline(always)]
     fn wrap(&self, c: f32) -> usize {
         let n = self.res as f32;
-        if !(c.abs() < 8_388_608.0) || self.res >= 1 << 23 {
+        if c.is_nan() || c.abs() >= 8_388_608.0 || self.res >= 1 << 23 {
             return (c as i64).rem_euclid(self.res as i64) as usize;
         }
         let r = c - fast_floor(c * self.inv_res) * n;
