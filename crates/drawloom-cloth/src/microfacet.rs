@@ -315,7 +315,7 @@ impl Population {
 
     /// The Cook–Torrance lobe of eq. 5, `D' G / (4 cos θi cos θo)` with `D' = D / ⟨h·n⟩`,
     /// without Fresnel.
-    #[inline]
+    #[inline(always)]
     pub fn cook_torrance(&self, wo: Vec3, wi: Vec3, h: Vec3) -> f32 {
         if wo.z <= 0.0 || wi.z <= 0.0 {
             return 0.0;
@@ -400,7 +400,7 @@ impl Population {
     }
 
     /// The solid-angle density with which [`Population::sample_h`] draws `h`.
-    #[inline]
+    #[inline(always)]
     pub fn pdf_h(&self, h: Vec3) -> f32 {
         if h.z <= 0.0 {
             return 0.0;
@@ -430,7 +430,7 @@ pub struct TwoLobeHg {
 
 impl TwoLobeHg {
     /// The value at scattering cosine `c` (1 is straight on).
-    #[inline]
+    #[inline(always)]
     pub fn eval(&self, c: f32) -> f32 {
         // `x^1.5` as `x √x`: a square root where `powf` would take a log and an exp.
         let hg = |g: f32| {
@@ -476,7 +476,7 @@ impl TwoLobeHg {
 
     /// The solid-angle density of [`TwoLobeHg::sample_transmission`] at `wi` (far side): the
     /// phase function's at `wi` and at its mirror image, which lands there too.
-    #[inline]
+    #[inline(always)]
     pub fn pdf_transmission(&self, wo: Vec3, wi: Vec3) -> f32 {
         if wi.z >= 0.0 {
             return 0.0;
