@@ -237,6 +237,7 @@ impl ClassMix<'_> {
 
     /// Light through the threads, per unit of the phase function and the slant's factor: what
     /// the yarn lets through, less what the lobes took on the way out.
+    #[inline(always)]
     pub(crate) fn transmit_with(&self, ao: &Dir) -> Rgb {
         let t = self.side_tables();
         let mut out = Rgb::ZERO;

@@ -507,7 +507,7 @@ pub(crate) fn reflect(wo: Vec3, h: Vec3) -> Vec3 {
 
 /// Pick one of several lobes by `u` with the given (unnormalised) weights; returns the index and
 /// `u` rescaled to `[0, 1)` within the chosen lobe's share.
-#[inline]
+#[inline(always)]
 pub(crate) fn pick(weights: &[f32], u: f32) -> Option<(usize, f32)> {
     let total: f32 = weights.iter().sum();
     if total <= 0.0 || !total.is_finite() {

@@ -23,7 +23,7 @@ use std::f32::consts::{FRAC_PI_2, PI};
 /// the baseline x86-64 has no rounding instruction, so `f32::floor` is a library call, four of
 /// them a close-up sample. A float of magnitude 2²³ or more is an integer, and a NaN fails the
 /// comparison: both are their own floor; below, truncation is exact.
-#[inline]
+#[inline(always)]
 pub fn floor(x: f32) -> f32 {
     if x.abs() < 8_388_608.0 {
         let t = x as i32 as f32;
@@ -34,7 +34,7 @@ pub fn floor(x: f32) -> f32 {
 }
 
 /// `asin x` for `x ∈ [−1, 1]` (clamped into it; NaN stays NaN).
-#[inline]
+#[inline(always)]
 pub fn asin(x: f32) -> f32 {
     // Not `min`, which would take 1 for a NaN.
     let a = if x.abs() > 1.0 { 1.0 } else { x.abs() };
@@ -57,7 +57,7 @@ pub fn asin(x: f32) -> f32 {
 /// polynomial of degree 7 (within 2·10⁻⁸ of `acos` in exact arithmetic), reflected for
 /// `x < 0`. A rectangular light seen from a point takes four of these (its corners' angles):
 /// the library's took 7 % of a sample on the gaps lit from behind, a rectangle under the cloth.
-#[inline]
+#[inline(always)]
 pub fn acos(x: f32) -> f32 {
     let a = x.abs().min(1.0);
     // The fit's own constant term, 1.5707963050 (this `f32`), not π/2.
