@@ -534,9 +534,9 @@ impl ClothMaterial {
     pub fn pass_through(&self, side: Side, x: f32, y: f32, footprint: Footprint, wo: Vec3) -> Rgb {
         let w = self.far_weight(footprint.radius());
         let far = if w > 0.0 {
-            let t = self.maps.lookup_aniso(side, x, y, footprint.a, footprint.b);
+            let gap = self.maps.gap_aniso(side, x, y, footprint.a, footprint.b);
             let depth = self.depth_mm / self.maps.cell_mm();
-            crate::distant::gap_open(t.gap.max(0.0).sqrt(), depth, wo)
+            crate::distant::gap_open(gap.max(0.0).sqrt(), depth, wo)
         } else {
             0.0
         };

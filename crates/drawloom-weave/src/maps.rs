@@ -240,6 +240,22 @@ impl Cells {
 }
 
 impl Cells {
+    /// [`Cells::bilinear`]'s `gap` alone, summed in the same order (the same bits).
+    #[inline(always)]
+    fn gap_bilinear(&self, cols: [usize; 2], rows: [usize; 2], fu: f32, fv: f32) -> f32 {
+        let wu = [1.0 - fu, fu];
+        let wv = [1.0 - fv, fv];
+        let mut gap = 0.0;
+        for (ri, &j) in rows.iter().enumerate() {
+            let b = self.weft[j].0;
+            for (ci, &i) in cols.iter().enumerate() {
+                let a = self.warp[i].0;
+                gap += wu[ci] * wv[ri] * (1.0 - a) * (1.0 - b);
+            }
+        }
+        gap
+    }
+
     /// Bilinear mix of the four cells `cols × rows` (weights `1 − fu, fu` and `1 − fv, fv`),
     /// written out so the shared thread data is read once.
     #[inline(always)]
@@ -795,9 +811,17 @@ impl WeaveMaps {
         ratio.log2().clamp(0.0, top)
     }
 
-    /// Bilinear at one level, wrapping.
-    #[inline]
-    fn bilinear(&self, side: Side, level: usize, c0: usize, x: f32, r0: usize, y: f32) -> Texel {
+    /// The texels a bilinear lookup at one level mixes, and the weights of the second column
+    /// and row: `([ca, cb], fu, [ra, rb], fv)`, wrapping.
+    #[inline(always)]
+    fn bilinear_cells(
+        &self,
+        level: usize,
+        c0: usize,
+        x: f32,
+        r0: usize,
+        y: f32,
+    ) -> ([usize; 2], f32, [usize; 2], f32) {
         let l = &self.levels[level];
         let c = c0 >> level;
         let r = r0 >> level;
@@ -805,6 +829,14 @@ impl WeaveMaps {
         let v = (y - l.row_start[r]) / l.row_height[r] - 0.5;
         let (ca, cb, fu) = neighbours(c, u, l.width);
         let (ra, rb, fv) = neighbours(r, v, l.height);
+        ([ca, cb], fu, [ra, rb], fv)
+    }
+
+    /// Bilinear at one level, wrapping.
+    #[inline]
+    fn bilinear(&self, side: Side, level: usize, c0: usize, x: f32, r0: usize, y: f32) -> Texel {
+        let l = &self.levels[level];
+        let ([ca, cb], fu, [ra, rb], fv) = self.bilinear_cells(level, c0, x, r0, y);
         if let LevelData::Cells(cells) = &l.data {
             return cells.bilinear(side, [ca, cb], [ra, rb], fu, fv);
         }
@@ -815,17 +847,58 @@ impl WeaveMaps {
         t
     }
 
+    /// [`WeaveMaps::bilinear`]'s `gap` alone, in the same order of operations.
+    #[inline]
+    fn gap_bilinear(&self, side: Side, level: usize, c0: usize, x: f32, r0: usize, y: f32) -> f32 {
+        let l = &self.levels[level];
+        let ([ca, cb], fu, [ra, rb], fv) = self.bilinear_cells(level, c0, x, r0, y);
+        let texels = match &l.data {
+            LevelData::Cells(cells) => return cells.gap_bilinear([ca, cb], [ra, rb], fu, fv),
+            LevelData::Texels { front, back } => match side {
+                Side::Front => front,
+                Side::Back => back,
+            },
+        };
+        let gap = |c: usize, r: usize| texels[r * l.width + c].gap;
+        let mut g = (1.0 - fu) * (1.0 - fv) * gap(ca, ra);
+        g += fu * (1.0 - fv) * gap(cb, ra);
+        g += (1.0 - fu) * fv * gap(ca, rb);
+        g += fu * fv * gap(cb, rb);
+        g
+    }
+
+    /// The level below a fractional level, and the weight of the one above where there is
+    /// one (0 otherwise).
+    #[inline(always)]
+    fn levels_around(&self, level: f32) -> (usize, f32) {
+        let lo = fast_floor(level) as usize;
+        let f = level - lo as f32;
+        (lo, if lo + 1 < self.levels.len() { f } else { 0.0 })
+    }
+
     fn trilinear_at(&self, side: Side, x: f32, y: f32, level: f32) -> Texel {
         let (c0, x) = self.cols.find(x);
         let (r0, y) = self.rows.find(y);
-        let lo = fast_floor(level) as usize;
-        let f = level - lo as f32;
+        let (lo, f) = self.levels_around(level);
         let mut t = self.bilinear(side, lo, c0, x, r0, y);
-        if f > 0.0 && lo + 1 < self.levels.len() {
+        if f > 0.0 {
             t = t.scaled(1.0 - f);
             t.add_scaled(&self.bilinear(side, lo + 1, c0, x, r0, y), f);
         }
         t
+    }
+
+    /// [`WeaveMaps::trilinear_at`]'s `gap` alone, the same bits.
+    fn gap_trilinear_at(&self, side: Side, x: f32, y: f32, level: f32) -> f32 {
+        let (c0, x) = self.cols.find(x);
+        let (r0, y) = self.rows.find(y);
+        let (lo, f) = self.levels_around(level);
+        let mut g = self.gap_bilinear(side, lo, c0, x, r0, y);
+        if f > 0.0 {
+            g = (1.0 - f) * g;
+            g += f * self.gap_bilinear(side, lo + 1, c0, x, r0, y);
+        }
+        g
     }
 
     /// The texel of `level` that holds `(x, y)` mm, unfiltered (point sampling). Coordinates wrap.
@@ -844,24 +917,48 @@ impl WeaveMaps {
     /// The maps filtered over an elliptical footprint with axes `a` and `b` (mm vectors in the
     /// fabric plane), by up to eight probes along the longer axis.
     pub fn lookup_aniso(&self, side: Side, x: f32, y: f32, a: [f32; 2], b: [f32; 2]) -> Texel {
-        // Neither `hypot` nor `ceil`, library calls here: a footprint is far from overflowing.
-        let la = (a[0] * a[0] + a[1] * a[1]).sqrt();
-        let lb = (b[0] * b[0] + b[1] * b[1]).sqrt();
-        let (major, lmaj, lmin) = if la >= lb { (a, la, lb) } else { (b, lb, la) };
-        let minor = lmin.max(lmaj / 8.0);
-        let probes = (-fast_floor(-lmaj / minor.max(f32::MIN_POSITIVE)) as usize).clamp(1, 8);
-        let level = self.level_for(minor);
+        let (major, level, probes) = self.probes(a, b);
         if probes == 1 {
             return self.trilinear_at(side, x, y, level);
         }
         let mut sum = Texel::default();
         let w = 1.0 / probes as f32;
         for k in 0..probes {
-            let s = (k as f32 + 0.5) / probes as f32 * 2.0 - 1.0;
+            let s = probe_offset(k, probes);
             let t = self.trilinear_at(side, x + s * major[0], y + s * major[1], level);
             sum.add_scaled(&t, w);
         }
         sum
+    }
+
+    /// `lookup_aniso(side, x, y, a, b).gap`, the same bits, from the gap channel alone: all a
+    /// shadow ray that crosses the cloth at a distance asks of the maps. The whole texel
+    /// took about 1,200 instructions a crossing on the bench's drape.
+    pub fn gap_aniso(&self, side: Side, x: f32, y: f32, a: [f32; 2], b: [f32; 2]) -> f32 {
+        let (major, level, probes) = self.probes(a, b);
+        if probes == 1 {
+            return self.gap_trilinear_at(side, x, y, level);
+        }
+        let mut sum = 0.0;
+        let w = 1.0 / probes as f32;
+        for k in 0..probes {
+            let s = probe_offset(k, probes);
+            sum += w * self.gap_trilinear_at(side, x + s * major[0], y + s * major[1], level);
+        }
+        sum
+    }
+
+    /// How [`WeaveMaps::lookup_aniso`] covers the footprint with axes `a` and `b`: the major
+    /// axis, the level of the minor one, and the number of probes along the major one.
+    #[inline(always)]
+    fn probes(&self, a: [f32; 2], b: [f32; 2]) -> ([f32; 2], f32, usize) {
+        // Neither `hypot` nor `ceil`, library calls here: a footprint is far from overflowing.
+        let la = (a[0] * a[0] + a[1] * a[1]).sqrt();
+        let lb = (b[0] * b[0] + b[1] * b[1]).sqrt();
+        let (major, lmaj, lmin) = if la >= lb { (a, la, lb) } else { (b, lb, la) };
+        let minor = lmin.max(lmaj / 8.0);
+        let probes = (-fast_floor(-lmaj / minor.max(f32::MIN_POSITIVE)) as usize).clamp(1, 8);
+        (major, self.level_for(minor), probes)
     }
 
     /// What is at `(x, y)` mm on `side`. Coordinates wrap.
@@ -1017,6 +1114,12 @@ impl WeaveMaps {
 fn next_of(k: usize, n: usize) -> usize {
     debug_assert!(k < n);
     if k + 1 >= n { 0 } else { k + 1 }
+}
+
+/// Where probe `k` of `probes` lies along the major axis, in `[−1, 1]`.
+#[inline(always)]
+fn probe_offset(k: usize, probes: usize) -> f32 {
+    (k as f32 + 0.5) / probes as f32 * 2.0 - 1.0
 }
 
 /// `(k + n − 1) mod n` for `k < n`, by a comparison.

@@ -150,6 +150,51 @@ fn lookups_wrap_and_blend_levels() {
     );
 }
 
+/// The gap channel looked up alone is the whole lookup's gap, bit for bit: at every level
+/// (cells and texels, and between two), round and long footprints (one probe to eight), both
+/// sides, coordinates past the repeat and below zero, on a weave with gaps of uneven sizes.
+#[test]
+fn the_gap_alone_is_the_lookups_gap() {
+    let options = WeaveOptions {
+        warp_spacing_mm: Some(0.8),
+        weft_spacing_mm: Some(0.6),
+        warp_thickness_ratio: Some(0.731),
+        weft_thickness_ratio: Some(0.587),
+        ..Default::default()
+    };
+    let m = maps(
+        &["##..#.", ".##..#", "#.##..", ".#.##.", "..#.##", "#..#.#"],
+        &options,
+    );
+    let mut state = 12345u32;
+    let mut unit = || {
+        state ^= state << 13;
+        state ^= state >> 17;
+        state ^= state << 5;
+        (state >> 8) as f32 / (1u32 << 24) as f32
+    };
+    let mut probes_seen = std::collections::BTreeSet::new();
+    for k in 0..20_000 {
+        let side = if k % 2 == 0 { Side::Front } else { Side::Back };
+        let (x, y) = (unit() * 20.0 - 6.0, unit() * 20.0 - 6.0);
+        // Radii from a hundredth of a cell to past the repeat, some eight times longer one way.
+        let major = 0.01 * 500f32.powf(unit());
+        let minor = major / (1.0 + 7.0 * unit() * unit());
+        let angle = unit() * std::f32::consts::TAU;
+        let (s, c) = angle.sin_cos();
+        let (a, b) = ([major * c, major * s], [-minor * s, minor * c]);
+        probes_seen.insert(((major / minor.max(major / 8.0)).ceil() as usize).clamp(1, 8));
+        let whole = m.lookup_aniso(side, x, y, a, b).gap;
+        let alone = m.gap_aniso(side, x, y, a, b);
+        assert_eq!(
+            alone.to_bits(),
+            whole.to_bits(),
+            "{side:?} ({x}, {y}) {a:?} {b:?}"
+        );
+    }
+    assert!(probes_seen.len() >= 6, "{probes_seen:?}");
+}
+
 #[test]
 fn point_query_regions_match_fractions() {
     let options = WeaveOptions {
