@@ -895,7 +895,7 @@ impl WeaveMaps {
         let (lo, f) = self.levels_around(level);
         let mut g = self.gap_bilinear(side, lo, c0, x, r0, y);
         if f > 0.0 {
-            g = (1.0 - f) * g;
+            g *= 1.0 - f;
             g += f * self.gap_bilinear(side, lo + 1, c0, x, r0, y);
         }
         g
