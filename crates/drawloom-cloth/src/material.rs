@@ -664,6 +664,7 @@ impl ClothMaterial {
     }
 
     /// The yarn's shape where the point query `q` sees thread `v`: its population and point.
+    #[inline(always)]
     fn yarn_point(
         &self,
         side: Side,

@@ -983,6 +983,7 @@ fn uv_delta(dp: Vec3, dpdu: Vec3, dpdv: Vec3) -> Vec2 {
 
 /// The footprint at a primary hit, in UV units: half a pixel's extent each way, from where
 /// the ray's differentials meet the hit's plane.
+#[inline(always)]
 fn footprint_uv(o: Vec3, d: Vec3, ddx: Vec3, ddy: Vec3, hit: &Hit) -> Vec2 {
     let n = hit.ng;
     let plane = n.dot(hit.p - o);

@@ -485,6 +485,7 @@ impl Scene {
     }
 
     /// The side facing a viewer along `d`, and its frame (`t_warp`, `t_weft`, `n`).
+    #[inline(always)]
     fn frame(&self, hit: &Hit, d: Vec3) -> (Side, [Vec3; 3]) {
         let side = hit.side_facing(d);
         let ng = if side == Side::Front { hit.ng } else { -hit.ng };
