@@ -150,18 +150,23 @@ fn lookups_wrap_and_blend_levels() {
     );
 }
 
-/// The gap channel looked up alone is the whole lookup's gap, bit for bit: at every level
-/// (cells and texels, and between two), round and long footprints (one probe to eight), both
-/// sides, coordinates past the repeat and below zero, on a weave with gaps of uneven sizes.
-#[test]
-fn the_gap_alone_is_the_lookups_gap() {
-    let options = WeaveOptions {
+/// Spacings and thicknesses that leave gaps of uneven sizes between threads.
+fn uneven_gaps() -> WeaveOptions {
+    WeaveOptions {
         warp_spacing_mm: Some(0.8),
         weft_spacing_mm: Some(0.6),
         warp_thickness_ratio: Some(0.731),
         weft_thickness_ratio: Some(0.587),
         ..Default::default()
-    };
+    }
+}
+
+/// The gap channel looked up alone is the whole lookup's gap, bit for bit: at every level
+/// (cells and texels, and between two), round and long footprints (one probe to eight), both
+/// sides, coordinates past the repeat and below zero, on a weave with gaps of uneven sizes.
+#[test]
+fn the_gap_alone_is_the_lookups_gap() {
+    let options = uneven_gaps();
     let m = maps(
         &["##..#.", ".##..#", "#.##..", ".#.##.", "..#.##", "#..#.#"],
         &options,
@@ -197,13 +202,7 @@ fn the_gap_alone_is_the_lookups_gap() {
 
 #[test]
 fn point_query_regions_match_fractions() {
-    let options = WeaveOptions {
-        warp_spacing_mm: Some(0.8),
-        weft_spacing_mm: Some(0.6),
-        warp_thickness_ratio: Some(0.731),
-        weft_thickness_ratio: Some(0.587),
-        ..Default::default()
-    };
+    let options = uneven_gaps();
     let m = maps(&["#..", ".#.", "..#"], &options);
     let n = 2500;
     for (i, j) in [(0, 0), (1, 0), (2, 1)] {
