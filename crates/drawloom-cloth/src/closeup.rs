@@ -95,16 +95,21 @@ pub(crate) enum Surface {
 /// The part of an evaluation that depends on `wo` alone: `wo` in the thread's frame, the
 /// lobe's albedo seen from there, what a slanted path lets through that way, the lobe
 /// weights of [`CloseUp::sample`] and the inverse of their sum (0 where it is not positive),
-/// and on a warp point the share the raised picks leave seen with, where they hide some, the
-/// flat weft's own part.
+/// and where the raised picks hide part of a warp point from `wo`, what they leave seen.
 struct Outgoing {
     lo: Vec3,
     e_o: f32,
     s_o: f32,
     w: [f32; 3],
     inv_total: f32,
+    hidden: Option<Hidden>,
+}
+
+/// A warp point the raised picks hide in part from `wo`: the share still seen (below 1), and
+/// the flat weft's own part of its reflection, seen in the rest.
+struct Hidden {
     seen: f32,
-    weft: Option<WeftFrom>,
+    weft: WeftFrom,
 }
 
 /// Everything the close-up model needs at one point, by value.
@@ -208,21 +213,20 @@ impl CloseUp<'_> {
                         + 1e-3,
                     thread * (1.0 - e_o) * luminance(*body_t) * s_o + 1e-3,
                 ];
-                let (seen, weft) = match &self.hiding {
-                    Some(hide) => {
-                        let seen = warp_seen(hide.depth, wo);
-                        (seen, (seen < 1.0).then(|| hide.weft.from(wo)))
-                    }
-                    None => (1.0, None),
-                };
+                let hidden = self.hiding.as_ref().and_then(|hide| {
+                    let seen = warp_seen(hide.depth, wo);
+                    (seen < 1.0).then(|| Hidden {
+                        seen,
+                        weft: hide.weft.from(wo),
+                    })
+                });
                 Outgoing {
                     lo,
                     e_o,
                     s_o,
                     w,
                     inv_total: inverse_sum(&w),
-                    seen,
-                    weft,
+                    hidden,
                 }
             }
             Surface::Fibre { .. } => Outgoing {
@@ -231,8 +235,7 @@ impl CloseUp<'_> {
                 s_o: 1.0,
                 w: [0.0, 1.0, 0.0],
                 inv_total: 1.0,
-                seen: 1.0,
-                weft: None,
+                hidden: None,
             },
             Surface::Gap => Outgoing {
                 lo: wo,
@@ -240,8 +243,7 @@ impl CloseUp<'_> {
                 s_o: 1.0,
                 w: [0.0; 3],
                 inv_total: 0.0,
-                seen: 1.0,
-                weft: None,
+                hidden: None,
             },
         }
     }
@@ -315,20 +317,19 @@ impl CloseUp<'_> {
                     let own = *mask * spec + (*body_r + *body_t * back) * (coupling * FRAC_1_PI);
                     let seen = match &self.hiding {
                         Some(hide) => {
-                            let (so, si) = (out.seen, warp_seen(hide.depth, wi));
-                            match &out.weft {
+                            let si = warp_seen(hide.depth, wi);
+                            match &out.hidden {
                                 // Hidden from `wo`: the flat weft is seen in the share hidden.
-                                Some(from) => {
-                                    so * si * own
-                                        + (1.0 - so)
+                                Some(h) => {
+                                    h.seen * si * own
+                                        + (1.0 - h.seen)
                                             * (1.0 - si)
-                                            * hide.weft.reflect(from, wi, back)
+                                            * hide.weft.reflect(&h.weft, wi, back)
                                 }
                                 // Seen whole from `wo`: only `wi` can be hidden, and the weft
                                 // is seen in none of the point (its share, `(1 − so)(1 − si)`,
                                 // is 0).
-                                None if si < 1.0 => so * si * own,
-                                None => own,
+                                None => si * own,
                             }
                         }
                         None => own,
