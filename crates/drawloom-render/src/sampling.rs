@@ -235,15 +235,14 @@ impl PixelSampler {
         let s = hash2(seed as u32, (seed >> 32) as u32);
         let pixel = hash2(hash2(s, x as u32), y as u32);
         let [film_0, film_1, _, _] = lane_seeds(pixel);
-        let first = PIXEL_DIMS / 4;
         PixelSampler {
             pixel,
             index,
             index_reversed: index.reverse_bits(),
             film_lanes: [film_0, film_1],
             first_vertex: [
-                GroupSeeds::new(pixel, first),
-                GroupSeeds::new(pixel, first + 1),
+                GroupSeeds::new(pixel, FIRST_VERTEX_GROUP),
+                GroupSeeds::new(pixel, FIRST_VERTEX_GROUP + 1),
             ],
         }
     }
@@ -284,7 +283,7 @@ impl PixelSampler {
             bsdf_u1,
             bsdf_lobe,
             roulette,
-        ] = self.two_groups(group, vertex == 0);
+        ] = self.two_groups(group);
         VertexSamples {
             light_choice,
             light: [light_u0, light_u1],
@@ -298,20 +297,12 @@ impl PixelSampler {
     /// Groups `group` and `group + 1` side by side: what two calls of [`PixelSampler::group`]
     /// give, with the last steps of all eight dimensions in one pass (one 8-lane vector each
     /// with AVX2).
-    /// `first_vertex`: the groups are the first vertex's, whose seeds the sampler holds.
-    fn two_groups(&self, group: u32, first_vertex: bool) -> [f32; 8] {
+    fn two_groups(&self, group: u32) -> [f32; 8] {
         if group + 1 >= SOBOL_GROUPS {
             let [a, b] = [self.group(group), self.group(group + 1)];
             return std::array::from_fn(|k| if k < 4 { a[k] } else { b[k - 4] });
         }
-        let [a, b] = if first_vertex {
-            self.first_vertex
-        } else {
-            [
-                GroupSeeds::new(self.pixel, group),
-                GroupSeeds::new(self.pixel, group + 1),
-            ]
-        };
+        let [a, b] = [self.group_seeds(group), self.group_seeds(group + 1)];
         let (first, second) = (self.group_points(&a), self.group_points(&b));
         let points = std::array::from_fn(|k| if k < 4 { first[k] } else { second[k - 4] });
         let lanes = std::array::from_fn(|k| if k < 4 { a.lanes[k] } else { b.lanes[k - 4] });
@@ -328,8 +319,18 @@ impl PixelSampler {
             }
             return out;
         }
-        let seeds = GroupSeeds::new(self.pixel, group);
+        let seeds = self.group_seeds(group);
         scramble(self.group_points(&seeds), seeds.lanes)
+    }
+
+    /// Group `group`'s seeds: the sampler's own for the first vertex's two groups, hashed
+    /// for the others.
+    #[inline]
+    fn group_seeds(&self, group: u32) -> GroupSeeds {
+        match group.wrapping_sub(FIRST_VERTEX_GROUP) {
+            k @ (0 | 1) => self.first_vertex[k as usize],
+            _ => GroupSeeds::new(self.pixel, group),
+        }
     }
 
     /// A Sobol group's four points, still bit-reversed and unscrambled.
@@ -342,6 +343,9 @@ impl PixelSampler {
         std::array::from_fn(|d| sobol_reversed(index, d))
     }
 }
+
+/// The first group of the first vertex's two, after the film position's.
+const FIRST_VERTEX_GROUP: u32 = PIXEL_DIMS / 4;
 
 /// The groups that draw from the Sobol sequence; the ones after draw from a hash.
 const SOBOL_GROUPS: u32 = (PIXEL_DIMS + SOBOL_VERTICES * DIMS_PER_VERTEX) / 4;
