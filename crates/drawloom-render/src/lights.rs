@@ -402,6 +402,8 @@ impl SphericalRect {
         // them follow from their coordinates, without the cross products.
         let z2 = z0 * z0;
         let [rx0, rx1, ry0, ry1] = [x0, x1, y0, y1].map(|a| (a * a + z2).sqrt());
+        // The sampling and the density both take the angles from here (the polynomial acos
+        // of fastmath), so they agree.
         let angle = |c: f32| acos(c.clamp(-1.0, 1.0));
         let (g0, g1, g2, g3) = (
             angle(y0 * x1 / (ry0 * rx1)),

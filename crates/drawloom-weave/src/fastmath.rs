@@ -116,8 +116,8 @@ mod tests {
         }
     }
 
-    /// `asin` within 3 ulp (Cephes's fit is good to 2.5·10⁻⁷) over [−1, 1] (every 10⁻⁶, the ends and the switch at ½), odd,
-    /// and clamped past the ends.
+    /// `asin` within 3 ulp (Cephes's fit is good to 2.5·10⁻⁷) over [−1, 1] (every 10⁻⁶, the
+    /// ends and the switch at ½), odd, and clamped past the ends.
     #[test]
     fn asin_is_within_three_ulp() {
         let mut worst: f64 = 0.0;
