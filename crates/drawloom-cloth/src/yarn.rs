@@ -261,13 +261,14 @@ impl YarnShape {
         let c = c.clamp(-1.0, 1.0);
         let e = c.abs();
         let alpha = self.flatness[pop] * fastmath::asin(u);
-        let beta = match segment {
-            Segment::Rise | Segment::Dive => self.crimp * c,
-            Segment::Flat => 0.0,
-            Segment::Dip => -self.crimp * c,
-        };
         let (sa, ca) = alpha.sin_cos();
-        let (sb, cb) = beta.sin_cos();
+        // A flat float does not tilt along itself: `sin_cos(0)` is exactly `(0, 1)`, without
+        // the library call.
+        let (sb, cb) = match segment {
+            Segment::Rise | Segment::Dive => (self.crimp * c).sin_cos(),
+            Segment::Flat => (0.0, 1.0),
+            Segment::Dip => (-self.crimp * c).sin_cos(),
+        };
         // Unit lengths by construction, so only `a_t` is normalised: `axis`, `across` and `z`
         // are orthonormal, so `|n_t|² = c_α² c_β² + s_α² + c_α² s_β² = 1`; `a_t ⊥ right`,
         // both unit, and the lean is ±1, so `|fibre|² = cos² ψ + sin² ψ = 1`. (Each

@@ -350,7 +350,7 @@ impl BoxRay {
             o: o.to_array(),
             d: d.to_array(),
             inv_d,
-            negative: inv_d.map(|c| c < 0.0),
+            negative: negative(inv_d),
         }
     }
 }
@@ -388,7 +388,7 @@ impl BundleRays {
         for r in 0..n.min(BUNDLE) {
             let (o, d, t_max) = ray(r);
             let inv_d = safe_inverse(d.into());
-            let negative = inv_d.map(|c| c < 0.0);
+            let negative = negative(inv_d);
             if r == 0 {
                 lanes.negative = negative;
             }
@@ -405,17 +405,20 @@ impl BundleRays {
 }
 
 /// `1/d`, kept finite: a zero component becomes a huge one of the same sign, so the slab
-/// test never meets `0 · ∞`.
+/// test never meets `0 · ∞`. The three components at once (a division and a select), the
+/// same bits as each alone: what three divisions behind three branches took 38 instructions
+/// a close-up sample for.
 #[inline]
 fn safe_inverse(d: Vec3A) -> [f32; 3] {
-    let f = |c: f32| {
-        if c.abs() < 1e-30 {
-            1e30f32.copysign(c)
-        } else {
-            1.0 / c
-        }
-    };
-    [f(d.x), f(d.y), f(d.z)]
+    let tiny = d.abs().cmplt(Vec3A::splat(1e-30));
+    Vec3A::select(tiny, Vec3A::splat(1e30).copysign(d), Vec3A::ONE / d).to_array()
+}
+
+/// Whether each component of `inv_d` is below zero.
+#[inline]
+fn negative(inv_d: [f32; 3]) -> [bool; 3] {
+    let m = Vec3A::from_array(inv_d).cmplt(Vec3A::ZERO).bitmask();
+    [m & 1 != 0, m & 2 != 0, m & 4 != 0]
 }
 
 /// `body` with `stack` a traversal stack of at least `need` entries, filled with `zero`: on
@@ -1403,6 +1406,48 @@ mod tests {
                 )
             })
             .collect()
+    }
+
+    /// The three-lane inverse and signs give, component by component, what the one-component
+    /// rule gives: a huge value of the same sign for a zero (of either sign) or a subnormal,
+    /// `1/c` otherwise, NaN included.
+    #[test]
+    fn the_safe_inverse_is_the_rule_component_by_component() {
+        let rule = |c: f32| {
+            if c.abs() < 1e-30 {
+                1e30f32.copysign(c)
+            } else {
+                1.0 / c
+            }
+        };
+        let values = [
+            0.0,
+            -0.0,
+            1e-31,
+            -1e-31,
+            1e-30,
+            -1e-30,
+            f32::MIN_POSITIVE,
+            1e-45,
+            0.5,
+            -0.75,
+            1.0,
+            -3e7,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            -f32::NAN,
+        ];
+        for &x in &values {
+            for &y in &values {
+                for &z in &[0.0, -1.0, 1e-35, f32::NAN] {
+                    let inv = safe_inverse(Vec3A::new(x, y, z));
+                    let want = [x, y, z].map(rule);
+                    assert_eq!(inv.map(f32::to_bits), want.map(f32::to_bits), "{x} {y} {z}");
+                    assert_eq!(negative(inv), want.map(|c| c < 0.0));
+                }
+            }
+        }
     }
 
     /// A packet finds what one triangle at a time finds, bit for bit, lane by lane, near
