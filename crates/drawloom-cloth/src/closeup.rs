@@ -96,20 +96,20 @@ pub(crate) enum Surface {
 /// lobe's albedo seen from there, what a slanted path lets through that way, the lobe
 /// weights of [`CloseUp::sample`] and the inverse of their sum (0 where it is not positive),
 /// and where the raised picks hide part of a warp point from `wo`, what they leave seen.
-struct Outgoing {
-    lo: Vec3,
-    e_o: f32,
-    s_o: f32,
+pub(crate) struct Outgoing {
+    pub(crate) lo: Vec3,
+    pub(crate) e_o: f32,
+    pub(crate) s_o: f32,
     w: [f32; 3],
     inv_total: f32,
-    hidden: Option<Hidden>,
+    pub(crate) hidden: Option<Hidden>,
 }
 
 /// A warp point the raised picks hide in part from `wo`: the share still seen (below 1), and
 /// the flat weft's own part of its reflection, seen in the rest.
-struct Hidden {
-    seen: f32,
-    weft: WeftFrom,
+pub(crate) struct Hidden {
+    pub(crate) seen: f32,
+    pub(crate) weft: WeftFrom,
 }
 
 /// Everything the close-up model needs at one point, by value.
@@ -184,7 +184,7 @@ fn inverse_sum(w: &[f32; 3]) -> f32 {
 impl CloseUp<'_> {
     /// What depends on `wo` alone, computed once for every `wi` asked about it.
     #[inline(always)]
-    fn outgoing(&self, wo: Vec3) -> Outgoing {
+    pub(crate) fn outgoing(&self, wo: Vec3) -> Outgoing {
         match &self.surface {
             Surface::Thread {
                 frame,
@@ -276,7 +276,7 @@ impl CloseUp<'_> {
     }
 
     #[inline(always)]
-    fn eval_from(&self, out: &Outgoing, wo: Vec3, wi: Vec3) -> Rgb {
+    pub(crate) fn eval_from(&self, out: &Outgoing, wo: Vec3, wi: Vec3) -> Rgb {
         match &self.surface {
             Surface::Gap => Rgb::ZERO,
             Surface::Fibre { albedo } => {
@@ -385,7 +385,7 @@ impl CloseUp<'_> {
     }
 
     #[inline(always)]
-    fn pdf_from(&self, out: &Outgoing, wo: Vec3, wi: Vec3) -> f32 {
+    pub(crate) fn pdf_from(&self, out: &Outgoing, wo: Vec3, wi: Vec3) -> f32 {
         let w = &out.w;
         if out.inv_total <= 0.0 {
             return 0.0;
@@ -468,6 +468,25 @@ impl CloseUp<'_> {
         u_lobe: f32,
         u: [f32; 2],
     ) -> Option<BsdfSample> {
+        let (wi, kind) = self.draw(out, wo, u_lobe, u)?;
+        let pdf = self.pdf_from(out, wo, wi);
+        (pdf > 0.0).then(|| BsdfSample {
+            wi,
+            f: self.eval_from(out, wo, wi),
+            pdf,
+            lobe: kind,
+        })
+    }
+
+    /// The direction [`CloseUp::sample`] draws and its lobe, before its value and density.
+    #[inline(always)]
+    pub(crate) fn draw(
+        &self,
+        out: &Outgoing,
+        wo: Vec3,
+        u_lobe: f32,
+        u: [f32; 2],
+    ) -> Option<(Vec3, Lobe)> {
         let (lobe, u_within) = pick(&out.w, u_lobe)?;
         let (wi, kind) = match lobe {
             0 => {
@@ -495,13 +514,7 @@ impl CloseUp<'_> {
                 Lobe::DiffuseTransmission,
             ),
         };
-        let pdf = self.pdf_from(out, wo, wi);
-        (pdf > 0.0).then(|| BsdfSample {
-            wi,
-            f: self.eval_from(out, wo, wi),
-            pdf,
-            lobe: kind,
-        })
+        Some((wi, kind))
     }
 
     /// Light straight through along `−wo`: all of it where the point is an open gap seen

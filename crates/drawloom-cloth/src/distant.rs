@@ -292,8 +292,8 @@ pub(crate) struct FlatWeft<'a> {
 /// frame and the class's direction table there, worked out once for every `wi` asked about.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct WeftFrom {
-    ot: Vec3,
-    o: [f32; GROUPS + 1],
+    pub(crate) ot: Vec3,
+    pub(crate) o: [f32; GROUPS + 1],
 }
 
 impl FlatWeft<'_> {

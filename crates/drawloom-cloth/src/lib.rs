@@ -114,6 +114,8 @@ pub mod bake;
 mod closeup;
 mod distant;
 pub mod gpu;
+#[cfg(target_arch = "x86_64")]
+mod lanes;
 mod material;
 mod microfacet;
 mod params;
@@ -190,6 +192,83 @@ impl VertexScatter {
             light: light.map(|_| (Rgb::ZERO, 0.0)),
             sample: None,
         }
+    }
+}
+
+/// Up to eight path vertices asked of their BSDFs together (a bundle's first vertices):
+/// [`VertexBatch::push`] each vertex's [`Bsdf::vertex`] question, then [`VertexBatch::finish`]
+/// for the answers. They are `vertex`'s to within rounding: with AVX2, close-up thread
+/// points' values towards directions above the cloth are taken eight at a time, a few ulp
+/// from one at a time (the exponential and the divisions done in lanes); everything else is
+/// answered one by one.
+pub struct VertexBatch<'a> {
+    #[cfg(target_arch = "x86_64")]
+    lanes: lanes::Lanes<'a>,
+    #[cfg(target_arch = "x86_64")]
+    parts: [lanes::Part; 8],
+    /// Whether the lanes are used (AVX2 and FMA).
+    #[cfg(target_arch = "x86_64")]
+    simd: bool,
+    done: [VertexScatter; 8],
+    n: usize,
+    _material: std::marker::PhantomData<&'a ()>,
+}
+
+impl Default for VertexBatch<'_> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<'a> VertexBatch<'a> {
+    /// An empty batch.
+    pub fn new() -> Self {
+        let none = VertexScatter {
+            light: None,
+            sample: None,
+        };
+        VertexBatch {
+            #[cfg(target_arch = "x86_64")]
+            lanes: lanes::Lanes::new(),
+            #[cfg(target_arch = "x86_64")]
+            parts: [lanes::Part::Done(none); 8],
+            #[cfg(target_arch = "x86_64")]
+            simd: simd::avx2(),
+            done: [none; 8],
+            n: 0,
+            _material: std::marker::PhantomData,
+        }
+    }
+
+    /// The next vertex's question (at most eight): [`Bsdf::vertex`]'s arguments.
+    pub fn push(
+        &mut self,
+        bsdf: &Bsdf<'a>,
+        wo: Vec3,
+        light: Option<(Vec3, bool)>,
+        u_lobe: f32,
+        u: [f32; 2],
+    ) {
+        assert!(self.n < 8, "at most eight vertices a batch");
+        let k = self.n;
+        self.n += 1;
+        #[cfg(target_arch = "x86_64")]
+        if self.simd {
+            // SAFETY: the processor has AVX2 and FMA (`simd` is set only then).
+            self.parts[k] = unsafe { self.lanes.push(k, bsdf, wo, light, u_lobe, u) };
+            return;
+        }
+        self.done[k] = bsdf.vertex(wo, light, u_lobe, u);
+    }
+
+    /// The answers, in the order pushed (`[..n]` of the array).
+    pub fn finish(&mut self) -> [VertexScatter; 8] {
+        #[cfg(target_arch = "x86_64")]
+        if self.simd {
+            // SAFETY: as in `push`.
+            return unsafe { self.lanes.finish(&self.parts[..self.n]) };
+        }
+        self.done
     }
 }
 
@@ -281,11 +360,11 @@ impl Diffuse {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Slant {
     /// `ln t`.
-    ln_t: f32,
+    pub(crate) ln_t: f32,
     /// `1 / S̄`.
     inv_mean: f32,
     /// `1 / (1 − S̄)` (0 when nothing is stopped, `t` = 1).
-    inv_rest: f32,
+    pub(crate) inv_rest: f32,
 }
 
 impl Slant {

@@ -446,12 +446,12 @@ pub(crate) fn facet_lobe(no: f32, ni: f32, nh: f32, inv_oh: f32, wo_z: f32, wi_z
 /// (radius `sin θ`) would squeeze the last 30° into an eighth of the radius.
 #[derive(Clone, Debug)]
 pub(crate) struct DiskTable<const N: usize> {
-    g: usize,
-    v: Vec<[f32; N]>,
+    pub(crate) g: usize,
+    pub(crate) v: Vec<[f32; N]>,
     /// `(g − 1)/2` and the last cell's far edge, kept as floats: a lookup's conversions cost
     /// as much as its arithmetic.
-    half_span: f32,
-    top: f32,
+    pub(crate) half_span: f32,
+    pub(crate) top: f32,
 }
 
 /// The equal-area map of a direction of the upper hemisphere.

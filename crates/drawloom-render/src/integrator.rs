@@ -45,7 +45,7 @@ use rayon::prelude::*;
 use crate::bvh::{BUNDLE, TriHit, offset_origin};
 use crate::lights::{LightSample, LightSet};
 pub use crate::sampling::Filter;
-use crate::sampling::{PixelSampler, power_heuristic};
+use crate::sampling::{PixelSampler, VertexSamples, power_heuristic};
 use crate::scene::{Camera, Hit, Scene, Shading};
 
 /// How to render.
@@ -174,6 +174,14 @@ struct PathState {
     vertex: u32,
     /// Gaps passed straight through.
     layers: usize,
+}
+
+/// What a vertex does about the gaps: scatters, passed straight through (the path's next
+/// segment goes on with no scattering), or ends.
+enum Gaps {
+    Scatter,
+    Passed,
+    End,
 }
 
 /// What a camera ray meets first: the weave's colour (or the reflectance), the normal of the
@@ -553,38 +561,122 @@ impl<'a> PathTracer<'a> {
         pass.max_element() > 0.0 && through.layers < MAX_LAYERS
     }
 
-    /// Radiance along a camera ray from `o`, `(d, ddx, ddy)` its direction and differentials
-    /// (per pixel), and what the ray meets first, for the denoiser's guides; `first` is that
-    /// first surface (found with the pixel's other rays, [`Scene::intersect_bundle`]), and
-    /// `pending` takes the first vertex's light sample (see [`PathTracer::trace`]).
-    fn radiance(
+    /// Radiance along a bundle's camera rays from `o`, `rays[k] = (d, ddx, ddy)` each ray's
+    /// direction and differentials (per pixel), with `samplers[k]` its numbers and `hits[k]`
+    /// what it meets first (found with the pixel's other rays, [`Scene::intersect_bundle`]),
+    /// and what each meets first for the denoiser's guides, into `found`; `pending[k]` takes
+    /// path `k`'s first light sample (see [`PathTracer::trace`]).
+    ///
+    /// The first vertices ask their BSDFs together ([`drawloom_cloth::VertexBatch`], which
+    /// takes eight close-up points' reflections in AVX2 lanes); each path then goes on alone,
+    /// in [`PathTracer::trace`]. What a vertex does is the same steps as there
+    /// ([`PathTracer::surface_met`] to [`PathTracer::bounce`]), and the answers are the one at
+    /// a time ones to within rounding: the same draws, so the same paths.
+    #[allow(clippy::too_many_arguments)]
+    fn first_vertices(
         &self,
         o: Vec3,
-        (d, ddx, ddy): (Vec3, Vec3, Vec3),
-        sampler: &PixelSampler,
-        first: Option<TriHit>,
-        pending: &mut Option<Shadowed>,
-    ) -> (Rgb, Guide) {
-        let path = PathState {
-            o,
-            d,
-            throughput: Rgb::ONE,
-            radiance: Rgb::ZERO,
-            last_pdf: None,
-            last_n: Vec3::Z,
-            depth: 0,
-            vertex: 0,
-            layers: 0,
-        };
-        self.trace(path, ddx, ddy, sampler, Some(first), Some(pending))
+        rays: &[(Vec3, Vec3, Vec3)],
+        samplers: &[PixelSampler],
+        hits: &[Option<TriHit>],
+        found: &mut [(Rgb, Guide); BUNDLE],
+        pending: &mut [Option<Shadowed>; BUNDLE],
+    ) {
+        /// A path at its first vertex, its BSDF asked: what the rest of the vertex needs.
+        #[derive(Clone, Copy)]
+        struct First {
+            k: usize,
+            path: PathState,
+            hit: Hit,
+            frame: [Vec3; 3],
+            ng: Vec3,
+            v: VertexSamples,
+            light: Option<LightSample>,
+            towards: Option<(Vec3, bool)>,
+            guide: Guide,
+        }
+        let scene = self.scene;
+        let mut batch = drawloom_cloth::VertexBatch::new();
+        let mut firsts = [None::<First>; BUNDLE];
+        let mut m = 0;
+        for (k, &(d, ddx, ddy)) in rays.iter().enumerate() {
+            let mut path = PathState {
+                o,
+                d,
+                throughput: Rgb::ONE,
+                radiance: Rgb::ZERO,
+                last_pdf: None,
+                last_n: Vec3::Z,
+                depth: 0,
+                vertex: 0,
+                layers: 0,
+            };
+            let hit = hits[k].map(|h| scene.hit_geometry(&h));
+            let Some(hit) = self.surface_met(&mut path, hit) else {
+                found[k] = (path.radiance, Guide::default());
+                continue;
+            };
+            let v = samplers[k].vertex(path.vertex);
+            path.vertex += 1;
+            let s = scene.shade(&hit, d, self.footprint(&path, ddx, ddy, &hit));
+            let guide = Guide::at(&s, &hit, d);
+            let wo = s.to_local(-d);
+            match self.through_gaps(&mut path, &hit, &s, wo, &v, ddx, ddy, &samplers[k]) {
+                Gaps::Scatter => {}
+                Gaps::End => {
+                    found[k] = (path.radiance, guide);
+                    continue;
+                }
+                Gaps::Passed => {
+                    let (radiance, _) =
+                        self.trace(path, ddx, ddy, &samplers[k], Some(&mut pending[k]));
+                    found[k] = (radiance, guide);
+                    continue;
+                }
+            }
+            let light = self.light_sample(&hit, &s, &v);
+            let towards = light.as_ref().map(|ls| (s.to_local(ls.wi), !ls.delta));
+            batch.push(&s.bsdf, wo, towards, v.bsdf_lobe, v.bsdf);
+            firsts[m] = Some(First {
+                k,
+                path,
+                hit,
+                frame: s.frame,
+                ng: s.ng,
+                v,
+                light,
+                towards,
+                guide,
+            });
+            m += 1;
+        }
+        let scatters = batch.finish();
+        for (f, scatter) in firsts[..m].iter_mut().zip(scatters) {
+            let f = f.as_mut().expect("the first m hold a vertex");
+            let k = f.k;
+            self.lit(
+                &mut f.path,
+                &f.hit,
+                f.ng,
+                &f.light,
+                f.towards,
+                scatter.light,
+                Some(&mut pending[k]),
+            );
+            let (_, ddx, ddy) = rays[k];
+            found[k] = if self.bounce(&mut f.path, &f.hit, (&f.frame, f.ng), scatter.sample, &f.v) {
+                (self.trace(f.path, ddx, ddy, &samplers[k], None).0, f.guide)
+            } else {
+                (f.path.radiance, f.guide)
+            };
+        }
     }
 
     /// Follow `path` to its end. At the first surface a camera ray meets, a gap both passes
     /// the path on and scatters it (splitting, each branch weighted by what it carries), so
     /// that a pixel seeing light through the gaps is not a coin toss between the light
-    /// behind and the threads; deeper gaps are passed or not at random. `known` is what the
-    /// path's first segment meets, where the caller has found it already; where `pending` is
-    /// given, the light sample at the path's first vertex is left in it with its shadow ray
+    /// behind and the threads; deeper gaps are passed or not at random. Where `pending` is
+    /// given, the light sample at the path's next vertex is left in it with its shadow ray
     /// untraced (its light is not in the radiance returned), for the caller to trace with
     /// other paths'. The radiance may not be finite: the caller checks.
     fn trace(
@@ -593,124 +685,204 @@ impl<'a> PathTracer<'a> {
         ddx: Vec3,
         ddy: Vec3,
         sampler: &PixelSampler,
-        mut known: Option<Option<TriHit>>,
         mut pending: Option<&mut Option<Shadowed>>,
     ) -> (Rgb, Guide) {
         let mut guide = Guide::default();
-        let Settings { max_depth, lod, .. } = self.settings;
         let scene = self.scene;
         loop {
-            let hit = match known.take() {
-                Some(hit) => hit.map(|h| scene.hit_geometry(&h)),
-                None => scene.intersect(path.o, path.d, f32::INFINITY),
-            };
-            // Area lights seen along the ray.
-            let t_surface = hit.map_or(f32::INFINITY, |h| h.t);
-            // A camera ray takes no MIS weight, so it asks for no density.
-            let with_pdf = path.last_pdf.is_some();
-            if let Some((le, pdf_light)) =
-                self.lights
-                    .hit(path.o, path.last_n, path.d, t_surface, with_pdf)
-            {
-                let w = path.last_pdf.map_or(1.0, |p| power_heuristic(p, pdf_light));
-                path.radiance += path.throughput * le * w;
-                break;
-            }
-            let Some(hit) = hit else {
-                if let Some((le, pdf_env)) = self.lights.environment(path.o, path.last_n, path.d) {
-                    let w = path.last_pdf.map_or(1.0, |p| power_heuristic(p, pdf_env));
-                    path.radiance += path.throughput * le * w;
-                }
+            let hit = scene.intersect(path.o, path.d, f32::INFINITY);
+            let Some(hit) = self.surface_met(&mut path, hit) else {
                 break;
             };
             let v = sampler.vertex(path.vertex);
             path.vertex += 1;
-            let footprint = if !lod {
-                Vec2::ZERO
-            } else if path.depth == 0 && path.last_pdf.is_none() {
-                footprint_uv(path.o, path.d, ddx, ddy, &hit)
-            } else {
-                Vec2::splat(SECONDARY_FOOTPRINT_UV)
-            };
-            let s = scene.shade(&hit, path.d, footprint);
+            let s = scene.shade(&hit, path.d, self.footprint(&path, ddx, ddy, &hit));
             if path.vertex == 1 {
                 guide = Guide::at(&s, &hit, path.d);
             }
             let wo = s.to_local(-path.d);
-            // Straight through the gaps.
-            let pass = s.bsdf.pass_through(wo);
-            let q = luminance(pass).clamp(0.0, MAX_PASS);
-            if q > 0.0 && path.vertex == 1 && path.layers < MAX_LAYERS {
-                let through = PathState {
-                    o: offset_origin(hit.p, hit.ng, path.d),
-                    throughput: path.throughput * pass,
-                    radiance: Rgb::ZERO,
-                    layers: path.layers + 1,
-                    ..path
-                };
-                let behind = self.trace(through, ddx, ddy, sampler, None, None).0;
-                if behind.is_finite() {
-                    path.radiance += behind;
-                }
-            } else if q > 0.0 && path.layers < MAX_LAYERS {
-                if v.pass_through < q {
-                    path.throughput *= pass / q;
-                    path.o = offset_origin(hit.p, hit.ng, path.d);
-                    path.layers += 1;
-                    continue;
-                }
-                path.throughput /= 1.0 - q;
-            }
-            // Paths longer than max_depth segments end here.
-            if path.depth + 2 > max_depth {
-                break;
+            match self.through_gaps(&mut path, &hit, &s, wo, &v, ddx, ddy, sampler) {
+                Gaps::Passed => continue,
+                Gaps::End => break,
+                Gaps::Scatter => {}
             }
             // One light sample and one BSDF sample, with one call to the BSDF: the work of
             // `wo` is shared between them.
-            let light = self
-                .lights
-                .sample(hit.p, s.frame[2], v.light_choice, v.light);
+            let light = self.light_sample(&hit, &s, &v);
             let towards = light.as_ref().map(|ls| (s.to_local(ls.wi), !ls.delta));
             let scatter = s.bsdf.vertex(wo, towards, v.bsdf_lobe, v.bsdf);
-            if let (Some(ls), Some((wl, _)), Some((f, bsdf_pdf))) = (&light, towards, scatter.light)
-                && let Some(lit) = self.direct(&hit, &s, ls, wl, f, bsdf_pdf)
-            {
-                let lit = Shadowed {
-                    throughput: path.throughput,
-                    ..lit
-                };
-                match pending.take() {
-                    Some(slot) => *slot = Some(lit),
-                    None => {
-                        let vis = self.transmittance(lit.segment);
-                        if vis.max_element() > 0.0 {
-                            path.radiance += lit.light(vis);
-                        }
-                    }
-                }
-            }
-            let Some(bs) = scatter.sample else {
+            self.lit(
+                &mut path,
+                &hit,
+                s.ng,
+                &light,
+                towards,
+                scatter.light,
+                pending.take(),
+            );
+            if !self.bounce(&mut path, &hit, (&s.frame, s.ng), scatter.sample, &v) {
                 break;
-            };
-            let wi = s.to_world(bs.wi);
-            path.throughput *= bs.f * bs.wi.z.abs() / bs.pdf;
-            if !path.throughput.is_finite() || path.throughput.max_element() <= 0.0 {
-                break;
-            }
-            path.last_pdf = Some(bs.pdf);
-            path.last_n = s.frame[2];
-            path.o = offset_origin(hit.p, s.ng, wi);
-            path.d = wi;
-            path.depth += 1;
-            if path.depth >= ROULETTE_DEPTH {
-                let p = path.throughput.max_element().min(ROULETTE_MAX);
-                if v.roulette >= p {
-                    break;
-                }
-                path.throughput /= p;
             }
         }
         (path.radiance, guide)
+    }
+
+    /// What a path's segment brings where it meets an area light or leaves the scene (then it
+    /// ends: `None`), or the surface it meets.
+    #[inline(always)]
+    fn surface_met(&self, path: &mut PathState, hit: Option<Hit>) -> Option<Hit> {
+        // Area lights seen along the ray.
+        let t_surface = hit.map_or(f32::INFINITY, |h| h.t);
+        // A camera ray takes no MIS weight, so it asks for no density.
+        let with_pdf = path.last_pdf.is_some();
+        if let Some((le, pdf_light)) =
+            self.lights
+                .hit(path.o, path.last_n, path.d, t_surface, with_pdf)
+        {
+            let w = path.last_pdf.map_or(1.0, |p| power_heuristic(p, pdf_light));
+            path.radiance += path.throughput * le * w;
+            return None;
+        }
+        let Some(hit) = hit else {
+            if let Some((le, pdf_env)) = self.lights.environment(path.o, path.last_n, path.d) {
+                let w = path.last_pdf.map_or(1.0, |p| power_heuristic(p, pdf_env));
+                path.radiance += path.throughput * le * w;
+            }
+            return None;
+        };
+        Some(hit)
+    }
+
+    /// The footprint a path's vertex at `hit` is shaded with: the pixel's at a camera ray's
+    /// hit, [`SECONDARY_FOOTPRINT_UV`] after a bounce, none without level of detail.
+    #[inline(always)]
+    fn footprint(&self, path: &PathState, ddx: Vec3, ddy: Vec3, hit: &Hit) -> Vec2 {
+        if !self.settings.lod {
+            Vec2::ZERO
+        } else if path.depth == 0 && path.last_pdf.is_none() {
+            footprint_uv(path.o, path.d, ddx, ddy, hit)
+        } else {
+            Vec2::splat(SECONDARY_FOOTPRINT_UV)
+        }
+    }
+
+    /// The light straight through the gaps at a vertex (see [`PathTracer::trace`]), and
+    /// whether the path scatters there, passed straight through, or ends (longer than
+    /// `max_depth`).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn through_gaps(
+        &self,
+        path: &mut PathState,
+        hit: &Hit,
+        s: &Shading<'_>,
+        wo: Vec3,
+        v: &VertexSamples,
+        ddx: Vec3,
+        ddy: Vec3,
+        sampler: &PixelSampler,
+    ) -> Gaps {
+        let pass = s.bsdf.pass_through(wo);
+        let q = luminance(pass).clamp(0.0, MAX_PASS);
+        if q > 0.0 && path.vertex == 1 && path.layers < MAX_LAYERS {
+            let through = PathState {
+                o: offset_origin(hit.p, hit.ng, path.d),
+                throughput: path.throughput * pass,
+                radiance: Rgb::ZERO,
+                layers: path.layers + 1,
+                ..*path
+            };
+            let behind = self.trace(through, ddx, ddy, sampler, None).0;
+            if behind.is_finite() {
+                path.radiance += behind;
+            }
+        } else if q > 0.0 && path.layers < MAX_LAYERS {
+            if v.pass_through < q {
+                path.throughput *= pass / q;
+                path.o = offset_origin(hit.p, hit.ng, path.d);
+                path.layers += 1;
+                return Gaps::Passed;
+            }
+            path.throughput /= 1.0 - q;
+        }
+        // Paths longer than max_depth segments end here.
+        if path.depth + 2 > self.settings.max_depth {
+            return Gaps::End;
+        }
+        Gaps::Scatter
+    }
+
+    /// The light sample at a vertex.
+    #[inline(always)]
+    fn light_sample(&self, hit: &Hit, s: &Shading<'_>, v: &VertexSamples) -> Option<LightSample> {
+        self.lights
+            .sample(hit.p, s.frame[2], v.light_choice, v.light)
+    }
+
+    /// The light sample's light at a vertex, given the BSDF's value and density towards it:
+    /// added to the path, or left in `pending` with its shadow ray untraced.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn lit(
+        &self,
+        path: &mut PathState,
+        hit: &Hit,
+        ng: Vec3,
+        light: &Option<LightSample>,
+        towards: Option<(Vec3, bool)>,
+        answer: Option<(Rgb, f32)>,
+        pending: Option<&mut Option<Shadowed>>,
+    ) {
+        if let (Some(ls), Some((wl, _)), Some((f, bsdf_pdf))) = (light, towards, answer)
+            && let Some(lit) = self.direct(hit, ng, ls, wl, f, bsdf_pdf)
+        {
+            let lit = Shadowed {
+                throughput: path.throughput,
+                ..lit
+            };
+            match pending {
+                Some(slot) => *slot = Some(lit),
+                None => {
+                    let vis = self.transmittance(lit.segment);
+                    if vis.max_element() > 0.0 {
+                        path.radiance += lit.light(vis);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The path's next segment from the BSDF sample at a vertex; whether it goes on.
+    #[inline(always)]
+    fn bounce(
+        &self,
+        path: &mut PathState,
+        hit: &Hit,
+        (frame, ng): (&[Vec3; 3], Vec3),
+        sample: Option<drawloom_cloth::BsdfSample>,
+        v: &VertexSamples,
+    ) -> bool {
+        let Some(bs) = sample else {
+            return false;
+        };
+        let wi = frame[0] * bs.wi.x + frame[1] * bs.wi.y + frame[2] * bs.wi.z;
+        path.throughput *= bs.f * bs.wi.z.abs() / bs.pdf;
+        if !path.throughput.is_finite() || path.throughput.max_element() <= 0.0 {
+            return false;
+        }
+        path.last_pdf = Some(bs.pdf);
+        path.last_n = frame[2];
+        path.o = offset_origin(hit.p, ng, wi);
+        path.d = wi;
+        path.depth += 1;
+        if path.depth >= ROULETTE_DEPTH {
+            let p = path.throughput.max_element().min(ROULETTE_MAX);
+            if v.roulette >= p {
+                return false;
+            }
+            path.throughput /= p;
+        }
+        true
     }
 
     /// Light arriving directly at `hit` from the light sample `ls` (local direction `wl`) and
@@ -720,7 +892,7 @@ impl<'a> PathTracer<'a> {
     fn direct(
         &self,
         hit: &Hit,
-        s: &Shading<'_>,
+        ng: Vec3,
         ls: &LightSample,
         wl: Vec3,
         f: Rgb,
@@ -729,7 +901,7 @@ impl<'a> PathTracer<'a> {
         if f.max_element() <= 0.0 {
             return None;
         }
-        let ng = if ls.wi.dot(s.ng) >= 0.0 { s.ng } else { -s.ng };
+        let ng = if ls.wi.dot(ng) >= 0.0 { ng } else { -ng };
         let w = if ls.delta {
             1.0
         } else {
@@ -852,16 +1024,16 @@ impl<'a> PathTracer<'a> {
                             );
                             let mut found = [(Rgb::ZERO, Guide::default()); BUNDLE];
                             let mut pending = [None; BUNDLE];
-                            for k in 0..n {
-                                let sampler = pixel.with_index(start + k as u32);
-                                found[k] = self.radiance(
-                                    cam.position,
-                                    rays[k],
-                                    &sampler,
-                                    hits[k],
-                                    &mut pending[k],
-                                );
-                            }
+                            let samplers: [PixelSampler; BUNDLE] =
+                                std::array::from_fn(|k| pixel.with_index(start + k as u32));
+                            self.first_vertices(
+                                cam.position,
+                                &rays[..n],
+                                &samplers[..n],
+                                &hits[..n],
+                                &mut found,
+                                &mut pending,
+                            );
                             // The first vertices' shadow rays, from nearby points (to one
                             // lamp, nearly one way), traced together.
                             self.add_shadowed(&pending[..n], &mut found);

@@ -1,0 +1,1060 @@
+//! Eight close-up thread points at once: [`crate::VertexBatch`]'s lanes (x86-64 with AVX2
+//! and FMA).
+//!
+//! A bundle's first vertices are eight points of one pixel's cloth. What each asks of the
+//! close-up model ([`crate::closeup`], paper §4.2, eqs. 4–7) is worked out one by one as far
+//! as `wo` and the draw go (the lobe albedo and slant seen from `wo`, the draw, the
+//! densities, light through the thread), and the values of the reflection, towards the light
+//! and towards the drawn direction, eight at a time in AVX2 lanes ([`reflect8`]): the tilted
+//! Cook–Torrance lobe of the fibres (eq. 5) with its `D` table, Schlick's Fresnel, the
+//! lobe's bound from its albedo table, the coupled body (eqs. 6–7) and its slant, and where
+//! the raised picks hide a warp point, the flat weft's class tables. The table lookups load
+//! each lane's neighbouring nodes in one go and transpose them (`load4_t`): gathers, a load
+//! for every float, took 40 ns an evaluation against 23 ns on the bench machine (AMD EPYC).
+//!
+//! The lanes do the scalar model's operations in its order, but for the exponential of the
+//! slant (a polynomial, [`exp8`], within 2 ulp of the library's down to `e^−87`, which it
+//! keeps below, where the library's falls to 0) and divisions by `π`,
+//! so a value lies within a few ulp of `CloseUp::eval_from`'s (the tests hold it to 1e-4
+//! relative; measured 6e-6 at worst); draws and densities are the scalar code's, bit for
+//! bit. On the bench close-up this took a sample from 5,749 to 5,389 instructions and the
+//! render to 0.92–0.93 of its time (alternating runs, 16 spp); the drape, whose bundles
+//! meet blends and the distant model too, to 0.95–0.97.
+#![cfg(target_arch = "x86_64")]
+// The intrinsics need `unsafe` under the crate's minimum Rust (1.85), though not inside a
+// function with their features enabled under newer ones.
+#![allow(unused_unsafe)]
+
+use std::arch::x86_64::*;
+use std::f32::consts::FRAC_1_PI;
+use std::ops::{Add, Mul, Sub};
+
+#[derive(Clone, Copy)]
+pub(crate) struct F8(pub __m256);
+
+impl Add for F8 {
+    type Output = F8;
+    #[inline(always)]
+    fn add(self, o: F8) -> F8 {
+        F8(unsafe { _mm256_add_ps(self.0, o.0) })
+    }
+}
+impl Sub for F8 {
+    type Output = F8;
+    #[inline(always)]
+    fn sub(self, o: F8) -> F8 {
+        F8(unsafe { _mm256_sub_ps(self.0, o.0) })
+    }
+}
+impl Mul for F8 {
+    type Output = F8;
+    #[inline(always)]
+    fn mul(self, o: F8) -> F8 {
+        F8(unsafe { _mm256_mul_ps(self.0, o.0) })
+    }
+}
+
+impl F8 {
+    #[inline(always)]
+    pub fn splat(x: f32) -> F8 {
+        F8(unsafe { _mm256_set1_ps(x) })
+    }
+    #[inline(always)]
+    pub fn load(a: &[f32; 8]) -> F8 {
+        F8(unsafe { _mm256_loadu_ps(a.as_ptr()) })
+    }
+    #[inline(always)]
+    pub fn store(self) -> [f32; 8] {
+        let mut a = [0.0; 8];
+        unsafe { _mm256_storeu_ps(a.as_mut_ptr(), self.0) };
+        a
+    }
+    #[inline(always)]
+    fn div(self, o: F8) -> F8 {
+        F8(unsafe { _mm256_div_ps(self.0, o.0) })
+    }
+    #[inline(always)]
+    fn min(self, o: F8) -> F8 {
+        F8(unsafe { _mm256_min_ps(self.0, o.0) })
+    }
+    #[inline(always)]
+    fn max(self, o: F8) -> F8 {
+        F8(unsafe { _mm256_max_ps(self.0, o.0) })
+    }
+    #[inline(always)]
+    fn sqrt(self) -> F8 {
+        F8(unsafe { _mm256_sqrt_ps(self.0) })
+    }
+    #[inline(always)]
+    fn abs(self) -> F8 {
+        F8(unsafe { _mm256_andnot_ps(_mm256_set1_ps(-0.0), self.0) })
+    }
+    #[inline(always)]
+    fn gt(self, o: F8) -> F8 {
+        F8(unsafe { _mm256_cmp_ps::<_CMP_GT_OQ>(self.0, o.0) })
+    }
+    #[inline(always)]
+    fn and(self, o: F8) -> F8 {
+        F8(unsafe { _mm256_and_ps(self.0, o.0) })
+    }
+    /// `mask ? a : b`.
+    #[inline(always)]
+    fn select(mask: F8, a: F8, b: F8) -> F8 {
+        F8(unsafe { _mm256_blendv_ps(b.0, a.0, mask.0) })
+    }
+    #[inline(always)]
+    fn fma(a: F8, b: F8, c: F8) -> F8 {
+        F8(unsafe { _mm256_fmadd_ps(a.0, b.0, c.0) })
+    }
+}
+
+/// `e^x`, within a few ulp over the range a slant takes (Cody–Waite reduction and a degree-6
+/// polynomial).
+#[inline(always)]
+fn exp8(x: F8) -> F8 {
+    unsafe {
+        let x = x.max(F8::splat(-87.0)).min(F8::splat(88.0));
+        let n = _mm256_round_ps::<{ _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC }>(
+            (x * F8::splat(std::f32::consts::LOG2_E)).0,
+        );
+        let n = F8(n);
+        let r = F8::fma(n, F8::splat(-0.693_145_75), x);
+        let r = F8::fma(n, F8::splat(-1.428_606_8e-6), r);
+        let mut p = F8::splat(1.987_569_1e-4);
+        p = F8::fma(p, r, F8::splat(1.398_199_9e-3));
+        p = F8::fma(p, r, F8::splat(8.333_452e-3));
+        p = F8::fma(p, r, F8::splat(4.166_579_6e-2));
+        p = F8::fma(p, r, F8::splat(1.666_666_5e-1));
+        p = F8::fma(p, r, F8::splat(0.5));
+        p = F8::fma(p * r, r, r + F8::splat(1.0));
+        let e = _mm256_slli_epi32::<23>(_mm256_add_epi32(
+            _mm256_cvtps_epi32(n.0),
+            _mm256_set1_epi32(127),
+        ));
+        p * F8(_mm256_castsi256_ps(e))
+    }
+}
+
+/// Cell and fraction of `v` as `yarn::cell_of` finds them, lane by lane, with the very
+/// operations (so the same bits): `v − ½ + 1.5 · 2²³` rounds to a whole number whose low
+/// mantissa bits count from the offset.
+#[inline(always)]
+fn cell_of8(v: F8) -> (__m256i, F8) {
+    const OFFSET: f32 = 12_582_912.0;
+    unsafe {
+        let r = (v - F8::splat(0.5)) + F8::splat(OFFSET);
+        let i = _mm256_sub_epi32(
+            _mm256_castps_si256(r.0),
+            _mm256_set1_epi32(OFFSET.to_bits() as i32),
+        );
+        (i, v - (r - F8::splat(OFFSET)))
+    }
+}
+
+/// `microfacet::split`: the cell of `x ∈ [0, n − 1]` on a grid of `n` points, the last cell's
+/// far end as `(n − 2, 1)`.
+#[inline(always)]
+fn split8(x: F8, n: usize) -> (__m256i, F8) {
+    let (i, t) = cell_of8(x.max(F8::splat(0.0)).min(F8::splat((n - 1) as f32)));
+    unsafe {
+        let last = _mm256_set1_epi32(n as i32 - 2);
+        let over = _mm256_cmpgt_epi32(i, last);
+        let i = _mm256_blendv_epi8(i, last, over);
+        let t = F8::select(F8(_mm256_castsi256_ps(over)), F8::splat(1.0), t);
+        (i, t)
+    }
+}
+
+/// Everything an evaluation at one point reads, eight points side by side (slot by slot; a
+/// slot is one point and one incoming direction).
+#[derive(Clone)]
+pub(crate) struct EvalLanes {
+    /// Frame rows (fibre, across, normal), `[row * 3 + axis][slot]`.
+    pub frame: [[f32; 8]; 9],
+    pub f0: [[f32; 8]; 3],
+    pub f0_bound: [f32; 8],
+    pub body_r: [[f32; 8]; 3],
+    pub body_t: [[f32; 8]; 3],
+    pub mask: [f32; 8],
+    pub inv_rest: [f32; 8],
+    pub fibre: [f32; 8],
+    pub fibre_albedo: [[f32; 8]; 3],
+    /// The point's population's tables: `D` over `|h·axis|`, the lobe-albedo table (`[e1,
+    /// e5]` per node), and `1 / ⟨h·n⟩`; the slant's `ln t` and `1 / (1 − S̄)`.
+    pub d_tab: [*const f32; 8],
+    pub ct_tab: [*const f32; 8],
+    pub inv_mean_cos: [f32; 8],
+    pub ln_t: [f32; 8],
+    pub slant_inv_rest: [f32; 8],
+    /// What `wo` gave: `wo` in the thread's frame, `wo.z`, the lobe's bound and the slant.
+    pub lo: [[f32; 8]; 3],
+    pub wo_z: [f32; 8],
+    pub e_o: [f32; 8],
+    pub s_o: [f32; 8],
+    /// The picks that hide a warp point: `δ` (0 where none hide it), the share seen from
+    /// `wo` (1 where all is), the weft's table side (±1), colour, base reflectance and
+    /// crossing colour, and what the weft's tables gave for `wo`.
+    pub depth: [f32; 8],
+    pub seen: [f32; 8],
+    pub side: [f32; 8],
+    pub w_color: [[f32; 8]; 3],
+    pub w_f0: [[f32; 8]; 3],
+    pub w_cross: [[f32; 8]; 3],
+    pub ot: [[f32; 8]; 3],
+    pub o: [[f32; 8]; 2],
+    /// The incoming direction (cloth frame, `z > 0`).
+    pub wi: [[f32; 8]; 3],
+}
+
+impl Default for EvalLanes {
+    fn default() -> Self {
+        let z = [0.0; 8];
+        let z3 = [z; 3];
+        EvalLanes {
+            frame: [z; 9],
+            f0: z3,
+            f0_bound: z,
+            body_r: z3,
+            body_t: z3,
+            mask: z,
+            inv_rest: z,
+            fibre: z,
+            fibre_albedo: z3,
+            d_tab: [std::ptr::null(); 8],
+            ct_tab: [std::ptr::null(); 8],
+            inv_mean_cos: z,
+            ln_t: z,
+            slant_inv_rest: z,
+            lo: z3,
+            wo_z: z,
+            e_o: z,
+            s_o: z,
+            depth: z,
+            seen: [1.0; 8],
+            side: [1.0; 8],
+            w_color: z3,
+            w_f0: z3,
+            w_cross: z3,
+            ot: z3,
+            o: [z; 2],
+            wi: z3,
+        }
+    }
+}
+
+impl EvalLanes {
+    /// Slot `k`: the thread point `c` (its `Surface::Thread`), what `wo` gave it (`out`),
+    /// `wo`, and the direction `wi` to evaluate.
+    #[cfg(test)]
+    pub(crate) fn set(
+        &mut self,
+        k: usize,
+        c: &crate::closeup::CloseUp<'_>,
+        out: &crate::closeup::Outgoing,
+        wo: glam::Vec3,
+        wi: glam::Vec3,
+    ) {
+        self.set_point(k, c, out, wo);
+        for r in 0..3 {
+            self.wi[r][k] = wi[r];
+        }
+    }
+
+    /// Slot `k`'s point: the thread point `c` and what `wo` gave it (`out`).
+    #[inline(always)]
+    pub(crate) fn set_point(
+        &mut self,
+        k: usize,
+        c: &crate::closeup::CloseUp<'_>,
+        out: &crate::closeup::Outgoing,
+        wo: glam::Vec3,
+    ) {
+        let crate::closeup::Surface::Thread {
+            frame,
+            f0,
+            f0_bound,
+            body_r,
+            body_t,
+            mask,
+            inv_rest,
+            fibre,
+            fibre_albedo,
+        } = c.surface
+        else {
+            unreachable!("a thread point")
+        };
+        for (r, row) in frame.iter().enumerate() {
+            for (a, &v) in row.to_array().iter().enumerate() {
+                self.frame[3 * r + a][k] = v;
+            }
+        }
+        for r in 0..3 {
+            self.f0[r][k] = f0[r];
+            self.body_r[r][k] = body_r[r];
+            self.body_t[r][k] = body_t[r];
+            self.fibre_albedo[r][k] = fibre_albedo[r];
+            self.lo[r][k] = out.lo[r];
+        }
+        self.f0_bound[k] = f0_bound;
+        self.mask[k] = mask;
+        self.inv_rest[k] = inv_rest;
+        self.fibre[k] = fibre;
+        let (d, ct, imc) = c.fibre_pop.lane_tables();
+        self.d_tab[k] = d.as_ptr();
+        self.ct_tab[k] = ct.as_ptr();
+        self.inv_mean_cos[k] = imc;
+        self.ln_t[k] = c.slant.ln_t;
+        self.slant_inv_rest[k] = c.slant.inv_rest;
+        self.wo_z[k] = wo.z;
+        self.e_o[k] = out.e_o;
+        self.s_o[k] = out.s_o;
+        self.depth[k] = c.hiding.as_ref().map_or(0.0, |h| h.depth);
+        // A slot filled before keeps its weft's numbers: unread where the seen share is 1.
+        self.seen[k] = 1.0;
+        if let (Some(hide), Some(hidden)) = (&c.hiding, &out.hidden) {
+            self.seen[k] = hidden.seen;
+            self.side[k] = if hide.weft.side == drawloom_weave::Side::Front {
+                1.0
+            } else {
+                -1.0
+            };
+            for r in 0..3 {
+                self.w_color[r][k] = hide.weft.color[r];
+                self.w_f0[r][k] = hide.weft.f0[r];
+                self.w_cross[r][k] = hide.weft.cross[r];
+                self.ot[r][k] = hidden.weft.ot[r];
+            }
+            self.o[0][k] = hidden.weft.o[0];
+            self.o[1][k] = hidden.weft.o[1];
+        }
+    }
+}
+
+/// What the eight slots share: the flat weft's class tables, where a slot's point is hidden.
+pub(crate) struct LaneContext<'a> {
+    pub weft: Option<&'a crate::yarn::ClassTable>,
+}
+
+/// Four floats from each of eight addresses, turned into four vectors (float `c` of every
+/// address in vector `c`): a table's node or two nodes side by side, eight lanes at a time,
+/// in eight loads and eight shuffles where gathers took a load per float.
+///
+/// # Safety
+/// Each address must have four floats readable from it.
+#[inline(always)]
+unsafe fn load4_t(p: [*const f32; 8]) -> [F8; 4] {
+    unsafe {
+        let row = |a: *const f32, b: *const f32| {
+            _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(_mm_loadu_ps(a)), _mm_loadu_ps(b))
+        };
+        let (r0, r1, r2, r3) = (
+            row(p[0], p[4]),
+            row(p[1], p[5]),
+            row(p[2], p[6]),
+            row(p[3], p[7]),
+        );
+        let t0 = _mm256_unpacklo_ps(r0, r1);
+        let t1 = _mm256_unpacklo_ps(r2, r3);
+        let t2 = _mm256_unpackhi_ps(r0, r1);
+        let t3 = _mm256_unpackhi_ps(r2, r3);
+        [
+            F8(_mm256_shuffle_ps::<0x44>(t0, t1)),
+            F8(_mm256_shuffle_ps::<0xEE>(t0, t1)),
+            F8(_mm256_shuffle_ps::<0x44>(t2, t3)),
+            F8(_mm256_shuffle_ps::<0xEE>(t2, t3)),
+        ]
+    }
+}
+
+/// [`load4_t`] for two floats an address.
+///
+/// # Safety
+/// Each address must have two floats readable from it.
+#[inline(always)]
+unsafe fn load2_t(p: [*const f32; 8]) -> [F8; 2] {
+    unsafe {
+        let row = |a: *const f32, b: *const f32| {
+            let lo = _mm_castpd_ps(_mm_load_sd(a as *const f64));
+            let hi = _mm_castpd_ps(_mm_load_sd(b as *const f64));
+            _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(lo), hi)
+        };
+        let (r0, r1, r2, r3) = (
+            row(p[0], p[4]),
+            row(p[1], p[5]),
+            row(p[2], p[6]),
+            row(p[3], p[7]),
+        );
+        let t0 = _mm256_unpacklo_ps(r0, r1);
+        let t1 = _mm256_unpacklo_ps(r2, r3);
+        [
+            F8(_mm256_shuffle_ps::<0x44>(t0, t1)),
+            F8(_mm256_shuffle_ps::<0xEE>(t0, t1)),
+        ]
+    }
+}
+
+/// The eight lanes of an index vector.
+#[inline(always)]
+fn lanes_of_index(i: __m256i) -> [i32; 8] {
+    let mut a = [0i32; 8];
+    unsafe { _mm256_storeu_si256(a.as_mut_ptr() as *mut __m256i, i) };
+    a
+}
+
+/// Channel `k` of a disk table's bilinear lookup at `w`, for every `k < N`.
+#[inline(always)]
+unsafe fn disk8<const N: usize>(t: &crate::yarn::DiskTable<N>, w: [F8; 3]) -> [F8; N] {
+    let one = F8::splat(1.0);
+    let k = one.div((one + w[2].max(F8::splat(0.0)).min(one)).sqrt());
+    let (x, y) = (w[0] * k, w[1] * k);
+    let s = F8::splat(t.half_span);
+    let top = F8::splat(t.top);
+    let (i, tx) = cell_of8(((x + one) * s).max(F8::splat(0.0)).min(top));
+    let (j, ty) = cell_of8(((y + one) * s).max(F8::splat(0.0)).min(top));
+    let flat = t.v.as_ptr() as *const f32;
+    let node = unsafe { _mm256_add_epi32(_mm256_mullo_epi32(j, _mm256_set1_epi32(t.g as i32)), i) };
+    let node = lanes_of_index(node);
+    let (w00, w10) = ((one - tx) * (one - ty), tx * (one - ty));
+    let (w01, w11) = ((one - tx) * ty, tx * ty);
+    // Each lane's corner nodes `k`, `k + 1` lie side by side, and `k + g`, `k + g + 1`.
+    let at = |row: usize, col: usize| -> [*const f32; 8] {
+        node.map(|k| unsafe { flat.add((k as usize + row * t.g + col) * N) })
+    };
+    let mut out = [F8::splat(0.0); N];
+    unsafe {
+        match N {
+            2 => {
+                let [a0, a1, b0, b1] = load4_t(at(0, 0));
+                let [c0, c1, d0, d1] = load4_t(at(1, 0));
+                out[0] = a0 * w00 + b0 * w10 + c0 * w01 + d0 * w11;
+                out[1] = a1 * w00 + b1 * w10 + c1 * w01 + d1 * w11;
+            }
+            4 => {
+                let a = load4_t(at(0, 0));
+                let b = load4_t(at(0, 1));
+                let c = load4_t(at(1, 0));
+                let d = load4_t(at(1, 1));
+                for n in 0..4 {
+                    out[n] = a[n] * w00 + b[n] * w10 + c[n] * w01 + d[n] * w11;
+                }
+            }
+            _ => unreachable!("tables of two or four channels"),
+        }
+    }
+    out
+}
+
+/// `FlatWeft::reflect` in eight slots: the flat weft seen in the share the picks hide.
+#[inline(always)]
+unsafe fn weft8(wt: &crate::yarn::ClassTable, t: &EvalLanes, w: [F8; 3], back: F8) -> [F8; 3] {
+    let one = F8::splat(1.0);
+    let zero = F8::splat(0.0);
+    let sx = F8::load(&t.side);
+    let it = [sx * w[1], zero - sx * w[0], w[2]];
+    let ot = [F8::load(&t.ot[0]), F8::load(&t.ot[1]), F8::load(&t.ot[2])];
+    let hw = [ot[0] + it[0], ot[1] + it[1], ot[2] + it[2]];
+    let hl2 = hw[0] * hw[0] + hw[1] * hw[1] + hw[2] * hw[2];
+    let hinv = F8::select(hl2.gt(zero), one.div(hl2.sqrt()), zero);
+    let hw = [hw[0] * hinv, hw[1] * hinv, hw[2] * hinv];
+    let woh = ot[0] * hw[0] + ot[1] * hw[1] + ot[2] * hw[2];
+    let iv = unsafe { disk8(&wt.dir, it) };
+    let dv = unsafe { disk8(&wt.d, hw) };
+    // `mean_facet_lobe`.
+    let nl2 = dv[1] * dv[1] + dv[2] * dv[2] + dv[3] * dv[3];
+    let ninv = F8::select(nl2.gt(zero), one.div(nl2.sqrt()), zero);
+    let n = [dv[1] * ninv, dv[2] * ninv, dv[3] * ninv];
+    let no = n[0] * ot[0] + n[1] * ot[1] + n[2] * ot[2];
+    let ni = n[0] * it[0] + n[1] * it[1] + n[2] * it[2];
+    let nh = n[0] * hw[0] + n[1] * hw[1] + n[2] * hw[2];
+    let inv_oh = one.div(woh.max(F8::splat(1e-6)));
+    let gl = (F8::splat(2.0) * nh * inv_oh * no.min(ni)).min(one);
+    let lobe = gl.div(F8::splat(4.0) * no.max(ot[2]) * ni.max(it[2]));
+    let lobe = F8::select(no.gt(zero).and(ni.gt(zero)).and(nh.gt(zero)), lobe, zero);
+    let o1 = F8::load(&t.o[1]);
+    let wspec = F8::select(
+        woh.gt(zero).and(dv[0].gt(zero)),
+        dv[0] * lobe * o1.min(iv[1]),
+        zero,
+    );
+    let wcoup = (one - F8::load(&t.o[0])) * (one - iv[0]) * F8::splat(wt.inv_rest);
+    let xm = wt.x_mean[0];
+    let wc = wcoup * (F8::splat(xm[0]) + F8::splat(xm[1]) * back);
+    let wx = wcoup * (F8::splat(xm[2]) + F8::splat(xm[3]) * back);
+    let c = (one - woh).max(zero).min(one);
+    let c2 = c * c;
+    let sw = c2 * c2 * c;
+    let pi = F8::splat(std::f32::consts::PI);
+    let mut out = [zero; 3];
+    for (k, o) in out.iter_mut().enumerate() {
+        let f0 = F8::load(&t.w_f0[k]);
+        *o = wspec * (f0 + (one - f0) * sw)
+            + wc.div(pi) * F8::load(&t.w_color[k])
+            + wx.div(pi) * F8::load(&t.w_cross[k]);
+    }
+    out
+}
+
+/// The reflection (`wi.z > 0`) of eight thread points towards their `wi`: what
+/// `CloseUp::eval_from` gives each, the picks' hiding and the flat weft included.
+///
+/// # Safety
+/// The processor must have AVX2 and FMA.
+#[target_feature(enable = "avx2,fma")]
+pub(crate) unsafe fn reflect8(cx: &LaneContext<'_>, t: &EvalLanes) -> [[f32; 8]; 3] {
+    let inv_mean_cos = F8::load(&t.inv_mean_cos);
+    let one = F8::splat(1.0);
+    let zero = F8::splat(0.0);
+    let w = [F8::load(&t.wi[0]), F8::load(&t.wi[1]), F8::load(&t.wi[2])];
+    let fr = |k: usize| F8::load(&t.frame[k]);
+    let dot =
+        |r: usize, v: &[F8; 3]| v[0] * fr(3 * r) + v[1] * fr(3 * r + 1) + v[2] * fr(3 * r + 2);
+    let li = [dot(0, &w), dot(1, &w), dot(2, &w)];
+    let lo = [F8::load(&t.lo[0]), F8::load(&t.lo[1]), F8::load(&t.lo[2])];
+    let wo_z = F8::load(&t.wo_z);
+    // The lobe, in the tilted frame: half vector, the tilt's share, D from its table.
+    let hs = [lo[0] + li[0], lo[1] + li[1], lo[2] + li[2]];
+    let inv = one.div((hs[0] * hs[0] + hs[1] * hs[1] + hs[2] * hs[2]).sqrt());
+    let h = [hs[0] * inv, hs[1] * inv, hs[2] * inv];
+    let m = (lo[2].div(wo_z)).min(one) * (li[2].div(w[2])).min(one);
+    let x = (h[0].abs().min(F8::splat(1.0 - 1e-7)) * F8::splat(1024.0))
+        .max(zero)
+        .min(F8::splat(1023.0));
+    let i = unsafe { _mm256_cvttps_epi32(x.0) };
+    let f = x - F8(unsafe { _mm256_cvtepi32_ps(i) });
+    let di = lanes_of_index(i);
+    // SAFETY: `i ≤ 1023` in a table of 1025.
+    let [dl, dh] = unsafe { load2_t(std::array::from_fn(|k| t.d_tab[k].add(di[k] as usize))) };
+    let d = dl * (one - f) + dh * f;
+    let d = F8::select(h[2].gt(zero), d, zero);
+    let oh_raw = lo[0] * h[0] + lo[1] * h[1] + lo[2] * h[2];
+    let ih_raw = li[0] * h[0] + li[1] * h[1] + li[2] * h[2];
+    let (oh, ih) = (oh_raw.max(F8::splat(1e-6)), ih_raw.max(F8::splat(1e-6)));
+    let g = (F8::splat(2.0) * h[2] * (lo[2] * ih).min(li[2] * oh).div(oh * ih)).min(one);
+    let ct_v = d * inv_mean_cos * g.div(F8::splat(4.0) * li[2] * lo[2]);
+    let both_up = lo[2].gt(zero).and(li[2].gt(zero));
+    let c = (one - ih_raw).max(zero).min(one);
+    let c2 = c * c;
+    let sw = c2 * c2 * c;
+    let spec_w = F8::select(both_up, m * ct_v, zero);
+    // The lobe's bound towards `wi`: the Cook–Torrance albedo table at `li`.
+    let (c0, fc) = split8(li[2].max(zero).min(one) * F8::splat(23.0), 24);
+    let h2 = li[0] * li[0] + li[1] * li[1];
+    let sin_y = F8::select(h2.gt(F8::splat(1e-24)), li[1].abs().div(h2.sqrt()), zero);
+    let (p0, fp) = split8(sin_y * F8::splat(8.0), 9);
+    let base = unsafe {
+        _mm256_slli_epi32::<1>(_mm256_add_epi32(
+            _mm256_mullo_epi32(c0, _mm256_set1_epi32(9)),
+            p0,
+        ))
+    };
+    let bi = lanes_of_index(base);
+    let lerp2 = |a: F8, b: F8, c: F8, d: F8| {
+        let lo = a * (one - fp) + b * fp;
+        let hi = c * (one - fp) + d * fp;
+        lo * (one - fc) + hi * fc
+    };
+    // Corners (c0, p0) and (c0, p0 + 1) side by side, `[e1, e5]` each; the next row 18 on.
+    let [a1, a5, b1, b5] =
+        unsafe { load4_t(std::array::from_fn(|k| t.ct_tab[k].add(bi[k] as usize))) };
+    let [c1, c5, e1d, e5d] = unsafe {
+        load4_t(std::array::from_fn(|k| {
+            t.ct_tab[k].add(bi[k] as usize + 18)
+        }))
+    };
+    let e1 = lerp2(a1, b1, c1, e1d);
+    let e5 = lerp2(a5, b5, c5, e5d);
+    let f0b = F8::load(&t.f0_bound);
+    let e = (f0b * (e1 - e5) + e5).min(one);
+    let mi = (li[2].div(w[2])).min(one);
+    let e_i = F8::select(li[2].gt(zero), mi * e, zero);
+    let coupling = (one - F8::load(&t.e_o)) * (one - e_i) * F8::load(&t.inv_rest);
+    // The slant.
+    let cosw = w[2].abs().max(F8::splat(1e-3));
+    let s_i = exp8(F8::load(&t.ln_t) * (one.div(cosw) - one));
+    let s_o = F8::load(&t.s_o);
+    let back = (one - s_o) * (one - s_i) * F8::load(&t.slant_inv_rest);
+    // The flat weft where the picks hide the point from `wo` (none do in a slot whose seen
+    // share is 1: its weft part has weight 0, and is not worked out where no slot needs it).
+    let depth = F8::load(&t.depth);
+    let si = F8::select(
+        depth.gt(zero),
+        one - (depth * w[0].abs().div(w[2].max(F8::splat(1e-6)))).min(one),
+        one,
+    );
+    let hseen = F8::load(&t.seen);
+    let hidden_part = (one - hseen) * (one - si);
+    let weft = match cx.weft {
+        Some(wt) if t.seen.iter().any(|&s| s < 1.0) => unsafe { weft8(wt, t, w, back) },
+        _ => [zero; 3],
+    };
+    let mask = F8::load(&t.mask);
+    let fibre = F8::load(&t.fibre);
+    let thread = one - fibre;
+    let kb = coupling * F8::splat(FRAC_1_PI);
+    let mut out = [[0.0; 8]; 3];
+    for k in 0..3 {
+        let f0 = F8::load(&t.f0[k]);
+        let spec = spec_w * (f0 + (one - f0) * sw);
+        let body = (F8::load(&t.body_r[k]) + F8::load(&t.body_t[k]) * back) * kb;
+        let own = mask * spec + body;
+        let seen = hseen * si * own + hidden_part * weft[k];
+        let v = thread * seen + fibre * F8::splat(FRAC_1_PI) * F8::load(&t.fibre_albedo[k]);
+        out[k] = v.store();
+    }
+    out
+}
+
+/// Slot `to` a copy of slot `from`, every field.
+#[inline(always)]
+fn copy_slot(t: &mut EvalLanes, from: usize, to: usize) {
+    macro_rules! each {
+        ($($f:ident),*) => {$(
+            for row in t.$f.iter_mut() {
+                row[to] = row[from];
+            }
+        )*};
+    }
+    macro_rules! flat {
+        ($($f:ident),*) => {$( t.$f[to] = t.$f[from]; )*};
+    }
+    each!(
+        frame,
+        f0,
+        body_r,
+        body_t,
+        fibre_albedo,
+        lo,
+        w_color,
+        w_f0,
+        w_cross,
+        ot,
+        o,
+        wi
+    );
+    flat!(
+        f0_bound,
+        mask,
+        inv_rest,
+        fibre,
+        d_tab,
+        ct_tab,
+        inv_mean_cos,
+        ln_t,
+        slant_inv_rest,
+        wo_z,
+        e_o,
+        s_o,
+        depth,
+        seen,
+        side
+    );
+}
+
+/// A path vertex in a [`crate::VertexBatch`]: answered whole, or a close-up thread point
+/// with its densities (and the values that are not reflections) worked out, the reflections
+/// waiting for the lanes.
+#[derive(Clone, Copy)]
+pub(crate) enum Part {
+    Done(crate::VertexScatter),
+    Lanes {
+        /// Towards the light: the density, and the value where it is not a reflection.
+        light: Option<(f32, Option<crate::Rgb>)>,
+        /// The drawn direction: it, its density and lobe, and the value where it is not a
+        /// reflection.
+        sample: Option<(glam::Vec3, f32, crate::Lobe, Option<crate::Rgb>)>,
+    },
+}
+
+/// The lanes of a [`crate::VertexBatch`].
+pub(crate) struct Lanes<'a> {
+    pub t: EvalLanes,
+    pub wi_light: [[f32; 8]; 3],
+    pub wi_drawn: [[f32; 8]; 3],
+    pub weft: Option<&'a crate::yarn::ClassTable>,
+    /// A slot holding a point, to fill the others from.
+    pub filled: Option<usize>,
+}
+
+impl<'a> Lanes<'a> {
+    pub(crate) fn new() -> Self {
+        Lanes {
+            t: EvalLanes::default(),
+            wi_light: [[0.0; 8], [0.0; 8], [1.0; 8]],
+            wi_drawn: [[0.0; 8], [0.0; 8], [1.0; 8]],
+            weft: None,
+            filled: None,
+        }
+    }
+
+    /// Vertex `k`: [`crate::Bsdf::vertex`]'s question, answered whole where the lanes do not
+    /// take it.
+    ///
+    /// # Safety
+    /// The processor must have AVX2 and FMA.
+    #[target_feature(enable = "avx2,fma")]
+    pub(crate) unsafe fn push(
+        &mut self,
+        k: usize,
+        bsdf: &crate::Bsdf<'a>,
+        wo: glam::Vec3,
+        light: Option<(glam::Vec3, bool)>,
+        u_lobe: f32,
+        u: [f32; 2],
+    ) -> Part {
+        use drawloom_weave::Segment;
+        let crate::Bsdf::CloseUp(c) = bsdf else {
+            return Part::Done(bsdf.vertex(wo, light, u_lobe, u));
+        };
+        if wo.z <= 0.0 || !matches!(c.surface, crate::closeup::Surface::Thread { .. }) {
+            return Part::Done(bsdf.vertex(wo, light, u_lobe, u));
+        }
+        let out = c.outgoing(wo);
+        // The lanes share one flat weft's tables.
+        if let (Some(hide), Some(_)) = (&c.hiding, &out.hidden) {
+            let t = &hide.weft.tables.classes[1][Segment::Flat as usize];
+            if self.weft.is_some_and(|w| !std::ptr::eq(w, t)) {
+                return Part::Done(bsdf.vertex(wo, light, u_lobe, u));
+            }
+            self.weft = Some(t);
+        }
+        self.t.set_point(k, c, &out, wo);
+        self.filled = Some(k);
+        let light = light.map(|(wl, with_pdf)| {
+            let pdf = if with_pdf {
+                c.pdf_from(&out, wo, wl)
+            } else {
+                0.0
+            };
+            if wl.z > 0.0 {
+                for r in 0..3 {
+                    self.wi_light[r][k] = wl[r];
+                }
+                (pdf, None)
+            } else {
+                (pdf, Some(c.eval_from(&out, wo, wl)))
+            }
+        });
+        let sample = c.draw(&out, wo, u_lobe, u).and_then(|(wi, lobe)| {
+            let pdf = c.pdf_from(&out, wo, wi);
+            (pdf > 0.0).then(|| {
+                if wi.z > 0.0 {
+                    for r in 0..3 {
+                        self.wi_drawn[r][k] = wi[r];
+                    }
+                    (wi, pdf, lobe, None)
+                } else {
+                    (wi, pdf, lobe, Some(c.eval_from(&out, wo, wi)))
+                }
+            })
+        });
+        Part::Lanes { light, sample }
+    }
+
+    /// The answers to the `n` vertices `parts` pushed.
+    ///
+    /// # Safety
+    /// The processor must have AVX2 and FMA.
+    #[target_feature(enable = "avx2,fma")]
+    pub(crate) unsafe fn finish(&mut self, parts: &[Part]) -> [crate::VertexScatter; 8] {
+        use crate::{BsdfSample, Rgb, VertexScatter};
+        let mut result = [VertexScatter {
+            light: None,
+            sample: None,
+        }; 8];
+        let Some(filled) = self.filled else {
+            for (k, p) in parts.iter().enumerate() {
+                if let Part::Done(v) = p {
+                    result[k] = *v;
+                }
+            }
+            return result;
+        };
+        // Slots no point filled take one that did (their answers are not read).
+        for (k, p) in parts.iter().enumerate() {
+            if matches!(p, Part::Done(_)) {
+                copy_slot(&mut self.t, filled, k);
+            }
+        }
+        for k in parts.len()..8 {
+            copy_slot(&mut self.t, filled, k);
+        }
+        let cx = LaneContext { weft: self.weft };
+        let wants = |light: bool| {
+            parts.iter().any(|p| match p {
+                Part::Lanes {
+                    light: Some((_, None)),
+                    ..
+                } if light => true,
+                Part::Lanes {
+                    sample: Some((_, _, _, None)),
+                    ..
+                } if !light => true,
+                _ => false,
+            })
+        };
+        let none = [[0.0; 8]; 3];
+        self.t.wi = self.wi_light;
+        let fl = if wants(true) {
+            unsafe { reflect8(&cx, &self.t) }
+        } else {
+            none
+        };
+        self.t.wi = self.wi_drawn;
+        let fd = if wants(false) {
+            unsafe { reflect8(&cx, &self.t) }
+        } else {
+            none
+        };
+        let at = |v: &[[f32; 8]; 3], k: usize| Rgb::new(v[0][k], v[1][k], v[2][k]);
+        for (k, p) in parts.iter().enumerate() {
+            result[k] = match *p {
+                Part::Done(v) => v,
+                Part::Lanes { light, sample } => VertexScatter {
+                    light: light.map(|(pdf, f)| (f.unwrap_or_else(|| at(&fl, k)), pdf)),
+                    sample: sample.map(|(wi, pdf, lobe, f)| BsdfSample {
+                        wi,
+                        f: f.unwrap_or_else(|| at(&fd, k)),
+                        pdf,
+                        lobe,
+                    }),
+                },
+            };
+        }
+        result
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::closeup::Surface;
+    use crate::testing::Pcg;
+    use crate::{Bsdf, ClothMaterial, ClothParams, Footprint};
+    use drawloom_weave::{Segment, Side, Weave};
+    use drawloom_wif::Rgb8;
+    use glam::Vec3;
+
+    /// A point (side and place) with a `wo` and a `wi`.
+    type Case = (Side, f32, f32, Vec3, Vec3);
+
+    /// Thread points of the bench's twill, both sides, with a `wo` and a `wi` each.
+    fn cases() -> (ClothMaterial, Vec<Case>) {
+        let twill = crate::testing::drawdown(&crate::testing::TWILL);
+        let weave =
+            Weave::from_drawdown(&twill, Rgb8([200, 40, 50]), Rgb8([40, 60, 200]), 0.5, 0.85);
+        let m = ClothMaterial::new(&weave, ClothParams::default()).unwrap();
+        let mut rng = Pcg::new(7);
+        let mut out = Vec::new();
+        while out.len() < 8 * 1024 {
+            let side = if rng.unit() < 0.5 {
+                Side::Front
+            } else {
+                Side::Back
+            };
+            let (x, y) = (rng.unit() * 4.0, rng.unit() * 4.0);
+            let Bsdf::CloseUp(c) = m.bsdf(side, x, y, Footprint::round(0.001)) else {
+                continue;
+            };
+            let Surface::Thread { .. } = c.surface else {
+                continue;
+            };
+            let dir = |rng: &mut Pcg| {
+                let z = rng.unit() * 0.97 + 0.03;
+                let phi = rng.unit() * std::f32::consts::TAU;
+                let r = (1.0 - z * z).sqrt();
+                Vec3::new(r * phi.cos(), r * phi.sin(), z)
+            };
+            out.push((side, x, y, dir(&mut rng), dir(&mut rng)));
+        }
+        (m, out)
+    }
+
+    fn lanes_of(m: &ClothMaterial, group: &[Case]) -> EvalLanes {
+        let mut t = EvalLanes::default();
+        for (k, &(side, x, y, wo, wi)) in group.iter().enumerate() {
+            let Bsdf::CloseUp(c) = m.bsdf(side, x, y, Footprint::round(0.001)) else {
+                unreachable!()
+            };
+            t.set(k, &c, &c.outgoing(wo), wo, wi);
+        }
+        t
+    }
+
+    fn context(m: &ClothMaterial) -> LaneContext<'_> {
+        LaneContext {
+            weft: Some(&m.tables.classes[1][Segment::Flat as usize]),
+        }
+    }
+
+    /// The lanes' exponential is the library's to within 2 ulp over what a slant takes
+    /// (`ln t · (1/cos − 1)`, from 0 down to −87, near where `e^x` turns subnormal), and
+    /// below that `e^−87` (1.6e−38), where the library's falls to 0.
+    #[test]
+    fn the_lanes_exponential_is_within_two_ulp() {
+        if !crate::simd::avx2() {
+            return;
+        }
+        #[target_feature(enable = "avx2,fma")]
+        unsafe fn exps(x: &[f32; 8]) -> [f32; 8] {
+            exp8(F8::load(x)).store()
+        }
+        let mut worst = 0u32;
+        let mut x = 0.0f32;
+        while x > -87.0 {
+            let xs: [f32; 8] = std::array::from_fn(|k| (x - k as f32 * 1.37e-4).max(-87.0));
+            let got = unsafe { exps(&xs) };
+            for (g, &x) in got.iter().zip(&xs) {
+                let want = x.exp();
+                worst = worst.max(g.to_bits().abs_diff(want.to_bits()));
+            }
+            x -= 8.0 * 1.37e-4;
+        }
+        assert!(worst <= 2, "{worst} ulp");
+        let below = unsafe {
+            exps(&[
+                -88.0,
+                -100.0,
+                -1e4,
+                -1e30,
+                f32::NEG_INFINITY,
+                -87.0,
+                -90.0,
+                -200.0,
+            ])
+        };
+        assert!(below.iter().all(|&e| e > 0.0 && e <= 1.7e-38), "{below:?}");
+    }
+
+    /// The eight lanes give what the scalar model gives, point by point: both populations,
+    /// warp points the picks hide and weft points, front and back.
+    #[test]
+    fn eight_lanes_reflect_as_one_point_does() {
+        if !crate::simd::avx2() {
+            return;
+        }
+        let (m, cases) = cases();
+        let cx = context(&m);
+        let (mut worst, mut hidden) = (0.0f32, 0);
+        for group in cases.chunks(8) {
+            let t = lanes_of(&m, group);
+            let got = unsafe { reflect8(&cx, &t) };
+            for (l, &(side, x, y, wo, wi)) in group.iter().enumerate() {
+                let Bsdf::CloseUp(c) = m.bsdf(side, x, y, Footprint::round(0.001)) else {
+                    unreachable!()
+                };
+                let out = c.outgoing(wo);
+                hidden += usize::from(out.hidden.is_some());
+                let want = c.eval_from(&out, wo, wi);
+                for k in 0..3 {
+                    let err = (got[k][l] - want[k]).abs() / want[k].abs().max(1e-3);
+                    worst = worst.max(err);
+                    assert!(
+                        err < 1e-4,
+                        "slot {l} channel {k}: {} against {}",
+                        got[k][l],
+                        want[k]
+                    );
+                }
+            }
+        }
+        assert!(hidden > 500, "{hidden} hidden");
+        eprintln!(
+            "worst relative error {worst:e}, {hidden} hidden of {}",
+            cases.len()
+        );
+    }
+
+    /// A batch answers every vertex as `Bsdf::vertex` does: the same draws, densities and
+    /// lobes, bit for bit, and the same values to within rounding; over the distant model,
+    /// blends, gaps, stray fibres and thread points (hidden or not, both sides), lights
+    /// above, below and absent, with and without their density, and batches of one to eight.
+    #[test]
+    fn a_batch_answers_as_one_vertex_at_a_time_does() {
+        let twill = crate::testing::drawdown(&crate::testing::TWILL);
+        let weave =
+            Weave::from_drawdown(&twill, Rgb8([200, 40, 50]), Rgb8([40, 60, 200]), 0.5, 0.85);
+        let m = ClothMaterial::new(&weave, ClothParams::default()).unwrap();
+        let mut rng = Pcg::new(11);
+        let dir = |rng: &mut Pcg| {
+            let z = rng.unit() * 2.0 - 1.0;
+            let phi = rng.unit() * std::f32::consts::TAU;
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            Vec3::new(r * phi.cos(), r * phi.sin(), z)
+        };
+        let close = |a: crate::Rgb, b: crate::Rgb| {
+            (a - b).abs().max_element() <= 1e-4 * b.abs().max_element().max(1e-3)
+        };
+        let (mut lanes, mut total) = (0, 0);
+        for round in 0..600 {
+            let n = 1 + round % 8;
+            let bsdfs: Vec<Bsdf<'_>> = (0..n)
+                .map(|_| {
+                    let side = if rng.unit() < 0.5 {
+                        Side::Front
+                    } else {
+                        Side::Back
+                    };
+                    let fp = [0.001, 0.001, 0.001, 0.05, 3.0][(rng.unit() * 5.0) as usize % 5];
+                    m.bsdf(
+                        side,
+                        rng.unit() * 4.0,
+                        rng.unit() * 4.0,
+                        Footprint::round(fp),
+                    )
+                })
+                .collect();
+            let asks: Vec<_> = (0..n)
+                .map(|_| {
+                    let mut wo = dir(&mut rng);
+                    if rng.unit() < 0.9 {
+                        wo.z = wo.z.abs();
+                    }
+                    let light = (rng.unit() < 0.9).then(|| {
+                        let mut wl = dir(&mut rng);
+                        if rng.unit() < 0.8 {
+                            wl.z = wl.z.abs();
+                        }
+                        (wl, rng.unit() < 0.5)
+                    });
+                    (wo, light, rng.unit(), [rng.unit(), rng.unit()])
+                })
+                .collect();
+            let mut batch = crate::VertexBatch::new();
+            for (b, &(wo, light, ul, u)) in bsdfs.iter().zip(&asks) {
+                batch.push(b, wo, light, ul, u);
+            }
+            let got = batch.finish();
+            for (k, (b, &(wo, light, ul, u))) in bsdfs.iter().zip(&asks).enumerate() {
+                let want = b.vertex(wo, light, ul, u);
+                total += 1;
+                lanes += usize::from(
+                    matches!(b, Bsdf::CloseUp(c) if matches!(c.surface, Surface::Thread { .. }) && wo.z > 0.0),
+                );
+                match (got[k].light, want.light) {
+                    (None, None) => {}
+                    (Some((f, p)), Some((g, q))) => {
+                        assert_eq!(p.to_bits(), q.to_bits(), "light density, vertex {k}");
+                        assert!(close(f, g), "light value {f} against {g}, vertex {k}");
+                    }
+                    other => panic!("light {other:?}, vertex {k}"),
+                }
+                match (got[k].sample, want.sample) {
+                    (None, None) => {}
+                    (Some(a), Some(b)) => {
+                        assert_eq!(
+                            a.wi.to_array().map(f32::to_bits),
+                            b.wi.to_array().map(f32::to_bits)
+                        );
+                        assert_eq!((a.pdf.to_bits(), a.lobe), (b.pdf.to_bits(), b.lobe));
+                        assert!(close(a.f, b.f), "sample value {} against {}", a.f, b.f);
+                    }
+                    other => panic!("sample {other:?}, vertex {k}"),
+                }
+            }
+        }
+        assert!(
+            lanes > total / 3 && lanes < total,
+            "{lanes} of {total} in lanes"
+        );
+    }
+}
