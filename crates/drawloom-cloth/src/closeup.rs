@@ -100,8 +100,8 @@ pub(crate) struct Outgoing {
     pub(crate) lo: Vec3,
     pub(crate) e_o: f32,
     pub(crate) s_o: f32,
-    w: [f32; 3],
-    inv_total: f32,
+    pub(crate) w: [f32; 3],
+    pub(crate) inv_total: f32,
     pub(crate) hidden: Option<Hidden>,
 }
 

@@ -135,6 +135,34 @@ fn exp8(x: F8) -> F8 {
     }
 }
 
+/// `fastmath::asin` in lanes, the same operations in the same order (so the same bits).
+#[inline(always)]
+fn asin8(x: F8) -> F8 {
+    unsafe {
+        let one = F8::splat(1.0);
+        let ax = x.abs();
+        // Not `min`, which would take 1 for a NaN.
+        let a = F8::select(ax.gt(one), one, ax);
+        let far = a.gt(F8::splat(0.5));
+        let zf = F8::splat(0.5) * (one - a);
+        let z = F8::select(far, zf, a * a);
+        let sq = F8::select(far, zf.sqrt(), a);
+        let mut p = F8::splat(4.216_32e-2) * z + F8::splat(2.418_131e-2);
+        p = p * z + F8::splat(4.547_002_6e-2);
+        p = p * z + F8::splat(7.495_300_3e-2);
+        p = p * z + F8::splat(1.666_675_2e-1);
+        let p = p * z * sq + sq;
+        let p = F8::select(
+            far,
+            F8::splat(std::f32::consts::FRAC_PI_2) - F8::splat(2.0) * p,
+            p,
+        );
+        // copysign
+        let sign = _mm256_and_ps(x.0, _mm256_set1_ps(-0.0));
+        F8(_mm256_or_ps(p.abs().0, sign))
+    }
+}
+
 /// Cell and fraction of `v` as `yarn::cell_of` finds them, lane by lane, with the very
 /// operations (so the same bits): `v − ½ + 1.5 · 2²³` rounds to a whole number whose low
 /// mantissa bits count from the offset.
@@ -186,6 +214,12 @@ pub(crate) struct EvalLanes {
     pub inv_mean_cos: [f32; 8],
     pub ln_t: [f32; 8],
     pub slant_inv_rest: [f32; 8],
+    /// The draw's lobe weights over their sum (`w[0]`, `w[1]` of `Outgoing`, times
+    /// `inv_total`), and the `β` bins' cumulative masses: the density of a reflection.
+    pub w0: [f32; 8],
+    pub w1: [f32; 8],
+    pub inv_total: [f32; 8],
+    pub cdf_tab: [*const f32; 8],
     /// What `wo` gave: `wo` in the thread's frame, `wo.z`, the lobe's bound and the slant.
     pub lo: [[f32; 8]; 3],
     pub wo_z: [f32; 8],
@@ -225,6 +259,10 @@ impl Default for EvalLanes {
             inv_mean_cos: z,
             ln_t: z,
             slant_inv_rest: z,
+            w0: z,
+            w1: z,
+            inv_total: z,
+            cdf_tab: [std::ptr::null(); 8],
             lo: z3,
             wo_z: z,
             e_o: z,
@@ -299,9 +337,13 @@ impl EvalLanes {
         self.mask[k] = mask;
         self.inv_rest[k] = inv_rest;
         self.fibre[k] = fibre;
-        let (d, ct, imc) = c.fibre_pop.lane_tables();
+        let (d, ct, imc, cdf) = c.fibre_pop.lane_tables();
         self.d_tab[k] = d.as_ptr();
         self.ct_tab[k] = ct.as_ptr();
+        self.cdf_tab[k] = cdf.as_ptr();
+        self.w0[k] = out.w[0];
+        self.w1[k] = out.w[1];
+        self.inv_total[k] = out.inv_total;
         self.inv_mean_cos[k] = imc;
         self.ln_t[k] = c.slant.ln_t;
         self.slant_inv_rest[k] = c.slant.inv_rest;
@@ -500,7 +542,7 @@ unsafe fn weft8(wt: &crate::yarn::ClassTable, t: &EvalLanes, w: [F8; 3], back: F
 /// # Safety
 /// The processor must have AVX2 and FMA.
 #[target_feature(enable = "avx2,fma")]
-pub(crate) unsafe fn reflect8(cx: &LaneContext<'_>, t: &EvalLanes) -> [[f32; 8]; 3] {
+pub(crate) unsafe fn reflect8(cx: &LaneContext<'_>, t: &EvalLanes) -> ([[f32; 8]; 3], [f32; 8]) {
     let inv_mean_cos = F8::load(&t.inv_mean_cos);
     let one = F8::splat(1.0);
     let zero = F8::splat(0.0);
@@ -591,6 +633,34 @@ pub(crate) unsafe fn reflect8(cx: &LaneContext<'_>, t: &EvalLanes) -> [[f32; 8];
     let fibre = F8::load(&t.fibre);
     let thread = one - fibre;
     let kb = coupling * F8::splat(FRAC_1_PI);
+    // The density of drawing `wi`, a reflection (`CloseUp::pdf_from`): the lobe's half
+    // vectors from the fibres seen from `wo` (`Population::pdf_h_seen`), and the cosine.
+    let qq = h[1] * h[1] + h[2] * h[2];
+    let pq = lo[1] * h[1] + lo[2] * h[2];
+    let in_window = h[2]
+        .gt(zero)
+        .and((F8::splat(2.0) * pq * h[2]).gt(lo[2] * qq));
+    let sin_b = h[0].max(F8::splat(-1.0)).min(one);
+    let bx = (asin8(sin_b) + F8::splat(std::f32::consts::FRAC_PI_2))
+        * F8::splat(256.0 / std::f32::consts::PI);
+    let bin = unsafe { _mm256_cvttps_epi32(bx.max(zero).min(F8::splat(255.0)).0) };
+    let bins = lanes_of_index(bin);
+    // SAFETY: `bin ≤ 255` in 257 cumulative masses.
+    let [c_lo, c_hi] =
+        unsafe { load2_t(std::array::from_fn(|k| t.cdf_tab[k].add(bins[k] as usize))) };
+    let cos_b = (one - sin_b * sin_b).max(zero).sqrt().max(F8::splat(1e-6));
+    let pdf_h = ((c_hi - c_lo) * F8::splat(256.0 / (std::f32::consts::PI * std::f32::consts::PI)))
+        .div(cos_b);
+    let seen = F8::select(in_window, F8::splat(2.0) * pdf_h, zero);
+    let spec_ok = oh_raw.gt(zero).and(both_up);
+    let spec_pdf = F8::select(
+        spec_ok,
+        (F8::load(&t.w0) * seen).div(F8::splat(4.0) * oh_raw),
+        zero,
+    );
+    let inv_total = F8::load(&t.inv_total);
+    let pdf = (spec_pdf + F8::load(&t.w1) * w[2] * F8::splat(FRAC_1_PI)) * inv_total;
+    let pdf = F8::select(inv_total.gt(zero), pdf, zero).store();
     let mut out = [[0.0; 8]; 3];
     for k in 0..3 {
         let f0 = F8::load(&t.f0[k]);
@@ -601,7 +671,7 @@ pub(crate) unsafe fn reflect8(cx: &LaneContext<'_>, t: &EvalLanes) -> [[f32; 8];
         let v = thread * seen + fibre * F8::splat(FRAC_1_PI) * F8::load(&t.fibre_albedo[k]);
         out[k] = v.store();
     }
-    out
+    (out, pdf)
 }
 
 /// Slot `to` a copy of slot `from`, every field.
@@ -641,6 +711,10 @@ fn copy_slot(t: &mut EvalLanes, from: usize, to: usize) {
         inv_mean_cos,
         ln_t,
         slant_inv_rest,
+        w0,
+        w1,
+        inv_total,
+        cdf_tab,
         wo_z,
         e_o,
         s_o,
@@ -659,9 +733,9 @@ pub(crate) enum Part {
     Lanes {
         /// Towards the light: the density, and the value where it is not a reflection.
         light: Option<(f32, Option<crate::Rgb>)>,
-        /// The drawn direction: it, its density and lobe, and the value where it is not a
-        /// reflection.
-        sample: Option<(glam::Vec3, f32, crate::Lobe, Option<crate::Rgb>)>,
+        /// The drawn direction: it and its lobe, and its value and density where it is not
+        /// a reflection (the lanes give a reflection's).
+        sample: Option<(glam::Vec3, crate::Lobe, Option<(crate::Rgb, f32)>)>,
     },
 }
 
@@ -735,17 +809,14 @@ impl<'a> Lanes<'a> {
             }
         });
         let sample = c.draw(&out, wo, u_lobe, u).and_then(|(wi, lobe)| {
-            let pdf = c.pdf_from(&out, wo, wi);
-            (pdf > 0.0).then(|| {
-                if wi.z > 0.0 {
-                    for r in 0..3 {
-                        self.wi_drawn[r][k] = wi[r];
-                    }
-                    (wi, pdf, lobe, None)
-                } else {
-                    (wi, pdf, lobe, Some(c.eval_from(&out, wo, wi)))
+            if wi.z > 0.0 {
+                for r in 0..3 {
+                    self.wi_drawn[r][k] = wi[r];
                 }
-            })
+                return Some((wi, lobe, None));
+            }
+            let pdf = c.pdf_from(&out, wo, wi);
+            (pdf > 0.0).then(|| (wi, lobe, Some((c.eval_from(&out, wo, wi), pdf))))
         });
         Part::Lanes { light, sample }
     }
@@ -786,21 +857,21 @@ impl<'a> Lanes<'a> {
                     ..
                 } if light => true,
                 Part::Lanes {
-                    sample: Some((_, _, _, None)),
+                    sample: Some((_, _, None)),
                     ..
                 } if !light => true,
                 _ => false,
             })
         };
-        let none = [[0.0; 8]; 3];
+        let none = ([[0.0; 8]; 3], [0.0; 8]);
         self.t.wi = self.wi_light;
-        let fl = if wants(true) {
+        let (fl, _) = if wants(true) {
             unsafe { reflect8(&cx, &self.t) }
         } else {
             none
         };
         self.t.wi = self.wi_drawn;
-        let fd = if wants(false) {
+        let (fd, pd) = if wants(false) {
             unsafe { reflect8(&cx, &self.t) }
         } else {
             none
@@ -811,11 +882,9 @@ impl<'a> Lanes<'a> {
                 Part::Done(v) => v,
                 Part::Lanes { light, sample } => VertexScatter {
                     light: light.map(|(pdf, f)| (f.unwrap_or_else(|| at(&fl, k)), pdf)),
-                    sample: sample.map(|(wi, pdf, lobe, f)| BsdfSample {
-                        wi,
-                        f: f.unwrap_or_else(|| at(&fd, k)),
-                        pdf,
-                        lobe,
+                    sample: sample.and_then(|(wi, lobe, scalar)| {
+                        let (f, pdf) = scalar.unwrap_or_else(|| (at(&fd, k), pd[k]));
+                        (pdf > 0.0).then_some(BsdfSample { wi, f, pdf, lobe })
                     }),
                 },
             };
@@ -937,7 +1006,7 @@ mod tests {
         let (mut worst, mut hidden) = (0.0f32, 0);
         for group in cases.chunks(8) {
             let t = lanes_of(&m, group);
-            let got = unsafe { reflect8(&cx, &t) };
+            let (got, pdf) = unsafe { reflect8(&cx, &t) };
             for (l, &(side, x, y, wo, wi)) in group.iter().enumerate() {
                 let Bsdf::CloseUp(c) = m.bsdf(side, x, y, Footprint::round(0.001)) else {
                     unreachable!()
@@ -945,6 +1014,12 @@ mod tests {
                 let out = c.outgoing(wo);
                 hidden += usize::from(out.hidden.is_some());
                 let want = c.eval_from(&out, wo, wi);
+                let want_pdf = c.pdf_from(&out, wo, wi);
+                assert!(
+                    (pdf[l] - want_pdf).abs() <= 1e-5 * want_pdf.abs().max(1e-3),
+                    "slot {l} density {} against {want_pdf}",
+                    pdf[l]
+                );
                 for k in 0..3 {
                     let err = (got[k][l] - want[k]).abs() / want[k].abs().max(1e-3);
                     worst = worst.max(err);
@@ -1045,7 +1120,13 @@ mod tests {
                             a.wi.to_array().map(f32::to_bits),
                             b.wi.to_array().map(f32::to_bits)
                         );
-                        assert_eq!((a.pdf.to_bits(), a.lobe), (b.pdf.to_bits(), b.lobe));
+                        assert_eq!(a.lobe, b.lobe);
+                        assert!(
+                            (a.pdf - b.pdf).abs() <= 1e-5 * b.pdf.abs().max(1e-3),
+                            "sample density {} against {}",
+                            a.pdf,
+                            b.pdf
+                        );
                         assert!(close(a.f, b.f), "sample value {} against {}", a.f, b.f);
                     }
                     other => panic!("sample {other:?}, vertex {k}"),

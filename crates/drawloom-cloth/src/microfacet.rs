@@ -343,13 +343,14 @@ impl Population {
     }
 
     /// What the lanes of [`crate::VertexBatch`] read: the `D` table, the lobe-albedo table
-    /// flattened (`[e1, e5]` per node, `TAB_PHI` nodes a row) and `1 / ⟨h·n⟩`.
+    /// flattened (`[e1, e5]` per node, `TAB_PHI` nodes a row), `1 / ⟨h·n⟩`, and the cumulative
+    /// masses of the `β` bins.
     #[cfg(target_arch = "x86_64")]
-    pub(crate) fn lane_tables(&self) -> (&[f32], &[f32], f32) {
+    pub(crate) fn lane_tables(&self) -> (&[f32], &[f32], f32, &[f32]) {
         let v = &self.ct.v;
         // SAFETY: `[f32; 2]` is two f32 side by side.
         let ct = unsafe { std::slice::from_raw_parts(v.as_ptr() as *const f32, v.len() * 2) };
-        (&self.d_table[..], ct, self.inv_mean_cos)
+        (&self.d_table[..], ct, self.inv_mean_cos, &self.cdf)
     }
 
     /// Sample a half vector (population frame) from two uniform numbers.
