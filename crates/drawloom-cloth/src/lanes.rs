@@ -238,6 +238,8 @@ pub(crate) struct EvalLanes {
     pub o: [[f32; 8]; 2],
     /// The incoming direction (cloth frame, `z > 0`).
     pub wi: [[f32; 8]; 3],
+    /// The outgoing direction (cloth frame, `z > 0`).
+    pub wo: [[f32; 8]; 3],
 }
 
 impl Default for EvalLanes {
@@ -276,6 +278,7 @@ impl Default for EvalLanes {
             ot: z3,
             o: [z; 2],
             wi: z3,
+            wo: z3,
         }
     }
 }
@@ -299,7 +302,7 @@ impl EvalLanes {
     }
 
     /// Slot `k`'s point: the thread point `c` and what `wo` gave it (`out`).
-    #[inline(always)]
+    #[cfg(test)]
     pub(crate) fn set_point(
         &mut self,
         k: usize,
@@ -307,6 +310,30 @@ impl EvalLanes {
         out: &crate::closeup::Outgoing,
         wo: glam::Vec3,
     ) {
+        self.set_static(k, c, wo);
+        for r in 0..3 {
+            self.lo[r][k] = out.lo[r];
+        }
+        self.e_o[k] = out.e_o;
+        self.s_o[k] = out.s_o;
+        self.w0[k] = out.w[0];
+        self.w1[k] = out.w[1];
+        self.inv_total[k] = out.inv_total;
+        self.seen[k] = 1.0;
+        if let Some(hidden) = &out.hidden {
+            self.seen[k] = hidden.seen;
+            for r in 0..3 {
+                self.ot[r][k] = hidden.weft.ot[r];
+            }
+            self.o[0][k] = hidden.weft.o[0];
+            self.o[1][k] = hidden.weft.o[1];
+        }
+    }
+
+    /// Slot `k`'s point before `wo`'s work: the thread point `c` (its `Surface::Thread`) and
+    /// `wo`.
+    #[inline(always)]
+    pub(crate) fn set_static(&mut self, k: usize, c: &crate::closeup::CloseUp<'_>, wo: glam::Vec3) {
         let crate::closeup::Surface::Thread {
             frame,
             f0,
@@ -331,7 +358,7 @@ impl EvalLanes {
             self.body_r[r][k] = body_r[r];
             self.body_t[r][k] = body_t[r];
             self.fibre_albedo[r][k] = fibre_albedo[r];
-            self.lo[r][k] = out.lo[r];
+            self.wo[r][k] = wo[r];
         }
         self.f0_bound[k] = f0_bound;
         self.mask[k] = mask;
@@ -341,20 +368,12 @@ impl EvalLanes {
         self.d_tab[k] = d.as_ptr();
         self.ct_tab[k] = ct.as_ptr();
         self.cdf_tab[k] = cdf.as_ptr();
-        self.w0[k] = out.w[0];
-        self.w1[k] = out.w[1];
-        self.inv_total[k] = out.inv_total;
         self.inv_mean_cos[k] = imc;
         self.ln_t[k] = c.slant.ln_t;
         self.slant_inv_rest[k] = c.slant.inv_rest;
         self.wo_z[k] = wo.z;
-        self.e_o[k] = out.e_o;
-        self.s_o[k] = out.s_o;
         self.depth[k] = c.hiding.as_ref().map_or(0.0, |h| h.depth);
-        // A slot filled before keeps its weft's numbers: unread where the seen share is 1.
-        self.seen[k] = 1.0;
-        if let (Some(hide), Some(hidden)) = (&c.hiding, &out.hidden) {
-            self.seen[k] = hidden.seen;
+        if let Some(hide) = &c.hiding {
             self.side[k] = if hide.weft.side == drawloom_weave::Side::Front {
                 1.0
             } else {
@@ -364,10 +383,7 @@ impl EvalLanes {
                 self.w_color[r][k] = hide.weft.color[r];
                 self.w_f0[r][k] = hide.weft.f0[r];
                 self.w_cross[r][k] = hide.weft.cross[r];
-                self.ot[r][k] = hidden.weft.ot[r];
             }
-            self.o[0][k] = hidden.weft.o[0];
-            self.o[1][k] = hidden.weft.o[1];
         }
     }
 }
@@ -536,6 +552,106 @@ unsafe fn weft8(wt: &crate::yarn::ClassTable, t: &EvalLanes, w: [F8; 3], back: F
     out
 }
 
+/// What `wo` gives eight thread points (`CloseUp::outgoing`), the same operations in the
+/// same order, so the same bits (the slant's exponential is the library's, lane by lane: the
+/// lobe weights decide the draw): `wo` in the thread's frame, the lobe's bound and own
+/// albedo (its albedo table), the slant, the three lobe weights and their inverse sum, and
+/// where the picks hide a warp point, the share seen and the flat weft's table for `wo`.
+/// Written into `t`; the third weight is returned.
+#[inline(always)]
+unsafe fn outgoing8(t: &mut EvalLanes, weft: Option<&crate::yarn::ClassTable>) -> [f32; 8] {
+    let one = F8::splat(1.0);
+    let zero = F8::splat(0.0);
+    let w = [F8::load(&t.wo[0]), F8::load(&t.wo[1]), F8::load(&t.wo[2])];
+    let fr = |k: usize| F8::load(&t.frame[k]);
+    let dot = |r: usize| w[0] * fr(3 * r) + w[1] * fr(3 * r + 1) + w[2] * fr(3 * r + 2);
+    let lo = [dot(0), dot(1), dot(2)];
+    // The lobe's albedo table at `lo` (`lobe_albedos`).
+    let (c0, fc) = split8(lo[2].max(zero).min(one) * F8::splat(23.0), 24);
+    let h2 = lo[0] * lo[0] + lo[1] * lo[1];
+    let sin_y = F8::select(h2.gt(F8::splat(1e-24)), lo[1].abs().div(h2.sqrt()), zero);
+    let (p0, fp) = split8(sin_y * F8::splat(8.0), 9);
+    let base = unsafe {
+        _mm256_slli_epi32::<1>(_mm256_add_epi32(
+            _mm256_mullo_epi32(c0, _mm256_set1_epi32(9)),
+            p0,
+        ))
+    };
+    let bi = lanes_of_index(base);
+    let lerp2 = |a: F8, b: F8, c: F8, d: F8| {
+        let lo = a * (one - fp) + b * fp;
+        let hi = c * (one - fp) + d * fp;
+        lo * (one - fc) + hi * fc
+    };
+    let [a1, a5, b1, b5] =
+        unsafe { load4_t(std::array::from_fn(|k| t.ct_tab[k].add(bi[k] as usize))) };
+    let [c1, c5, d1, d5] = unsafe {
+        load4_t(std::array::from_fn(|k| {
+            t.ct_tab[k].add(bi[k] as usize + 18)
+        }))
+    };
+    let (e1, e5) = (lerp2(a1, b1, c1, d1), lerp2(a5, b5, c5, d5));
+    let lum =
+        |c: [F8; 3]| F8::splat(0.2126) * c[0] + F8::splat(0.7152) * c[1] + F8::splat(0.0722) * c[2];
+    let load3 = |a: &[[f32; 8]; 3]| [F8::load(&a[0]), F8::load(&a[1]), F8::load(&a[2])];
+    let f0 = load3(&t.f0);
+    let lum_f0 = lum(f0);
+    let up = lo[2].gt(zero);
+    let m = (lo[2].div(w[2])).min(one);
+    let e_bound = (F8::load(&t.f0_bound) * (e1 - e5) + e5).min(one);
+    let e_own = (lum_f0 * (e1 - e5) + e5).min(one);
+    let e_o = F8::select(up, m * e_bound, zero);
+    let e_lobe = F8::select(up, m * e_own, zero);
+    // The slant, `T̄^(1/|cos| − 1)`: the library's exponential, lane by lane.
+    let s_o: [f32; 8] =
+        std::array::from_fn(|k| (t.ln_t[k] * (1.0 / t.wo[2][k].abs().max(1e-3) - 1.0)).exp());
+    let s_o8 = F8::load(&s_o);
+    let fibre = F8::load(&t.fibre);
+    let thread = one - fibre;
+    let body_r = load3(&t.body_r);
+    let body_t = load3(&t.body_t);
+    let rest = one - s_o8;
+    let w0 = thread * F8::load(&t.mask) * e_lobe + F8::splat(1e-3);
+    let w1 = thread
+        * (one - e_o)
+        * lum([
+            body_r[0] + body_t[0] * rest,
+            body_r[1] + body_t[1] * rest,
+            body_r[2] + body_t[2] * rest,
+        ])
+        + fibre * lum(load3(&t.fibre_albedo))
+        + F8::splat(1e-3);
+    let w2 = thread * (one - e_o) * lum(body_t) * s_o8 + F8::splat(1e-3);
+    let total = w0 + w1 + w2;
+    let inv_total = F8::select(total.gt(zero), one.div(total), zero);
+    // The picks' hiding (`warp_seen`), and the flat weft's table at `wo` in its frame.
+    let depth = F8::load(&t.depth);
+    let seen = F8::select(
+        depth.gt(zero),
+        one - (depth * w[0].abs()).div(w[2].max(F8::splat(1e-6))).min(one),
+        one,
+    );
+    let seen_a = seen.store();
+    if let Some(wt) = weft
+        && seen_a.iter().any(|&s| s < 1.0)
+    {
+        let sx = F8::load(&t.side);
+        let neg = |v: F8| F8(unsafe { _mm256_xor_ps(v.0, _mm256_set1_ps(-0.0)) });
+        let ot = [sx * w[1], neg(sx * w[0]), w[2]];
+        let o = unsafe { disk8(&wt.dir, ot) };
+        t.ot = ot.map(F8::store);
+        t.o = [o[0].store(), o[1].store()];
+    }
+    t.lo = lo.map(F8::store);
+    t.e_o = e_o.store();
+    t.s_o = s_o;
+    t.w0 = w0.store();
+    t.w1 = w1.store();
+    t.inv_total = inv_total.store();
+    t.seen = seen_a;
+    w2.store()
+}
+
 /// The reflection (`wi.z > 0`) of eight thread points towards their `wi`: what
 /// `CloseUp::eval_from` gives each, the picks' hiding and the flat weft included.
 ///
@@ -620,7 +736,7 @@ pub(crate) unsafe fn reflect8(cx: &LaneContext<'_>, t: &EvalLanes) -> ([[f32; 8]
     let depth = F8::load(&t.depth);
     let si = F8::select(
         depth.gt(zero),
-        one - (depth * w[0].abs().div(w[2].max(F8::splat(1e-6)))).min(one),
+        one - (depth * w[0].abs()).div(w[2].max(F8::splat(1e-6))).min(one),
         one,
     );
     let hseen = F8::load(&t.seen);
@@ -724,23 +840,30 @@ fn copy_slot(t: &mut EvalLanes, from: usize, to: usize) {
     );
 }
 
+/// A drawn direction, its lobe, and its value and density where the lanes do not give them.
+pub(crate) type Drawn = (glam::Vec3, crate::Lobe, Option<(crate::Rgb, f32)>);
+
 /// A path vertex in a [`crate::VertexBatch`]: answered whole, or a close-up thread point
 /// with its densities (and the values that are not reflections) worked out, the reflections
 /// waiting for the lanes.
 #[derive(Clone, Copy)]
 pub(crate) enum Part {
     Done(crate::VertexScatter),
+    /// Pushed, waiting for what `wo` gives.
+    Pending,
     Lanes {
         /// Towards the light: the density, and the value where it is not a reflection.
         light: Option<(f32, Option<crate::Rgb>)>,
         /// The drawn direction: it and its lobe, and its value and density where it is not
         /// a reflection (the lanes give a reflection's).
-        sample: Option<(glam::Vec3, crate::Lobe, Option<(crate::Rgb, f32)>)>,
+        sample: Option<Drawn>,
     },
 }
 
 /// The lanes of a [`crate::VertexBatch`].
 pub(crate) struct Lanes<'a> {
+    /// The close-up points pushed, with their questions (`wo`, the light, the numbers).
+    pub points: [Option<Question<'a>>; 8],
     pub t: EvalLanes,
     pub wi_light: [[f32; 8]; 3],
     pub wi_drawn: [[f32; 8]; 3],
@@ -749,9 +872,20 @@ pub(crate) struct Lanes<'a> {
     pub filled: Option<usize>,
 }
 
+/// A close-up point's question: [`crate::Bsdf::vertex`]'s arguments.
+#[derive(Clone)]
+pub(crate) struct Question<'a> {
+    c: crate::closeup::CloseUp<'a>,
+    wo: glam::Vec3,
+    light: Option<(glam::Vec3, bool)>,
+    u_lobe: f32,
+    u: [f32; 2],
+}
+
 impl<'a> Lanes<'a> {
     pub(crate) fn new() -> Self {
         Lanes {
+            points: Default::default(),
             t: EvalLanes::default(),
             wi_light: [[0.0; 8], [0.0; 8], [1.0; 8]],
             wi_drawn: [[0.0; 8], [0.0; 8], [1.0; 8]],
@@ -782,17 +916,54 @@ impl<'a> Lanes<'a> {
         if wo.z <= 0.0 || !matches!(c.surface, crate::closeup::Surface::Thread { .. }) {
             return Part::Done(bsdf.vertex(wo, light, u_lobe, u));
         }
-        let out = c.outgoing(wo);
         // The lanes share one flat weft's tables.
-        if let (Some(hide), Some(_)) = (&c.hiding, &out.hidden) {
+        if let Some(hide) = &c.hiding {
             let t = &hide.weft.tables.classes[1][Segment::Flat as usize];
             if self.weft.is_some_and(|w| !std::ptr::eq(w, t)) {
                 return Part::Done(bsdf.vertex(wo, light, u_lobe, u));
             }
             self.weft = Some(t);
         }
-        self.t.set_point(k, c, &out, wo);
+        self.t.set_static(k, c, wo);
         self.filled = Some(k);
+        self.points[k] = Some(Question {
+            c: c.clone(),
+            wo,
+            light,
+            u_lobe,
+            u,
+        });
+        Part::Pending
+    }
+
+    /// Point `k`'s answers but its reflections' values (and the drawn reflection's density),
+    /// once `t` holds what its `wo` gives (with `w2` the third lobe weight).
+    #[inline(always)]
+    fn answer(&mut self, k: usize, w2: f32) -> Part {
+        use crate::closeup::{Hidden, Outgoing};
+        use crate::distant::WeftFrom;
+        let Question {
+            c,
+            wo,
+            light,
+            u_lobe,
+            u,
+        } = self.points[k].take().expect("a point pushed");
+        let t = &self.t;
+        let out = Outgoing {
+            lo: glam::Vec3::new(t.lo[0][k], t.lo[1][k], t.lo[2][k]),
+            e_o: t.e_o[k],
+            s_o: t.s_o[k],
+            w: [t.w0[k], t.w1[k], w2],
+            inv_total: t.inv_total[k],
+            hidden: (t.seen[k] < 1.0).then(|| Hidden {
+                seen: t.seen[k],
+                weft: WeftFrom {
+                    ot: glam::Vec3::new(t.ot[0][k], t.ot[1][k], t.ot[2][k]),
+                    o: [t.o[0][k], t.o[1][k]],
+                },
+            }),
+        };
         let light = light.map(|(wl, with_pdf)| {
             let pdf = if with_pdf {
                 c.pdf_from(&out, wo, wl)
@@ -849,6 +1020,15 @@ impl<'a> Lanes<'a> {
         for k in parts.len()..8 {
             copy_slot(&mut self.t, filled, k);
         }
+        let w2 = unsafe { outgoing8(&mut self.t, self.weft) };
+        let mut answered = [Part::Pending; 8];
+        for (k, p) in parts.iter().enumerate() {
+            answered[k] = match p {
+                Part::Pending => self.answer(k, w2[k]),
+                other => *other,
+            };
+        }
+        let parts = &answered[..parts.len()];
         let cx = LaneContext { weft: self.weft };
         let wants = |light: bool| {
             parts.iter().any(|p| match p {
@@ -880,6 +1060,7 @@ impl<'a> Lanes<'a> {
         for (k, p) in parts.iter().enumerate() {
             result[k] = match *p {
                 Part::Done(v) => v,
+                Part::Pending => unreachable!("answered above"),
                 Part::Lanes { light, sample } => VertexScatter {
                     light: light.map(|(pdf, f)| (f.unwrap_or_else(|| at(&fl, k)), pdf)),
                     sample: sample.and_then(|(wi, lobe, scalar)| {
