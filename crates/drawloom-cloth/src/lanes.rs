@@ -94,6 +94,10 @@ impl F8 {
         F8(unsafe { _mm256_cmp_ps::<_CMP_GT_OQ>(self.0, o.0) })
     }
     #[inline(always)]
+    fn neg(self) -> F8 {
+        F8(unsafe { _mm256_xor_ps(self.0, _mm256_set1_ps(-0.0)) })
+    }
+    #[inline(always)]
     fn and(self, o: F8) -> F8 {
         F8(unsafe { _mm256_and_ps(self.0, o.0) })
     }
@@ -133,6 +137,40 @@ fn exp8(x: F8) -> F8 {
         ));
         p * F8(_mm256_castsi256_ps(e))
     }
+}
+
+/// `a b c d` interpolated bilinearly: `a`–`b` and `c`–`d` by `fp`, then the two by `fc`.
+/// (The lanes' helpers are functions, not closures: a closure is compiled without the
+/// kernel's AVX2, and one the compiler did not inline called every product out of line.)
+#[inline(always)]
+fn lerp2(a: F8, b: F8, c: F8, d: F8, fp: F8, fc: F8) -> F8 {
+    let one = F8::splat(1.0);
+    let lo = a * (one - fp) + b * fp;
+    let hi = c * (one - fp) + d * fp;
+    lo * (one - fc) + hi * fc
+}
+
+/// `drawloom_cloth::luminance`, lane by lane.
+#[inline(always)]
+fn lum8(c: [F8; 3]) -> F8 {
+    F8::splat(0.2126) * c[0] + F8::splat(0.7152) * c[1] + F8::splat(0.0722) * c[2]
+}
+
+/// Three rows of lanes.
+#[inline(always)]
+fn load3(a: &[[f32; 8]; 3]) -> [F8; 3] {
+    [F8::load(&a[0]), F8::load(&a[1]), F8::load(&a[2])]
+}
+
+/// `v` in the frame whose rows are `frame[3 r ..]`, lane by lane (`yarn::to_frame`).
+#[inline(always)]
+fn to_frame8(frame: &[[f32; 8]; 9], v: [F8; 3]) -> [F8; 3] {
+    let f = |k: usize| F8::load(&frame[k]);
+    [
+        v[0] * f(0) + v[1] * f(1) + v[2] * f(2),
+        v[0] * f(3) + v[1] * f(4) + v[2] * f(5),
+        v[0] * f(6) + v[1] * f(7) + v[2] * f(8),
+    ]
 }
 
 /// `fastmath::asin` in lanes, the same operations in the same order (so the same bits).
@@ -563,9 +601,7 @@ unsafe fn outgoing8(t: &mut EvalLanes, weft: Option<&crate::yarn::ClassTable>) -
     let one = F8::splat(1.0);
     let zero = F8::splat(0.0);
     let w = [F8::load(&t.wo[0]), F8::load(&t.wo[1]), F8::load(&t.wo[2])];
-    let fr = |k: usize| F8::load(&t.frame[k]);
-    let dot = |r: usize| w[0] * fr(3 * r) + w[1] * fr(3 * r + 1) + w[2] * fr(3 * r + 2);
-    let lo = [dot(0), dot(1), dot(2)];
+    let lo = to_frame8(&t.frame, w);
     // The lobe's albedo table at `lo` (`lobe_albedos`).
     let (c0, fc) = split8(lo[2].max(zero).min(one) * F8::splat(23.0), 24);
     let h2 = lo[0] * lo[0] + lo[1] * lo[1];
@@ -578,11 +614,7 @@ unsafe fn outgoing8(t: &mut EvalLanes, weft: Option<&crate::yarn::ClassTable>) -
         ))
     };
     let bi = lanes_of_index(base);
-    let lerp2 = |a: F8, b: F8, c: F8, d: F8| {
-        let lo = a * (one - fp) + b * fp;
-        let hi = c * (one - fp) + d * fp;
-        lo * (one - fc) + hi * fc
-    };
+
     let [a1, a5, b1, b5] =
         unsafe { load4_t(std::array::from_fn(|k| t.ct_tab[k].add(bi[k] as usize))) };
     let [c1, c5, d1, d5] = unsafe {
@@ -590,12 +622,9 @@ unsafe fn outgoing8(t: &mut EvalLanes, weft: Option<&crate::yarn::ClassTable>) -
             t.ct_tab[k].add(bi[k] as usize + 18)
         }))
     };
-    let (e1, e5) = (lerp2(a1, b1, c1, d1), lerp2(a5, b5, c5, d5));
-    let lum =
-        |c: [F8; 3]| F8::splat(0.2126) * c[0] + F8::splat(0.7152) * c[1] + F8::splat(0.0722) * c[2];
-    let load3 = |a: &[[f32; 8]; 3]| [F8::load(&a[0]), F8::load(&a[1]), F8::load(&a[2])];
+    let (e1, e5) = (lerp2(a1, b1, c1, d1, fp, fc), lerp2(a5, b5, c5, d5, fp, fc));
     let f0 = load3(&t.f0);
-    let lum_f0 = lum(f0);
+    let lum_f0 = lum8(f0);
     let up = lo[2].gt(zero);
     let m = (lo[2].div(w[2])).min(one);
     let e_bound = (F8::load(&t.f0_bound) * (e1 - e5) + e5).min(one);
@@ -614,14 +643,14 @@ unsafe fn outgoing8(t: &mut EvalLanes, weft: Option<&crate::yarn::ClassTable>) -
     let w0 = thread * F8::load(&t.mask) * e_lobe + F8::splat(1e-3);
     let w1 = thread
         * (one - e_o)
-        * lum([
+        * lum8([
             body_r[0] + body_t[0] * rest,
             body_r[1] + body_t[1] * rest,
             body_r[2] + body_t[2] * rest,
         ])
-        + fibre * lum(load3(&t.fibre_albedo))
+        + fibre * lum8(load3(&t.fibre_albedo))
         + F8::splat(1e-3);
-    let w2 = thread * (one - e_o) * lum(body_t) * s_o8 + F8::splat(1e-3);
+    let w2 = thread * (one - e_o) * lum8(body_t) * s_o8 + F8::splat(1e-3);
     let total = w0 + w1 + w2;
     let inv_total = F8::select(total.gt(zero), one.div(total), zero);
     // The picks' hiding (`warp_seen`), and the flat weft's table at `wo` in its frame.
@@ -636,8 +665,7 @@ unsafe fn outgoing8(t: &mut EvalLanes, weft: Option<&crate::yarn::ClassTable>) -
         && seen_a.iter().any(|&s| s < 1.0)
     {
         let sx = F8::load(&t.side);
-        let neg = |v: F8| F8(unsafe { _mm256_xor_ps(v.0, _mm256_set1_ps(-0.0)) });
-        let ot = [sx * w[1], neg(sx * w[0]), w[2]];
+        let ot = [sx * w[1], (sx * w[0]).neg(), w[2]];
         let o = unsafe { disk8(&wt.dir, ot) };
         t.ot = ot.map(F8::store);
         t.o = [o[0].store(), o[1].store()];
@@ -663,10 +691,7 @@ pub(crate) unsafe fn reflect8(cx: &LaneContext<'_>, t: &EvalLanes) -> ([[f32; 8]
     let one = F8::splat(1.0);
     let zero = F8::splat(0.0);
     let w = [F8::load(&t.wi[0]), F8::load(&t.wi[1]), F8::load(&t.wi[2])];
-    let fr = |k: usize| F8::load(&t.frame[k]);
-    let dot =
-        |r: usize, v: &[F8; 3]| v[0] * fr(3 * r) + v[1] * fr(3 * r + 1) + v[2] * fr(3 * r + 2);
-    let li = [dot(0, &w), dot(1, &w), dot(2, &w)];
+    let li = to_frame8(&t.frame, w);
     let lo = [F8::load(&t.lo[0]), F8::load(&t.lo[1]), F8::load(&t.lo[2])];
     let wo_z = F8::load(&t.wo_z);
     // The lobe, in the tilted frame: half vector, the tilt's share, D from its table.
@@ -706,11 +731,7 @@ pub(crate) unsafe fn reflect8(cx: &LaneContext<'_>, t: &EvalLanes) -> ([[f32; 8]
         ))
     };
     let bi = lanes_of_index(base);
-    let lerp2 = |a: F8, b: F8, c: F8, d: F8| {
-        let lo = a * (one - fp) + b * fp;
-        let hi = c * (one - fp) + d * fp;
-        lo * (one - fc) + hi * fc
-    };
+
     // Corners (c0, p0) and (c0, p0 + 1) side by side, `[e1, e5]` each; the next row 18 on.
     let [a1, a5, b1, b5] =
         unsafe { load4_t(std::array::from_fn(|k| t.ct_tab[k].add(bi[k] as usize))) };
@@ -719,8 +740,8 @@ pub(crate) unsafe fn reflect8(cx: &LaneContext<'_>, t: &EvalLanes) -> ([[f32; 8]
             t.ct_tab[k].add(bi[k] as usize + 18)
         }))
     };
-    let e1 = lerp2(a1, b1, c1, e1d);
-    let e5 = lerp2(a5, b5, c5, e5d);
+    let e1 = lerp2(a1, b1, c1, e1d, fp, fc);
+    let e5 = lerp2(a5, b5, c5, e5d, fp, fc);
     let f0b = F8::load(&t.f0_bound);
     let e = (f0b * (e1 - e5) + e5).min(one);
     let mi = (li[2].div(w[2])).min(one);
