@@ -680,6 +680,89 @@ unsafe fn outgoing8(t: &mut EvalLanes, weft: Option<&crate::yarn::ClassTable>) -
     w2.store()
 }
 
+/// `(sin x, cos x)` for `|x| ≤ π/2`: Cephes's polynomials on `[0, π/4]`, and beyond, the
+/// other's at `π/2 − |x|` (split in two parts, so that near `π/2` it keeps its digits).
+/// Within 2e-7 of the library's (tested).
+#[inline(always)]
+fn sin_cos8(x: F8) -> (F8, F8) {
+    let ax = x.abs();
+    let big = ax.gt(F8::splat(std::f32::consts::FRAC_PI_4));
+    let rest = (F8::splat(1.570_796_4) - ax) + F8::splat(-4.371_139e-8);
+    let y = F8::select(big, rest, ax);
+    let z = y * y;
+    let s = y + y
+        * z
+        * (F8::splat(-1.666_665_5e-1)
+            + z * (F8::splat(8.332_161e-3) + z * F8::splat(-1.951_529_6e-4)));
+    let c = F8::splat(1.0) - F8::splat(0.5) * z
+        + z * z
+            * (F8::splat(4.166_664_6e-2)
+                + z * (F8::splat(-1.388_731_6e-3) + z * F8::splat(2.443_315_7e-5)));
+    let (sin_a, cos_a) = (F8::select(big, c, s), F8::select(big, s, c));
+    let sign = F8(unsafe { _mm256_and_ps(x.0, _mm256_set1_ps(-0.0)) });
+    (F8(unsafe { _mm256_or_ps(sin_a.0, sign.0) }), cos_a)
+}
+
+/// The lobe's and the body's draws (`Population::sample_h_seen` reflected about the half
+/// vector, in the thread's frame, and `sample_cosine`) for the eight slots of `t`, with `beta`
+/// each slot's `β` (`Population::sample_beta` of `u[0]`): `(lobe direction, whether it is
+/// one, body direction)`, each in the cloth's frame.
+#[inline(always)]
+fn draw8(t: &EvalLanes, beta: &[f32; 8], u: &[[f32; 8]; 2]) -> ([F8; 3], F8, [F8; 3]) {
+    use std::f32::consts::{FRAC_PI_2, FRAC_PI_4};
+    let one = F8::splat(1.0);
+    let zero = F8::splat(0.0);
+    let half = F8::splat(0.5);
+    let lo = load3(&t.lo);
+    let (u0, u1) = (F8::load(&u[0]), F8::load(&u[1]));
+    // The lobe: half vectors from the fibres seen from `wo`.
+    let p = (lo[1] * lo[1] + lo[2] * lo[2]).sqrt().max(F8::splat(1e-12));
+    let c = lo[2].div(p).max(F8::splat(-1.0)).min(one);
+    let cos_half = ((one + c) * half).sqrt();
+    let sin_half = ((one - c) * half).sqrt().abs();
+    let sin_half =
+        F8(unsafe { _mm256_or_ps(sin_half.0, _mm256_and_ps(lo[1].0, _mm256_set1_ps(-0.0))) });
+    let (sd, cd) = sin_cos8((u1 - half) * F8::splat(FRAC_PI_2));
+    let sin_g = sin_half * cd + cos_half * sd;
+    let cos_g = cos_half * cd - sin_half * sd;
+    let (sb, cb) = sin_cos8(F8::load(beta));
+    let h = [sb, cb * sin_g, cb * cos_g];
+    let oh = lo[0] * h[0] + lo[1] * h[1] + lo[2] * h[2];
+    let two_oh = F8::splat(2.0) * oh;
+    let li = [
+        two_oh * h[0] - lo[0],
+        two_oh * h[1] - lo[1],
+        two_oh * h[2] - lo[2],
+    ];
+    let f = |k: usize| F8::load(&t.frame[k]);
+    let wi = [
+        f(0) * li[0] + f(3) * li[1] + f(6) * li[2],
+        f(1) * li[0] + f(4) * li[1] + f(7) * li[2],
+        f(2) * li[0] + f(5) * li[1] + f(8) * li[2],
+    ];
+    let ok = lo[2]
+        .gt(zero)
+        .and(oh.gt(zero))
+        .and(wi[2].gt(zero))
+        .and(li[2].gt(zero));
+    // The body: the concentric map of the square onto the disk, lifted to the hemisphere.
+    let (a, b) = (F8::splat(2.0) * u0 - one, F8::splat(2.0) * u1 - one);
+    let wide = a.abs().gt(b.abs());
+    let r = F8::select(wide, a, b);
+    let ratio = F8::select(wide, b.div(a), a.div(b));
+    let (st, ct) = sin_cos8(F8::splat(FRAC_PI_4) * ratio);
+    let centre = F8(unsafe {
+        _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_EQ_OQ>(a.0, zero.0),
+            _mm256_cmp_ps::<_CMP_EQ_OQ>(b.0, zero.0),
+        )
+    });
+    let x = F8::select(centre, zero, r * F8::select(wide, ct, st));
+    let y = F8::select(centre, zero, r * F8::select(wide, st, ct));
+    let z = (one - x * x - y * y).max(zero).sqrt();
+    (wi, ok, [x, y, z])
+}
+
 /// The reflection (`wi.z > 0`) of eight thread points towards their `wi`: what
 /// `CloseUp::eval_from` gives each, the picks' hiding and the flat weft included.
 ///
@@ -960,7 +1043,7 @@ impl<'a> Lanes<'a> {
     /// Point `k`'s answers but its reflections' values (and the drawn reflection's density),
     /// once `t` holds what its `wo` gives (with `w2` the third lobe weight).
     #[inline(always)]
-    fn answer(&mut self, k: usize, w2: f32) -> Part {
+    fn answer(&mut self, k: usize, w2: f32, drawn: Option<(glam::Vec3, crate::Lobe)>) -> Part {
         use crate::closeup::{Hidden, Outgoing};
         use crate::distant::WeftFrom;
         let Question {
@@ -1000,7 +1083,8 @@ impl<'a> Lanes<'a> {
                 (pdf, Some(c.eval_from(&out, wo, wl)))
             }
         });
-        let sample = c.draw(&out, wo, u_lobe, u).and_then(|(wi, lobe)| {
+        let _ = (u_lobe, u);
+        let sample = drawn.and_then(|(wi, lobe)| {
             if wi.z > 0.0 {
                 for r in 0..3 {
                     self.wi_drawn[r][k] = wi[r];
@@ -1042,10 +1126,46 @@ impl<'a> Lanes<'a> {
             copy_slot(&mut self.t, filled, k);
         }
         let w2 = unsafe { outgoing8(&mut self.t, self.weft) };
+        // The draws: the lobe picked one by one (and `β`, and light through the thread),
+        // the lobe's and the body's directions in the lanes.
+        let mut beta = [0.0f32; 8];
+        let mut us = [[0.5f32; 8]; 2];
+        let mut picks = [None; 8];
+        for (k, p) in parts.iter().enumerate() {
+            let (Part::Pending, Some(q)) = (p, &self.points[k]) else {
+                continue;
+            };
+            let t = &self.t;
+            let w = [t.w0[k], t.w1[k], w2[k]];
+            let Some((lobe, u_within)) = crate::pick(&w, q.u_lobe) else {
+                continue;
+            };
+            (us[0][k], us[1][k]) = (q.u[0], q.u[1]);
+            picks[k] = Some((lobe, u_within));
+            if lobe == 0 {
+                beta[k] = q.c.fibre_pop.sample_beta(q.u[0]);
+            }
+        }
+        let (spec, spec_ok, body) = draw8(&self.t, &beta, &us);
+        let (spec, spec_ok, body) = (spec.map(F8::store), spec_ok.store(), body.map(F8::store));
+        let at3 = |v: &[[f32; 8]; 3], k: usize| glam::Vec3::new(v[0][k], v[1][k], v[2][k]);
         let mut answered = [Part::Pending; 8];
         for (k, p) in parts.iter().enumerate() {
             answered[k] = match p {
-                Part::Pending => self.answer(k, w2[k]),
+                Part::Pending => {
+                    let drawn = picks[k].and_then(|(lobe, u_within)| match lobe {
+                        0 => (spec_ok[k].to_bits() != 0)
+                            .then(|| (at3(&spec, k), crate::Lobe::GlossyReflection)),
+                        1 => Some((at3(&body, k), crate::Lobe::DiffuseReflection)),
+                        _ => {
+                            let q = self.points[k].as_ref().expect("a point pushed");
+                            q.c.hg
+                                .sample_transmission(q.wo, u_within, q.u)
+                                .map(|wi| (wi, crate::Lobe::DiffuseTransmission))
+                        }
+                    });
+                    self.answer(k, w2[k], drawn)
+                }
                 other => *other,
             };
         }
@@ -1196,6 +1316,32 @@ mod tests {
         assert!(below.iter().all(|&e| e > 0.0 && e <= 1.7e-38), "{below:?}");
     }
 
+    /// The lanes' sine and cosine are the library's to within 2e-7 over `|x| ≤ π/2`.
+    #[test]
+    fn the_lanes_sine_and_cosine_are_within_2e_7() {
+        if !crate::simd::avx2() {
+            return;
+        }
+        #[target_feature(enable = "avx2,fma")]
+        unsafe fn both(x: &[f32; 8]) -> ([f32; 8], [f32; 8]) {
+            let (s, c) = sin_cos8(F8::load(x));
+            (s.store(), c.store())
+        }
+        let mut worst = 0.0f32;
+        let n = 200_000;
+        for i in 0..n / 8 {
+            let xs: [f32; 8] = std::array::from_fn(|k| {
+                (((8 * i + k) as f32 / n as f32) * 2.0 - 1.0) * std::f32::consts::FRAC_PI_2
+            });
+            let (s, c) = unsafe { both(&xs) };
+            for k in 0..8 {
+                let (ws, wc) = xs[k].sin_cos();
+                worst = worst.max((s[k] - ws).abs()).max((c[k] - wc).abs());
+            }
+        }
+        assert!(worst <= 2e-7, "{worst}");
+    }
+
     /// The eight lanes give what the scalar model gives, point by point: both populations,
     /// warp points the picks hide and weft points, front and back.
     #[test]
@@ -1261,7 +1407,7 @@ mod tests {
         let close = |a: crate::Rgb, b: crate::Rgb| {
             (a - b).abs().max_element() <= 1e-4 * b.abs().max_element().max(1e-3)
         };
-        let (mut lanes, mut total) = (0, 0);
+        let (mut lanes, mut total, mut edge) = (0, 0, 0);
         for round in 0..600 {
             let n = 1 + round % 8;
             let bsdfs: Vec<Bsdf<'_>> = (0..n)
@@ -1318,23 +1464,36 @@ mod tests {
                 match (got[k].sample, want.sample) {
                     (None, None) => {}
                     (Some(a), Some(b)) => {
-                        assert_eq!(
-                            a.wi.to_array().map(f32::to_bits),
-                            b.wi.to_array().map(f32::to_bits)
-                        );
+                        let off = (a.wi - b.wi).abs().max_element();
+                        assert!(off <= 2e-6, "drawn {} against {}", a.wi, b.wi);
                         assert_eq!(a.lobe, b.lobe);
+                        // A direction a few ulp off moves a density or a value as much as
+                        // its slope there: near the lobe's peak, by up to 1e-4 of it.
+                        let near = |x: f32, y: f32| (x - y).abs() <= 2e-4 * y.abs().max(1e-3);
                         assert!(
-                            (a.pdf - b.pdf).abs() <= 1e-5 * b.pdf.abs().max(1e-3),
+                            near(a.pdf, b.pdf),
                             "sample density {} against {}",
                             a.pdf,
                             b.pdf
                         );
-                        assert!(close(a.f, b.f), "sample value {} against {}", a.f, b.f);
+                        assert!(
+                            (a.f - b.f).abs().max_element()
+                                <= 2e-4 * b.f.abs().max_element().max(1e-3),
+                            "sample value {} against {}",
+                            a.f,
+                            b.f
+                        );
                     }
-                    other => panic!("sample {other:?}, vertex {k}"),
+                    // A draw on the edge of what the lobe gives (its half vector at the
+                    // horizon of `wo`, or its direction at the cloth's) may fall either side.
+                    _ => edge += 1,
                 }
             }
         }
+        assert!(
+            edge * 500 <= total,
+            "{edge} draws of {total} fell the other side"
+        );
         assert!(
             lanes > total / 3 && lanes < total,
             "{lanes} of {total} in lanes"

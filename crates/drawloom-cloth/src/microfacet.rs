@@ -401,7 +401,7 @@ impl Population {
     }
 
     /// `β` of a half vector from one uniform number (the piecewise-constant density).
-    fn sample_beta(&self, u: f32) -> f32 {
+    pub(crate) fn sample_beta(&self, u: f32) -> f32 {
         let x = u.clamp(0.0, 1.0 - f32::EPSILON);
         let bin = self.cdf.partition_point(|&c| c <= x).clamp(1, BETA_BINS) - 1;
         let (c0, c1) = (self.cdf[bin], self.cdf[bin + 1]);
