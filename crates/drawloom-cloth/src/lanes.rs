@@ -1,25 +1,37 @@
 //! Eight close-up thread points at once: [`crate::VertexBatch`]'s lanes (x86-64 with AVX2
 //! and FMA).
 //!
-//! A bundle's first vertices are eight points of one pixel's cloth. What each asks of the
-//! close-up model ([`crate::closeup`], paper §4.2, eqs. 4–7) is worked out one by one as far
-//! as `wo` and the draw go (the lobe albedo and slant seen from `wo`, the draw, the
-//! densities, light through the thread), and the values of the reflection, towards the light
-//! and towards the drawn direction, eight at a time in AVX2 lanes ([`reflect8`]): the tilted
-//! Cook–Torrance lobe of the fibres (eq. 5) with its `D` table, Schlick's Fresnel, the
-//! lobe's bound from its albedo table, the coupled body (eqs. 6–7) and its slant, and where
-//! the raised picks hide a warp point, the flat weft's class tables. The table lookups load
-//! each lane's neighbouring nodes in one go and transpose them (`load4_t`): gathers, a load
-//! for every float, took 40 ns an evaluation against 23 ns on the bench machine (AMD EPYC).
+//! A bundle's first vertices are eight points of one pixel's cloth, each asking the close-up
+//! model ([`crate::closeup`], paper §4.2, eqs. 4–7) for its value and density towards a
+//! light and for a draw. In the lanes, eight points at a time:
 //!
-//! The lanes do the scalar model's operations in its order, but for the exponential of the
-//! slant (a polynomial, [`exp8`], within 2 ulp of the library's down to `e^−87`, which it
-//! keeps below, where the library's falls to 0) and divisions by `π`,
-//! so a value lies within a few ulp of `CloseUp::eval_from`'s (the tests hold it to 1e-4
-//! relative; measured 6e-6 at worst); draws and densities are the scalar code's, bit for
-//! bit. On the bench close-up this took a sample from 5,749 to 5,389 instructions and the
-//! render to 0.92–0.93 of its time (alternating runs, 16 spp); the drape, whose bundles
-//! meet blends and the distant model too, to 0.95–0.97.
+//! - what `wo` gives ([`outgoing8`]): `wo` in the thread's tilted frame, the lobe's bound
+//!   and own albedo from its albedo table, the slant, the three lobe weights, and where the
+//!   raised picks hide a warp point, the share seen and the flat weft's table for `wo`. The
+//!   same operations in the same order as `CloseUp::outgoing` (the slant's exponential is the
+//!   library's, lane by lane), so the lobe weights, which decide the draw, are the same bits;
+//! - the lobe's and the body's draws ([`draw8`]: half vectors from the fibres seen from `wo`,
+//!   reflected; the concentric cosine map), with a lane sine and cosine within 2e-7 of the
+//!   library's;
+//! - the values of the reflection towards the light and towards the drawn direction, and the
+//!   drawn reflection's density ([`reflect8`]): the tilted Cook–Torrance lobe of the fibres
+//!   (eq. 5) with its `D` table, Schlick's Fresnel, the lobe's bound, the coupled body (eqs.
+//!   6–7) and its slant (a lane exponential, [`exp8`], within 2 ulp down to `e^−87`), the
+//!   flat weft where the picks hide the point, and `pdf_h_seen` with the lanes' `asin`.
+//!
+//! One by one stay the lobe pick and `β` (a search of the cumulative masses), light through
+//! the thread (the phase function's draw, value and density), the light's density where it is
+//! asked for, and every point that is not a close-up thread point seen from above.
+//!
+//! Table lookups load each lane's neighbouring nodes in one go and transpose them
+//! (`load4_t`): gathers, a load for every float, took 40 ns an evaluation against 23 ns on
+//! the bench machine (AMD EPYC). Values lie within 1e-5 of the scalar model's, directions
+//! within 2e-6 (a draw on the very edge of what the lobe reaches may fall the other side);
+//! the tests hold each kernel to the scalar code it stands for.
+//!
+//! On the bench close-up this took a sample from 5,749 to 5,162 instructions (callgrind,
+//! 360 × 288, 8 spp, one thread); the drape, whose bundles meet blends and the distant model
+//! too, from 4,856 to 4,610.
 #![cfg(target_arch = "x86_64")]
 // The intrinsics need `unsafe` under the crate's minimum Rust (1.85), though not inside a
 // function with their features enabled under newer ones.
