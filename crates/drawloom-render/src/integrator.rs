@@ -33,7 +33,11 @@
 //!   took a sample from 6,341 instructions to 5,655 (callgrind, 180 × 144 at 8 spp) and its
 //!   time to 0.85 (fastest) and 0.91 (median) of what it was (alternating runs at 16 spp,
 //!   720 × 576); on the close-up, whose rays meet one node each, from 6,205 to 6,098, the
-//!   same time.
+//!   same time. Their first vertices also ask their BSDFs together
+//!   ([`drawloom_cloth::VertexBatch`]), so that eight close-up points are shaded in AVX2
+//!   lanes: the same steps as a path's later vertices (`PathTracer::trace`), the answers
+//!   to within rounding. That took the close-up's time to 0.87 of what it was, the drape's
+//!   to 0.92.
 //! - **Determinism**: each pixel's random numbers come from a hash of its position, the seed
 //!   and the sample's index, so the image does not depend on the thread count or the
 //!   schedule, and passes of samples ([`Accumulator`]) add up to one render of them all.
