@@ -602,6 +602,34 @@ unsafe fn weft8(wt: &crate::yarn::ClassTable, t: &EvalLanes, w: [F8; 3], back: F
     out
 }
 
+/// `[e1, e5]` of each slot's lobe-albedo table (`Population::ct_albedo`'s `HemiTable`, at
+/// `ct[k]`) at the direction `l` in the thread's frame, bilinear as `HemiTable::at` is, the
+/// same operations: the elevation cell by `l.z`, the azimuth by `|l.y| / |l_xy|`.
+///
+/// # Safety
+/// Each `ct[k]` must be such a table (24 × 9 nodes of two floats).
+#[inline(always)]
+unsafe fn lobe_table8(ct: &[*const f32; 8], l: [F8; 3]) -> [F8; 2] {
+    let (one, zero) = (F8::splat(1.0), F8::splat(0.0));
+    let (c0, fc) = split8(l[2].max(zero).min(one) * F8::splat(23.0), 24);
+    let h2 = l[0] * l[0] + l[1] * l[1];
+    let sin_y = F8::select(h2.gt(F8::splat(1e-24)), l[1].abs().div(h2.sqrt()), zero);
+    let (p0, fp) = split8(sin_y * F8::splat(8.0), 9);
+    let base = unsafe {
+        _mm256_slli_epi32::<1>(_mm256_add_epi32(
+            _mm256_mullo_epi32(c0, _mm256_set1_epi32(9)),
+            p0,
+        ))
+    };
+    let bi = lanes_of_index(base);
+    // Corners (c0, p0) and (c0, p0 + 1) side by side, `[e1, e5]` each; the next row 18 on.
+    // SAFETY: `c0 ≤ 22` and `p0 ≤ 7`, so both pairs of nodes lie in the table.
+    let [a1, a5, b1, b5] = unsafe { load4_t(std::array::from_fn(|k| ct[k].add(bi[k] as usize))) };
+    let [c1, c5, d1, d5] =
+        unsafe { load4_t(std::array::from_fn(|k| ct[k].add(bi[k] as usize + 18))) };
+    [lerp2(a1, b1, c1, d1, fp, fc), lerp2(a5, b5, c5, d5, fp, fc)]
+}
+
 /// What `wo` gives eight thread points (`CloseUp::outgoing`), the same operations in the
 /// same order, so the same bits (the slant's exponential is the library's, lane by lane: the
 /// lobe weights decide the draw): `wo` in the thread's frame, the lobe's bound and own
@@ -615,26 +643,7 @@ unsafe fn outgoing8(t: &mut EvalLanes, weft: Option<&crate::yarn::ClassTable>) -
     let w = [F8::load(&t.wo[0]), F8::load(&t.wo[1]), F8::load(&t.wo[2])];
     let lo = to_frame8(&t.frame, w);
     // The lobe's albedo table at `lo` (`lobe_albedos`).
-    let (c0, fc) = split8(lo[2].max(zero).min(one) * F8::splat(23.0), 24);
-    let h2 = lo[0] * lo[0] + lo[1] * lo[1];
-    let sin_y = F8::select(h2.gt(F8::splat(1e-24)), lo[1].abs().div(h2.sqrt()), zero);
-    let (p0, fp) = split8(sin_y * F8::splat(8.0), 9);
-    let base = unsafe {
-        _mm256_slli_epi32::<1>(_mm256_add_epi32(
-            _mm256_mullo_epi32(c0, _mm256_set1_epi32(9)),
-            p0,
-        ))
-    };
-    let bi = lanes_of_index(base);
-
-    let [a1, a5, b1, b5] =
-        unsafe { load4_t(std::array::from_fn(|k| t.ct_tab[k].add(bi[k] as usize))) };
-    let [c1, c5, d1, d5] = unsafe {
-        load4_t(std::array::from_fn(|k| {
-            t.ct_tab[k].add(bi[k] as usize + 18)
-        }))
-    };
-    let (e1, e5) = (lerp2(a1, b1, c1, d1, fp, fc), lerp2(a5, b5, c5, d5, fp, fc));
+    let [e1, e5] = unsafe { lobe_table8(&t.ct_tab, lo) };
     let f0 = load3(&t.f0);
     let lum_f0 = lum8(f0);
     let up = lo[2].gt(zero);
@@ -815,28 +824,7 @@ pub(crate) unsafe fn reflect8(cx: &LaneContext<'_>, t: &EvalLanes) -> ([[f32; 8]
     let sw = c2 * c2 * c;
     let spec_w = F8::select(both_up, m * ct_v, zero);
     // The lobe's bound towards `wi`: the Cook–Torrance albedo table at `li`.
-    let (c0, fc) = split8(li[2].max(zero).min(one) * F8::splat(23.0), 24);
-    let h2 = li[0] * li[0] + li[1] * li[1];
-    let sin_y = F8::select(h2.gt(F8::splat(1e-24)), li[1].abs().div(h2.sqrt()), zero);
-    let (p0, fp) = split8(sin_y * F8::splat(8.0), 9);
-    let base = unsafe {
-        _mm256_slli_epi32::<1>(_mm256_add_epi32(
-            _mm256_mullo_epi32(c0, _mm256_set1_epi32(9)),
-            p0,
-        ))
-    };
-    let bi = lanes_of_index(base);
-
-    // Corners (c0, p0) and (c0, p0 + 1) side by side, `[e1, e5]` each; the next row 18 on.
-    let [a1, a5, b1, b5] =
-        unsafe { load4_t(std::array::from_fn(|k| t.ct_tab[k].add(bi[k] as usize))) };
-    let [c1, c5, e1d, e5d] = unsafe {
-        load4_t(std::array::from_fn(|k| {
-            t.ct_tab[k].add(bi[k] as usize + 18)
-        }))
-    };
-    let e1 = lerp2(a1, b1, c1, e1d, fp, fc);
-    let e5 = lerp2(a5, b5, c5, e5d, fp, fc);
+    let [e1, e5] = unsafe { lobe_table8(&t.ct_tab, li) };
     let f0b = F8::load(&t.f0_bound);
     let e = (f0b * (e1 - e5) + e5).min(one);
     let mi = (li[2].div(w[2])).min(one);
