@@ -293,6 +293,7 @@ pub(crate) struct EvalLanes {
 }
 
 impl Default for EvalLanes {
+    #[inline(always)]
     fn default() -> Self {
         let z = [0.0; 8];
         let z3 = [z; 3];
@@ -987,6 +988,7 @@ pub(crate) struct Question<'a> {
 }
 
 impl<'a> Lanes<'a> {
+    #[inline(always)]
     pub(crate) fn new() -> Self {
         Lanes {
             points: Default::default(),

@@ -222,6 +222,9 @@ impl Default for VertexBatch<'_> {
 
 impl<'a> VertexBatch<'a> {
     /// An empty batch.
+    // Inlined, so that the batch (a few kilobytes of lanes) is made where it is kept, not
+    // made and copied there.
+    #[inline(always)]
     pub fn new() -> Self {
         let none = VertexScatter {
             light: None,
