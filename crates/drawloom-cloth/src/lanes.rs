@@ -41,6 +41,19 @@ use std::arch::x86_64::*;
 use std::f32::consts::FRAC_1_PI;
 use std::ops::{Add, Mul, Sub};
 
+// The kernels spell out the tables' shapes (a lookup's grid and offsets as constants): they
+// hold only while these do.
+const _: () = {
+    use crate::microfacet::{BETA_BINS, D_TABLE, TAB_COS, TAB_PHI};
+    assert!(TAB_COS == 24 && TAB_PHI == 9, "lobe_table8's 24 × 9 grid");
+    assert!(D_TABLE == 1024, "reflect8's D table of 1025 values");
+    assert!(BETA_BINS == 256, "reflect8's 256 β bins");
+    assert!(
+        crate::yarn::GROUPS == 1,
+        "the flat weft's one group of body coupling"
+    );
+};
+
 #[derive(Clone, Copy)]
 pub(crate) struct F8(pub __m256);
 

@@ -28,11 +28,11 @@ use glam::Vec3;
 
 use crate::simd::table_index;
 
-const BETA_BINS: usize = 256;
-const TAB_COS: usize = 24;
-const TAB_PHI: usize = 9;
+pub(crate) const BETA_BINS: usize = 256;
+pub(crate) const TAB_COS: usize = 24;
+pub(crate) const TAB_PHI: usize = 9;
 const QUAD: usize = 48;
-const D_TABLE: usize = 1024;
+pub(crate) const D_TABLE: usize = 1024;
 
 #[inline]
 fn k_value(k: f32, beta: f32, sigma: f32) -> f32 {
