@@ -50,7 +50,7 @@ use crate::bvh::{BUNDLE, TriHit, offset_origin};
 use crate::lights::{LightSample, LightSet};
 pub use crate::sampling::Filter;
 use crate::sampling::{PixelSampler, VertexSamples, power_heuristic};
-use crate::scene::{Camera, Hit, Scene, Shading};
+use crate::scene::{Camera, Hit, Scene, Shading, frame_to_world};
 
 /// How to render.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -632,8 +632,7 @@ impl<'a> PathTracer<'a> {
                     continue;
                 }
                 Gaps::Passed => {
-                    let (radiance, _) =
-                        self.trace(path, ddx, ddy, &samplers[k], Some(&mut pending[k]));
+                    let radiance = self.trace(path, ddx, ddy, &samplers[k], Some(&mut pending[k]));
                     found[k] = (radiance, guide);
                     continue;
                 }
@@ -669,20 +668,19 @@ impl<'a> PathTracer<'a> {
             );
             let (_, ddx, ddy) = rays[k];
             found[k] = if self.bounce(&mut f.path, &f.hit, (&f.frame, f.ng), scatter.sample, &f.v) {
-                (self.trace(f.path, ddx, ddy, &samplers[k], None).0, f.guide)
+                (self.trace(f.path, ddx, ddy, &samplers[k], None), f.guide)
             } else {
                 (f.path.radiance, f.guide)
             };
         }
     }
 
-    /// Follow `path` to its end. At the first surface a camera ray meets, a gap both passes
-    /// the path on and scatters it (splitting, each branch weighted by what it carries), so
-    /// that a pixel seeing light through the gaps is not a coin toss between the light
-    /// behind and the threads; deeper gaps are passed or not at random. Where `pending` is
-    /// given, the light sample at the path's next vertex is left in it with its shadow ray
-    /// untraced (its light is not in the radiance returned), for the caller to trace with
-    /// other paths'. The radiance may not be finite: the caller checks.
+    /// Follow `path` from the segment it is on to its end: the radiance it gathers. (A camera
+    /// path's first vertex is [`PathTracer::first_vertices`]'s, which also takes the guides;
+    /// this follows on from it.) Where `pending` is given, the light sample at the path's next
+    /// vertex is left in it with its shadow ray untraced (its light is not in the radiance
+    /// returned), for the caller to trace with other paths'. The radiance may not be finite:
+    /// the caller checks.
     fn trace(
         &self,
         mut path: PathState,
@@ -690,8 +688,7 @@ impl<'a> PathTracer<'a> {
         ddy: Vec3,
         sampler: &PixelSampler,
         mut pending: Option<&mut Option<Shadowed>>,
-    ) -> (Rgb, Guide) {
-        let mut guide = Guide::default();
+    ) -> Rgb {
         let scene = self.scene;
         loop {
             let hit = scene.intersect(path.o, path.d, f32::INFINITY);
@@ -701,9 +698,6 @@ impl<'a> PathTracer<'a> {
             let v = sampler.vertex(path.vertex);
             path.vertex += 1;
             let s = scene.shade(&hit, path.d, self.footprint(&path, ddx, ddy, &hit));
-            if path.vertex == 1 {
-                guide = Guide::at(&s, &hit, path.d);
-            }
             let wo = s.to_local(-path.d);
             match self.through_gaps(&mut path, &hit, &s, wo, &v, ddx, ddy, sampler) {
                 Gaps::Passed => continue,
@@ -728,7 +722,7 @@ impl<'a> PathTracer<'a> {
                 break;
             }
         }
-        (path.radiance, guide)
+        path.radiance
     }
 
     /// What a path's segment brings where it meets an area light or leaves the scene (then it
@@ -770,9 +764,12 @@ impl<'a> PathTracer<'a> {
         }
     }
 
-    /// The light straight through the gaps at a vertex (see [`PathTracer::trace`]), and
-    /// whether the path scatters there, passed straight through, or ends (longer than
-    /// `max_depth`).
+    /// The light straight through the gaps at a vertex, and whether the path scatters there,
+    /// passed straight through, or ends (longer than `max_depth`). At the first surface a
+    /// camera ray meets, a gap both passes the path on and scatters it (splitting, each branch
+    /// weighted by what it carries), so that a pixel seeing light through the gaps is not a
+    /// coin toss between the light behind and the threads; deeper gaps are passed or not at
+    /// random.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn through_gaps(
@@ -796,7 +793,7 @@ impl<'a> PathTracer<'a> {
                 layers: path.layers + 1,
                 ..*path
             };
-            let behind = self.trace(through, ddx, ddy, sampler, None).0;
+            let behind = self.trace(through, ddx, ddy, sampler, None);
             if behind.is_finite() {
                 path.radiance += behind;
             }
@@ -869,7 +866,7 @@ impl<'a> PathTracer<'a> {
         let Some(bs) = sample else {
             return false;
         };
-        let wi = frame[0] * bs.wi.x + frame[1] * bs.wi.y + frame[2] * bs.wi.z;
+        let wi = frame_to_world(frame, bs.wi);
         path.throughput *= bs.f * bs.wi.z.abs() / bs.pdf;
         if !path.throughput.is_finite() || path.throughput.max_element() <= 0.0 {
             return false;

@@ -461,8 +461,15 @@ impl Shading<'_> {
     /// Local → world.
     #[inline]
     pub fn to_world(&self, w: Vec3) -> Vec3 {
-        self.frame[0] * w.x + self.frame[1] * w.y + self.frame[2] * w.z
+        frame_to_world(&self.frame, w)
     }
+}
+
+/// Local → world in the shading frame `frame` (rows `t_warp`, `t_weft`, `n`), for a vertex
+/// that keeps its frame but not its [`Shading`].
+#[inline]
+pub(crate) fn frame_to_world(frame: &[Vec3; 3], w: Vec3) -> Vec3 {
+    frame[0] * w.x + frame[1] * w.y + frame[2] * w.z
 }
 
 impl Scene {
