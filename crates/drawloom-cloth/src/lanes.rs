@@ -348,8 +348,8 @@ impl Default for EvalLanes {
 }
 
 impl EvalLanes {
-    /// Slot `k`: the thread point `c` (its `Surface::Thread`), what `wo` gave it (`out`),
-    /// `wo`, and the direction `wi` to evaluate.
+    /// Slot `k`: the thread point `c` (its `Surface::Thread`), what `wo` gave it (`out`,
+    /// worked out one by one), `wo`, and the direction `wi` to evaluate.
     #[cfg(test)]
     pub(crate) fn set(
         &mut self,
@@ -359,24 +359,10 @@ impl EvalLanes {
         wo: glam::Vec3,
         wi: glam::Vec3,
     ) {
-        self.set_point(k, c, out, wo);
-        for r in 0..3 {
-            self.wi[r][k] = wi[r];
-        }
-    }
-
-    /// Slot `k`'s point: the thread point `c` and what `wo` gave it (`out`).
-    #[cfg(test)]
-    pub(crate) fn set_point(
-        &mut self,
-        k: usize,
-        c: &crate::closeup::CloseUp<'_>,
-        out: &crate::closeup::Outgoing,
-        wo: glam::Vec3,
-    ) {
         self.set_static(k, c, wo);
         for r in 0..3 {
             self.lo[r][k] = out.lo[r];
+            self.wi[r][k] = wi[r];
         }
         self.e_o[k] = out.e_o;
         self.s_o[k] = out.s_o;
@@ -450,11 +436,6 @@ impl EvalLanes {
             }
         }
     }
-}
-
-/// What the eight slots share: the flat weft's class tables, where a slot's point is hidden.
-pub(crate) struct LaneContext<'a> {
-    pub weft: Option<&'a crate::yarn::ClassTable>,
 }
 
 /// Four floats from each of eight addresses, turned into four vectors (float `c` of every
@@ -804,7 +785,10 @@ fn draw8(t: &EvalLanes, beta: &[f32; 8], u: &[[f32; 8]; 2]) -> ([F8; 3], F8, [F8
 /// # Safety
 /// The processor must have AVX2 and FMA.
 #[target_feature(enable = "avx2,fma")]
-pub(crate) unsafe fn reflect8(cx: &LaneContext<'_>, t: &EvalLanes) -> ([[f32; 8]; 3], [f32; 8]) {
+pub(crate) unsafe fn reflect8(
+    weft: Option<&crate::yarn::ClassTable>,
+    t: &EvalLanes,
+) -> ([[f32; 8]; 3], [f32; 8]) {
     let inv_mean_cos = F8::load(&t.inv_mean_cos);
     let one = F8::splat(1.0);
     let zero = F8::splat(0.0);
@@ -859,7 +843,7 @@ pub(crate) unsafe fn reflect8(cx: &LaneContext<'_>, t: &EvalLanes) -> ([[f32; 8]
     );
     let hseen = F8::load(&t.seen);
     let hidden_part = (one - hseen) * (one - si);
-    let weft = match cx.weft {
+    let weft = match weft {
         Some(wt) if t.seen.iter().any(|&s| s < 1.0) => unsafe { weft8(wt, t, w, back) },
         _ => [zero; 3],
     };
@@ -986,8 +970,6 @@ pub(crate) struct Lanes<'a> {
     pub wi_light: [[f32; 8]; 3],
     pub wi_drawn: [[f32; 8]; 3],
     pub weft: Option<&'a crate::yarn::ClassTable>,
-    /// A slot holding a point, to fill the others from.
-    pub filled: Option<usize>,
 }
 
 /// A close-up point's question: [`crate::Bsdf::vertex`]'s arguments.
@@ -1009,7 +991,6 @@ impl<'a> Lanes<'a> {
             wi_light: [[0.0; 8], [0.0; 8], [1.0; 8]],
             wi_drawn: [[0.0; 8], [0.0; 8], [1.0; 8]],
             weft: None,
-            filled: None,
         }
     }
 
@@ -1044,7 +1025,6 @@ impl<'a> Lanes<'a> {
             self.weft = Some(t);
         }
         self.t.set_static(k, c, wo);
-        self.filled = Some(k);
         self.points[k] = Some(Question {
             c: c.clone(),
             wo,
@@ -1061,13 +1041,8 @@ impl<'a> Lanes<'a> {
     fn answer(&mut self, k: usize, w2: f32, drawn: Option<(glam::Vec3, crate::Lobe)>) -> Part {
         use crate::closeup::{Hidden, Outgoing};
         use crate::distant::WeftFrom;
-        let Question {
-            c,
-            wo,
-            light,
-            u_lobe,
-            u,
-        } = self.points[k].take().expect("a point pushed");
+        // The draw is `finish`'s (in the lanes), from the question's numbers.
+        let Question { c, wo, light, .. } = self.points[k].take().expect("a point pushed");
         let t = &self.t;
         let out = Outgoing {
             lo: glam::Vec3::new(t.lo[0][k], t.lo[1][k], t.lo[2][k]),
@@ -1098,7 +1073,6 @@ impl<'a> Lanes<'a> {
                 (pdf, Some(c.eval_from(&out, wo, wl)))
             }
         });
-        let _ = (u_lobe, u);
         let sample = drawn.and_then(|(wi, lobe)| {
             if wi.z > 0.0 {
                 for r in 0..3 {
@@ -1123,7 +1097,8 @@ impl<'a> Lanes<'a> {
             light: None,
             sample: None,
         }; 8];
-        let Some(filled) = self.filled else {
+        // A slot holding a point, to fill the others from.
+        let Some(filled) = self.points.iter().position(Option::is_some) else {
             for (k, p) in parts.iter().enumerate() {
                 if let Part::Done(v) = p {
                     result[k] = *v;
@@ -1185,7 +1160,6 @@ impl<'a> Lanes<'a> {
             };
         }
         let parts = &answered[..parts.len()];
-        let cx = LaneContext { weft: self.weft };
         let wants = |light: bool| {
             parts.iter().any(|p| match p {
                 Part::Lanes {
@@ -1202,13 +1176,13 @@ impl<'a> Lanes<'a> {
         let none = ([[0.0; 8]; 3], [0.0; 8]);
         self.t.wi = self.wi_light;
         let (fl, _) = if wants(true) {
-            unsafe { reflect8(&cx, &self.t) }
+            unsafe { reflect8(self.weft, &self.t) }
         } else {
             none
         };
         self.t.wi = self.wi_drawn;
         let (fd, pd) = if wants(false) {
-            unsafe { reflect8(&cx, &self.t) }
+            unsafe { reflect8(self.weft, &self.t) }
         } else {
             none
         };
@@ -1286,10 +1260,8 @@ mod tests {
         t
     }
 
-    fn context(m: &ClothMaterial) -> LaneContext<'_> {
-        LaneContext {
-            weft: Some(&m.tables.classes[1][Segment::Flat as usize]),
-        }
+    fn weft(m: &ClothMaterial) -> Option<&crate::yarn::ClassTable> {
+        Some(&m.tables.classes[1][Segment::Flat as usize])
     }
 
     /// The lanes' exponential is the library's to within 2 ulp over what a slant takes
@@ -1365,11 +1337,11 @@ mod tests {
             return;
         }
         let (m, cases) = cases();
-        let cx = context(&m);
+        let weft = weft(&m);
         let (mut worst, mut hidden) = (0.0f32, 0);
         for group in cases.chunks(8) {
             let t = lanes_of(&m, group);
-            let (got, pdf) = unsafe { reflect8(&cx, &t) };
+            let (got, pdf) = unsafe { reflect8(weft, &t) };
             for (l, &(side, x, y, wo, wi)) in group.iter().enumerate() {
                 let Bsdf::CloseUp(c) = m.bsdf(side, x, y, Footprint::round(0.001)) else {
                     unreachable!()
