@@ -289,7 +289,8 @@ impl FibreMask {
         } else {
             r
         };
-        r as usize
+        // `r` is a whole number in `[0, res)`.
+        drawloom_weave::fastmath::index(r)
     }
 
     /// The share of `(x, y)` a fibre covers: the mask's cells interpolated bilinearly, so a

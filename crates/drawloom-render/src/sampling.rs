@@ -456,7 +456,7 @@ impl AliasTable {
     pub fn sample(&self, u: f32) -> (usize, f32) {
         let n = self.bins.len();
         let x = u.clamp(0.0, 1.0 - f32::EPSILON) * n as f32;
-        let bin = (x as usize).min(n - 1);
+        let bin = drawloom_weave::fastmath::index(x).min(n - 1);
         let (keep, alias) = self.bins[bin];
         let item = if x - (bin as f32) < keep {
             bin

@@ -26,10 +26,29 @@ use std::f32::consts::{FRAC_PI_2, PI};
 #[inline(always)]
 pub fn floor(x: f32) -> f32 {
     if x.abs() < 8_388_608.0 {
-        let t = x as i32 as f32;
+        // SAFETY: `|x| < 2²³`, so `x` is finite and its truncation fits an `i32`. (Rust's
+        // `as`, which saturates, took six instructions where truncation is one.)
+        let t = unsafe { x.to_int_unchecked::<i32>() } as f32;
         (if t > x { t - 1.0 } else { t }).copysign(x)
     } else {
         x
+    }
+}
+
+/// `v as usize`, the same value (NaN and what lies below 0 give 0, what lies beyond `usize`
+/// its largest), in a truncation and two comparisons for the indices a sample takes:
+/// the baseline x86-64 has no conversion to an unsigned integer, and `as usize` is sixteen
+/// instructions of range checks.
+#[inline(always)]
+pub fn index(v: f32) -> usize {
+    // Two comparisons, not `Range::contains`, which took 28 instructions more a close-up
+    // sample.
+    #[allow(clippy::manual_range_contains)]
+    if v >= 0.0 && v < 2_147_483_648.0 {
+        // SAFETY: `0 ≤ v < 2³¹`: finite, and its truncation fits an `i32`.
+        unsafe { v.to_int_unchecked::<i32>() as usize }
+    } else {
+        v as usize
     }
 }
 
@@ -138,6 +157,34 @@ mod tests {
         assert_eq!(asin(1.5), asin(1.0));
         assert!((asin(1.0) - FRAC_PI_2).abs() <= 1e-7);
         assert!(asin(f32::NAN).is_nan());
+    }
+
+    /// The fast index is `as usize`, over zeros, negatives, fractions, the edges of `i32`
+    /// and `u32`, the large, the infinite and NaN.
+    #[test]
+    fn the_fast_index_is_as_usize() {
+        let mut vs = vec![
+            0.0f32,
+            -0.0,
+            -0.5,
+            -1.0,
+            0.999_999_9,
+            1.0,
+            2_147_483_520.0,
+            2_147_483_648.0,
+            4_294_967_040.0,
+            4_294_967_296.0,
+            1e20,
+            f32::MAX,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+        ];
+        vs.extend((0..200_000).map(|k| k as f32 * 0.37 - 1000.0));
+        for v in vs {
+            assert_eq!(index(v), v as usize, "{v:e}");
+            assert_eq!(index(v.next_up()), v.next_up() as usize, "{v:e}");
+        }
     }
 
     /// The polynomial `acos` is the library's to a few `f32` ulps of π.

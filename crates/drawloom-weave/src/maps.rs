@@ -645,7 +645,7 @@ impl SlotIndex {
             }
         }
         let n = self.start.len() - 1;
-        let b = ((x * self.scale) as usize).min(self.bucket.len() - 1);
+        let b = crate::fastmath::index(x * self.scale).min(self.bucket.len() - 1);
         let mut s = self.bucket[b] as usize;
         while s + 1 < n && self.start[s + 1] <= x {
             s += 1;
