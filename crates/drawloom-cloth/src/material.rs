@@ -189,7 +189,15 @@ struct FibreMask {
     /// `res / period_mm` and `1 / res`, worked out once, not at every point.
     cells_per_mm: f32,
     inv_res: f32,
-    bits: [Vec<u64>; 2],
+    /// `res` as a float (a conversion of an unsigned integer is ten instructions).
+    res_f32: f32,
+    /// Per side, the cells row by row, `res + 1` to a row and `res + 1` rows: the last row
+    /// and column repeat the first, so that a cell's neighbours right and below are the next
+    /// bit and the next row without wrapping, and a cell and its right neighbour are read in
+    /// one load (two bytes, and two bytes of padding at the end).
+    cells: [Vec<u8>; 2],
+    /// The fraction of each side the fibres cover.
+    coverage: [f32; 2],
 }
 
 impl FibreMask {
@@ -248,21 +256,29 @@ impl FibreMask {
         };
         let [front, back] = &mut bits;
         crate::yarn::both(|| draw_side(0, front), || draw_side(1, back));
+        let total = (res * res) as f32;
         Some(FibreMask {
             period_mm,
             res,
             cells_per_mm: res as f32 / period_mm,
             inv_res: 1.0 / res as f32,
-            bits,
+            res_f32: res as f32,
+            cells: bits.each_ref().map(|b| padded(b, res)),
+            coverage: bits
+                .each_ref()
+                .map(|b| b.iter().map(|w| w.count_ones()).sum::<u32>() as f32 / total),
         })
     }
 
     /// The fraction of each side the fibres cover.
     fn coverage(&self) -> [f32; 2] {
-        let total = (self.res * self.res) as f32;
-        self.bits
-            .each_ref()
-            .map(|b| b.iter().map(|w| w.count_ones()).sum::<u32>() as f32 / total)
+        self.coverage
+    }
+
+    /// Whether cell `(cx, cy)` (each below `res`) of `side`'s mask is set.
+    fn cell(&self, side: usize, cx: usize, cy: usize) -> bool {
+        let k = cy * (self.res + 1) + cx;
+        self.cells[side][k / 8] >> (k % 8) & 1 != 0
     }
 
     #[inline]
@@ -277,8 +293,9 @@ impl FibreMask {
     /// product with `res` stays below 2²⁴); beyond, the division.
     #[inline(always)]
     fn wrap(&self, c: f32) -> usize {
-        let n = self.res as f32;
-        if c.is_nan() || c.abs() >= 8_388_608.0 || self.res >= 1 << 23 {
+        let n = self.res_f32;
+        // NaN fails the comparison too.
+        if !(c.abs() < 8_388_608.0 && n < 8_388_608.0) {
             return (c as i64).rem_euclid(self.res as i64) as usize;
         }
         let r = c - fast_floor(c * self.inv_res) * n;
@@ -298,22 +315,41 @@ impl FibreMask {
     #[inline]
     fn cover(&self, side: Side, x: f32, y: f32) -> f32 {
         let scale = self.cells_per_mm;
-        let mask = &self.bits[usize::from(side == Side::Back)];
+        let cells = &self.cells[usize::from(side == Side::Back)];
         let (fx, fy) = (x * scale - 0.5, y * scale - 0.5);
         let (x0, y0) = (fast_floor(fx), fast_floor(fy));
         let (tx, ty) = (fx - x0, fy - y0);
-        let bit = |cx: usize, cy: usize| {
-            let k = cy * self.res + cx;
-            f32::from(u8::from(mask[k / 64] >> (k % 64) & 1 != 0))
-        };
-        // Each axis wraps once; the next cell wraps by a comparison.
+        // Each axis wraps once; the padding holds the next cell right and below.
         let (cx, cy) = (self.wrap(x0), self.wrap(y0));
-        let next = |c: usize| if c + 1 == self.res { 0 } else { c + 1 };
-        let (cx1, cy1) = (next(cx), next(cy));
-        let lo = bit(cx, cy) * (1.0 - tx) + bit(cx1, cy) * tx;
-        let hi = bit(cx, cy1) * (1.0 - tx) + bit(cx1, cy1) * tx;
+        // A cell and its right neighbour: two bits of the two bytes from the cell's on.
+        let pair = |k: usize| {
+            let b: [u8; 2] = cells[k / 8..k / 8 + 2].try_into().expect("two bytes");
+            u16::from_le_bytes(b) >> (k % 8)
+        };
+        let k = cy * (self.res + 1) + cx;
+        let (row, below) = (pair(k), pair(k + self.res + 1));
+        let bit = |pair: u16, right: u16| f32::from(u8::from(pair >> right & 1 != 0));
+        let lo = bit(row, 0) * (1.0 - tx) + bit(row, 1) * tx;
+        let hi = bit(below, 0) * (1.0 - tx) + bit(below, 1) * tx;
         lo * (1.0 - ty) + hi * ty
     }
+}
+
+/// The `res × res` cells of `bits` (row by row, 64 to a word) as [`FibreMask::cells`] holds
+/// them: `res + 1` to a row and `res + 1` rows, the last of each repeating the first.
+fn padded(bits: &[u64], res: usize) -> Vec<u8> {
+    let stride = res + 1;
+    let mut out = vec![0u8; (stride * stride).div_ceil(8) + 2];
+    for cy in 0..stride {
+        for cx in 0..stride {
+            let k = (cy % res) * res + cx % res;
+            if bits[k / 64] >> (k % 64) & 1 != 0 {
+                let j = cy * stride + cx;
+                out[j / 8] |= 1 << (j % 8);
+            }
+        }
+    }
+    out
 }
 
 /// Set, in the periodic `res × res` bit mask of cells `px` wide, every cell whose centre lies
@@ -624,10 +660,10 @@ impl ClothMaterial {
     pub(crate) fn fibre_layer(&self) -> Option<(usize, f32, [Vec<u8>; 2])> {
         let m = (*self.fibres).as_ref()?;
         let n = m.res * m.res;
-        let bytes = |bits: &[u64]| -> Vec<u8> {
+        let bytes = |side: usize| -> Vec<u8> {
             (0..n)
                 .map(|k| {
-                    if bits[k / 64] >> (k % 64) & 1 != 0 {
+                    if m.cell(side, k % m.res, k / m.res) {
                         255
                     } else {
                         0
@@ -635,7 +671,7 @@ impl ClothMaterial {
                 })
                 .collect()
         };
-        Some((m.res, m.period_mm, [bytes(&m.bits[0]), bytes(&m.bits[1])]))
+        Some((m.res, m.period_mm, [bytes(0), bytes(1)]))
     }
 
     /// Whether a stray fibre covers `(x, y)` on `side` (at least half of it).
@@ -790,7 +826,9 @@ mod tests {
                 res,
                 cells_per_mm: res as f32,
                 inv_res: 1.0 / res as f32,
-                bits: [Vec::new(), Vec::new()],
+                res_f32: res as f32,
+                cells: [Vec::new(), Vec::new()],
+                coverage: [0.0; 2],
             };
             let mut cs: Vec<f32> = (-20_000..20_000).map(|c| c as f32).collect();
             for big in [8_388_607.0f32, 8_388_608.0, 16_777_215.0, 3e9, 1e20] {
