@@ -67,7 +67,7 @@ pub(crate) struct Hiding<'a> {
 
 /// What a close-up point is.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) enum Surface {
+pub(crate) enum Surface<'a> {
     /// A thread, shaded in its own tilted frame.
     Thread {
         /// Rows: fibre direction, across, thread normal (macro local frame).
@@ -85,6 +85,21 @@ pub(crate) enum Surface {
         /// that fibre's albedo: the point is that share fibre and the rest thread.
         fibre: f32,
         fibre_albedo: Rgb,
+    },
+    /// A thread whose yarn shape is still to be taken: a [`Surface::Thread`] but for its
+    /// frame, shadow mask and body, and where on the yarn it lies, with the colour of the
+    /// crossing beneath (`c_top ⊙ c_below`, where there is one). A [`crate::VertexBatch`]
+    /// takes eight such points' shapes at once (`lanes::points8`); every other use of the
+    /// point takes its shape first ([`CloseUp::shaped`]).
+    Unshaped {
+        shape: &'a crate::yarn::YarnShape,
+        at: crate::yarn::YarnAt,
+        f0: Rgb,
+        f0_bound: f32,
+        inv_rest: f32,
+        fibre: f32,
+        fibre_albedo: Rgb,
+        below: Option<Rgb>,
     },
     /// A stray fibre lying on the thread.
     Fibre { albedo: Rgb },
@@ -115,7 +130,7 @@ pub(crate) struct Hidden {
 /// Everything the close-up model needs at one point, by value.
 #[derive(Clone, Debug)]
 pub struct CloseUp<'a> {
-    pub(crate) surface: Surface,
+    pub(crate) surface: Surface<'a>,
     /// The colour of the thread seen (zero in a gap): what a plain texture shows here.
     pub(crate) color: Rgb,
     pub(crate) fibre_pop: &'a Population,
@@ -181,6 +196,61 @@ fn inverse_sum(w: &[f32; 3]) -> f32 {
     if total > 0.0 { 1.0 / total } else { 0.0 }
 }
 
+impl<'a> CloseUp<'a> {
+    /// Where the point waits for its yarn shape ([`Surface::Unshaped`]): the shape and where
+    /// on the yarn it lies.
+    #[inline(always)]
+    pub(crate) fn yarn_at(&self) -> Option<(&'a crate::yarn::YarnShape, crate::yarn::YarnAt)> {
+        match self.surface {
+            Surface::Unshaped { shape, at, .. } => Some((shape, at)),
+            _ => None,
+        }
+    }
+
+    /// An unshaped point ([`Surface::Unshaped`]) given its yarn shape `pt` there: the thread
+    /// point [`crate::ClothMaterial::close_up`] makes, with the frame and the shadow mask, and
+    /// the body's reflection and transmission (eqs. 6–7) from the yarn's transmittance.
+    #[inline(always)]
+    pub(crate) fn shape_with(&mut self, pt: &crate::yarn::YarnPoint) {
+        let Surface::Unshaped {
+            at,
+            f0,
+            f0_bound,
+            inv_rest,
+            fibre,
+            fibre_albedo,
+            below,
+            ..
+        } = self.surface
+        else {
+            return;
+        };
+        let _ = at;
+        let x_body = crate::yarn::body_factors(pt.mask, pt.t, below.is_some());
+        let cross = below.unwrap_or(Rgb::ZERO);
+        self.surface = Surface::Thread {
+            frame: pt.frame,
+            f0,
+            f0_bound,
+            body_r: self.color * x_body[0] + cross * x_body[2],
+            body_t: self.color * x_body[1] + cross * x_body[3],
+            mask: pt.mask,
+            inv_rest,
+            fibre,
+            fibre_albedo,
+        };
+    }
+
+    /// This point with its yarn shape taken, where it waits for it; `None` where it does not.
+    #[cold]
+    fn shaped_now(&self) -> Option<CloseUp<'a>> {
+        let (shape, at) = self.yarn_at()?;
+        let mut c = self.clone();
+        c.shape_with(&shape.point_at(&at));
+        Some(c)
+    }
+}
+
 impl CloseUp<'_> {
     /// What depends on `wo` alone, computed once for every `wi` asked about it.
     #[inline(always)]
@@ -237,7 +307,9 @@ impl CloseUp<'_> {
                 inv_total: 1.0,
                 hidden: None,
             },
-            Surface::Gap => Outgoing {
+            // An unshaped point is shaped before it is asked anything (`shaped_now`): were one
+            // not, it would scatter nothing.
+            Surface::Gap | Surface::Unshaped { .. } => Outgoing {
                 lo: wo,
                 e_o: 0.0,
                 s_o: 1.0,
@@ -255,6 +327,9 @@ impl CloseUp<'_> {
 
     #[inline(always)]
     pub(crate) fn eval_portable(&self, wo: Vec3, wi: Vec3) -> Rgb {
+        if let Some(c) = self.shaped_now() {
+            return c.eval_portable(wo, wi);
+        }
         if wo.z <= 0.0 {
             return Rgb::ZERO;
         }
@@ -268,6 +343,9 @@ impl CloseUp<'_> {
 
     #[inline(always)]
     pub(crate) fn eval_pdf_portable(&self, wo: Vec3, wi: Vec3) -> (Rgb, f32) {
+        if let Some(c) = self.shaped_now() {
+            return c.eval_pdf_portable(wo, wi);
+        }
         if wo.z <= 0.0 {
             return (Rgb::ZERO, 0.0);
         }
@@ -278,7 +356,7 @@ impl CloseUp<'_> {
     #[inline(always)]
     pub(crate) fn eval_from(&self, out: &Outgoing, wo: Vec3, wi: Vec3) -> Rgb {
         match &self.surface {
-            Surface::Gap => Rgb::ZERO,
+            Surface::Gap | Surface::Unshaped { .. } => Rgb::ZERO,
             Surface::Fibre { albedo } => {
                 if wi.z > 0.0 {
                     *albedo * FRAC_1_PI
@@ -366,6 +444,9 @@ impl CloseUp<'_> {
         light: Option<(Vec3, bool)>,
         wi: Option<Vec3>,
     ) -> crate::Answers {
+        if let Some(c) = self.shaped_now() {
+            return c.answers_portable(wo, light, wi);
+        }
         if wo.z <= 0.0 {
             return crate::no_answers(light, wi);
         }
@@ -378,6 +459,9 @@ impl CloseUp<'_> {
 
     /// The density of [`CloseUp::sample`].
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        if let Some(c) = self.shaped_now() {
+            return c.pdf(wo, wi);
+        }
         if wo.z <= 0.0 {
             return 0.0;
         }
@@ -415,6 +499,9 @@ impl CloseUp<'_> {
 
     #[inline(always)]
     pub(crate) fn sample_portable(&self, wo: Vec3, u_lobe: f32, u: [f32; 2]) -> Option<BsdfSample> {
+        if let Some(c) = self.shaped_now() {
+            return c.sample_portable(wo, u_lobe, u);
+        }
         if wo.z <= 0.0 {
             return None;
         }
@@ -435,6 +522,9 @@ impl CloseUp<'_> {
         u_lobe: f32,
         u: [f32; 2],
     ) -> VertexScatter {
+        if let Some(c) = self.shaped_now() {
+            return c.vertex_portable(wo, light, u_lobe, u);
+        }
         if wo.z <= 0.0 {
             return VertexScatter::none(light);
         }

@@ -19,6 +19,12 @@
 //!   6–7) and its slant (a lane exponential, [`exp8`], within 2 ulp down to `e^−87`), the
 //!   flat weft where the picks hide the point, and `pdf_h_seen` with the lanes' `asin`.
 //!
+//! - before all of that, the yarn's shape at each point the batch was given unshaped
+//!   ([`points8`]: `YarnShape::point`'s tilted frame, shadow mask and transmittance, eqs.
+//!   2–3 and 6, with the lanes' `asin`, sine and cosine, and exponential, and the helix's
+//!   cosine reduced in whole turns first). `ClothMaterial::bsdf_for_batch` leaves a
+//!   close-up thread point so for the batch; anything else asked of it shapes it first.
+//!
 //! One by one stay the lobe pick and `β` (a search of the cumulative masses), light through
 //! the thread (the phase function's draw, value and density), the light's density where it is
 //! asked for, and every point that is not a close-up thread point seen from above.
@@ -31,7 +37,9 @@
 //!
 //! On the bench close-up this took a sample from 5,749 to 5,162 instructions (callgrind,
 //! 360 × 288, 8 spp, one thread); the drape, whose bundles meet blends and the distant model
-//! too, from 4,856 to 4,610.
+//! too, from 4,856 to 4,610. The shapes in lanes took them from 5,079 to 4,971 and from 4,578
+//! to 4,524 (`benches/instructions.sh`), and the close-up to 0.966 of its time
+//! (`benches/ab.sh closeup 32 3`).
 #![cfg(target_arch = "x86_64")]
 // The intrinsics need `unsafe` under the crate's minimum Rust (1.85), though not inside a
 // function with their features enabled under newer ones.
@@ -1013,7 +1021,8 @@ impl<'a> Lanes<'a> {
         let crate::Bsdf::CloseUp(c) = bsdf else {
             return Part::Done(bsdf.vertex(wo, light, u_lobe, u));
         };
-        if wo.z <= 0.0 || !matches!(c.surface, crate::closeup::Surface::Thread { .. }) {
+        use crate::closeup::Surface;
+        if wo.z <= 0.0 || !matches!(c.surface, Surface::Thread { .. } | Surface::Unshaped { .. }) {
             return Part::Done(bsdf.vertex(wo, light, u_lobe, u));
         }
         // The lanes share one flat weft's tables.
@@ -1024,7 +1033,10 @@ impl<'a> Lanes<'a> {
             }
             self.weft = Some(t);
         }
-        self.t.set_static(k, c, wo);
+        // A point still to shape is set in the lanes once `finish` has shaped it.
+        if c.yarn_at().is_none() {
+            self.t.set_static(k, c, wo);
+        }
         self.points[k] = Some(Question {
             c: c.clone(),
             wo,
@@ -1086,6 +1098,37 @@ impl<'a> Lanes<'a> {
         Part::Lanes { light, sample }
     }
 
+    /// The yarn shapes of the points pushed unshaped ([`crate::closeup::Surface::Unshaped`]),
+    /// eight at a time ([`points8`]) where they share the first one's yarn, one by one
+    /// otherwise; each point is then set in the lanes.
+    #[inline(always)]
+    fn shape_points(&mut self) {
+        let mut ats = [None; 8];
+        let mut first = None;
+        for (at, q) in ats.iter_mut().zip(&self.points) {
+            let Some((shape, here)) = q.as_ref().and_then(|q| q.c.yarn_at()) else {
+                continue;
+            };
+            if std::ptr::eq(shape, *first.get_or_insert(shape)) {
+                *at = Some(here);
+            }
+        }
+        let Some(shape) = first else {
+            return;
+        };
+        // SAFETY: `finish`, the caller's caller, runs only with AVX2 and FMA.
+        let shaped = unsafe { points8(shape, &ats) };
+        for (k, q) in self.points.iter_mut().enumerate() {
+            let Some(q) = q else { continue };
+            match (&ats[k], q.c.yarn_at()) {
+                (Some(_), _) => q.c.shape_with(&shaped[k]),
+                (None, Some((own, at))) => q.c.shape_with(&own.point_at(&at)),
+                (None, None) => continue,
+            }
+            self.t.set_static(k, &q.c, q.wo);
+        }
+    }
+
     /// The answers to the `n` vertices `parts` pushed.
     ///
     /// # Safety
@@ -1097,6 +1140,7 @@ impl<'a> Lanes<'a> {
             light: None,
             sample: None,
         }; 8];
+        self.shape_points();
         // A slot holding a point, to fill the others from.
         let Some(filled) = self.points.iter().position(Option::is_some) else {
             for (k, p) in parts.iter().enumerate() {
@@ -1202,6 +1246,134 @@ impl<'a> Lanes<'a> {
         }
         result
     }
+}
+
+/// `a × b`, lane by lane, as `glam::Vec3::cross` forms it.
+#[inline(always)]
+fn cross8(a: [F8; 3], b: [F8; 3]) -> [F8; 3] {
+    [
+        a[1] * b[2] - b[1] * a[2],
+        a[2] * b[0] - b[2] * a[0],
+        a[0] * b[1] - b[0] * a[1],
+    ]
+}
+
+/// `fastmath::cos_turns` in lanes, the same operations in the same order (so the same bits
+/// where [`sin_cos8`] and `fastmath::sin_cos_small` agree, which is everywhere).
+#[inline(always)]
+fn cos_turns8(t: F8) -> F8 {
+    const ROUND: f32 = 12_582_912.0;
+    let whole = (t + F8::splat(ROUND)) - F8::splat(ROUND);
+    let small = F8::splat(4_194_304.0).gt(t.abs());
+    let r = F8::select(small, t - whole, F8::splat(0.0));
+    sin_cos8(F8::splat(std::f32::consts::TAU) * (F8::splat(0.25) - r.abs())).0
+}
+
+/// `(sum of [a, b][pop])`: each lane's yarn's own value of a `[warp, weft]` pair.
+#[inline(always)]
+fn of_pop(weft: F8, pair: [f32; 2]) -> F8 {
+    F8::select(weft, F8::splat(pair[1]), F8::splat(pair[0]))
+}
+
+/// [`crate::yarn::YarnShape::point`] at each slot's `at`, eight at a time: the same
+/// operations in the same order, but for the sines and cosines ([`sin_cos8`], within 2·10⁻⁷
+/// of the library's) and the exponential ([`exp8`], within 2 ulp). An empty slot's point is
+/// the flat yarn's middle, not to be read.
+///
+/// # Safety
+/// The processor must have AVX2 and FMA.
+#[target_feature(enable = "avx2,fma")]
+pub(crate) unsafe fn points8(
+    shape: &crate::yarn::YarnShape,
+    at: &[Option<crate::yarn::YarnAt>; 8],
+) -> [crate::yarn::YarnPoint; 8] {
+    use drawloom_weave::Segment;
+    let flag = |b: bool| if b { 1.0f32 } else { 0.0 };
+    let (mut u, mut c) = ([0.0f32; 8], [0.0f32; 8]);
+    let (mut weft, mut slope, mut dip, mut single) = ([0.0f32; 8], [0.0; 8], [0.0; 8], [0.0; 8]);
+    let (mut axis, mut across) = (
+        [[0.0f32; 8], [0.0; 8], [0.0; 8]],
+        [[0.0f32; 8], [1.0; 8], [0.0; 8]],
+    );
+    axis[0] = [1.0; 8];
+    for (k, a) in at.iter().enumerate() {
+        let Some(a) = a else { continue };
+        (u[k], c[k]) = (a.u, a.c);
+        weft[k] = flag(a.pop == 1);
+        slope[k] = flag(matches!(a.segment, Segment::Rise | Segment::Dive));
+        dip[k] = flag(a.segment == Segment::Dip);
+        single[k] = flag(a.single);
+        for r in 0..3 {
+            axis[r][k] = a.axes[0][r];
+            across[r][k] = a.axes[1][r];
+        }
+    }
+    let half = F8::splat(0.5);
+    let (zero, one) = (F8::splat(0.0), F8::splat(1.0));
+    let is = |v: &[f32; 8]| F8::load(v).gt(half);
+    let (weft, slope, dip, single) = (is(&weft), is(&slope), is(&dip), is(&single));
+    let (axis, across) = (load3(&axis), load3(&across));
+    let u = F8::load(&u).max(F8::splat(-1.0)).min(one);
+    let c = F8::load(&c).max(F8::splat(-1.0)).min(one);
+    let e = c.abs();
+    let alpha = of_pop(weft, shape.flatness) * asin8(u);
+    let (sa, ca) = sin_cos8(alpha);
+    let crimp = F8::splat(shape.crimp);
+    let tilt = F8::select(slope, crimp * c, F8::select(dip, crimp.neg() * c, zero));
+    let (sb, cb) = sin_cos8(tilt);
+    // As `YarnShape::point`: unit lengths by construction, so only `a_t` is normalised.
+    let up = ca * cb;
+    let lean = ca * sb;
+    let n_t = [
+        zero * up + across[0] * sa + axis[0] * lean,
+        zero * up + across[1] * sa + axis[1] * lean,
+        up + across[2] * sa + axis[2] * lean,
+    ];
+    let d = axis[0] * n_t[0] + axis[1] * n_t[1] + axis[2] * n_t[2];
+    let v = [
+        axis[0] - d * n_t[0],
+        axis[1] - d * n_t[1],
+        axis[2] - d * n_t[2],
+    ];
+    let inv = one.div((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt());
+    let a_t = [v[0] * inv, v[1] * inv, v[2] * inv];
+    let right = cross8(a_t, n_t);
+    let (cos_psi, sin_psi) = (
+        of_pop(weft, shape.cos_psi),
+        of_pop(weft, shape.lean_sin_psi),
+    );
+    let fibre: [F8; 3] = std::array::from_fn(|r| a_t[r] * cos_psi + right[r] * sin_psi);
+    let across_fibre = cross8(n_t, fibre);
+    let shadow = F8::splat(shape.shadow);
+    let rim = (one - e).max(zero).min(one);
+    let smooth = rim * rim * (F8::splat(3.0) - F8::splat(2.0) * rim);
+    let ends = F8::select(
+        slope,
+        one - shadow * (one - smooth),
+        F8::select(dip, one - F8::splat(0.8) * shadow, one),
+    );
+    let beside_gap = F8::select(single, one - F8::splat(0.3) * shadow, one);
+    let u2 = u * u;
+    let edges = one - half * shadow * u2 * u2;
+    let phase = of_pop(weft, shape.turns) * e + half * u;
+    let mask = (ends * beside_gap * edges).max(zero).min(one);
+    let path = (one - u * u).max(zero).sqrt();
+    let density = of_pop(weft, shape.density)
+        * (F8::splat(0.35) + F8::splat(0.65) * path)
+        * (one + F8::splat(0.25) * cos_turns8(phase));
+    let t = exp8(of_pop(weft, shape.tau).neg() * density);
+    let (fibre, across_fibre, n_t) = (
+        fibre.map(F8::store),
+        across_fibre.map(F8::store),
+        n_t.map(F8::store),
+    );
+    let (mask, t) = (mask.store(), t.store());
+    let row = |v: &[[f32; 8]; 3], k: usize| glam::Vec3::new(v[0][k], v[1][k], v[2][k]);
+    std::array::from_fn(|k| crate::yarn::YarnPoint {
+        frame: [row(&fibre, k), row(&across_fibre, k), row(&n_t, k)],
+        mask: mask[k],
+        t: t[k],
+    })
 }
 
 #[cfg(test)]
@@ -1484,6 +1656,159 @@ mod tests {
         assert!(
             lanes > total / 3 && lanes < total,
             "{lanes} of {total} in lanes"
+        );
+    }
+
+    /// The lanes' yarn points are the scalar ones to within rounding: both populations,
+    /// every segment, beside a gap or over a crossing, both sides' axes, across and along
+    /// the cell to past its edges, and slots left empty.
+    #[test]
+    fn eight_lanes_shape_as_one_point_does() {
+        if !crate::simd::avx2() {
+            return;
+        }
+        use crate::yarn::YarnAt;
+        use drawloom_weave::Segment;
+        let twill = crate::testing::drawdown(&crate::testing::TWILL);
+        let weave =
+            Weave::from_drawdown(&twill, Rgb8([200, 40, 50]), Rgb8([40, 60, 200]), 0.5, 0.85);
+        let m = ClothMaterial::new(&weave, ClothParams::default()).unwrap();
+        let shape = &m.shape;
+        let mut rng = Pcg::new(5);
+        let segments = [Segment::Rise, Segment::Flat, Segment::Dive, Segment::Dip];
+        let axes = [
+            [Vec3::X, Vec3::Y],
+            [Vec3::X, -Vec3::Y],
+            [Vec3::Y, Vec3::X],
+            [-Vec3::Y, Vec3::X],
+        ];
+        let (mut worst_frame, mut worst_t) = (0.0f32, 0.0f32);
+        for round in 0..4000 {
+            let ats: [Option<YarnAt>; 8] = std::array::from_fn(|k| {
+                (round % 7 != k).then(|| YarnAt {
+                    segment: segments[(rng.unit() * 4.0) as usize % 4],
+                    pop: u8::from(rng.unit() < 0.5),
+                    single: rng.unit() < 0.3,
+                    u: rng.unit() * 2.4 - 1.2,
+                    c: rng.unit() * 2.4 - 1.2,
+                    axes: axes[(rng.unit() * 4.0) as usize % 4],
+                })
+            });
+            let got = unsafe { points8(shape, &ats) };
+            for (g, at) in got.iter().zip(&ats) {
+                let Some(at) = at else { continue };
+                let want = shape.point_at(at);
+                for r in 0..3 {
+                    worst_frame = worst_frame.max((g.frame[r] - want.frame[r]).abs().max_element());
+                }
+                assert!(
+                    (g.mask - want.mask).abs() <= 1e-6,
+                    "{at:?}: {} {}",
+                    g.mask,
+                    want.mask
+                );
+                worst_t = worst_t.max((g.t - want.t).abs() / want.t.max(1e-6));
+            }
+        }
+        assert!(worst_frame <= 1e-6, "frame off by {worst_frame}");
+        assert!(worst_t <= 1e-4, "transmittance off by {worst_t} of itself");
+    }
+
+    /// Close-up points left to take their yarn shape in the batch
+    /// (`ClothMaterial::bsdf_for_batch`) are answered as the shaped ones are one at a time:
+    /// the same lobes, and densities, values and directions within what the lanes' shape
+    /// moves them; asked anything outside a batch, such a point is the shaped one, bit for
+    /// bit.
+    #[test]
+    fn a_batch_shapes_its_points_as_close_up_does() {
+        let twill = crate::testing::drawdown(&crate::testing::TWILL);
+        let weave =
+            Weave::from_drawdown(&twill, Rgb8([200, 40, 50]), Rgb8([40, 60, 200]), 0.5, 0.85);
+        let m = ClothMaterial::new(&weave, ClothParams::default()).unwrap();
+        let mut rng = Pcg::new(21);
+        let dir = |rng: &mut Pcg| {
+            let z = rng.unit() * 2.0 - 1.0;
+            let phi = rng.unit() * std::f32::consts::TAU;
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            Vec3::new(r * phi.cos(), r * phi.sin(), z)
+        };
+        let near = |x: f32, y: f32| (x - y).abs() <= 1e-3 * y.abs().max(1e-3);
+        let close = |a: crate::Rgb, b: crate::Rgb| {
+            (a - b).abs().max_element() <= 1e-3 * b.abs().max_element().max(1e-3)
+        };
+        let (mut unshaped, mut total, mut edge) = (0, 0, 0);
+        for round in 0..600 {
+            let n = 1 + round % 8;
+            let points: Vec<_> = (0..n)
+                .map(|_| {
+                    let side = if rng.unit() < 0.5 {
+                        Side::Front
+                    } else {
+                        Side::Back
+                    };
+                    (
+                        side,
+                        rng.unit() * 4.0,
+                        rng.unit() * 4.0,
+                        Footprint::round(0.001),
+                    )
+                })
+                .collect();
+            let asks: Vec<_> = (0..n)
+                .map(|_| {
+                    let mut wo = dir(&mut rng);
+                    wo.z = wo.z.abs();
+                    let light = (rng.unit() < 0.9).then(|| (dir(&mut rng), rng.unit() < 0.5));
+                    (wo, light, rng.unit(), [rng.unit(), rng.unit()])
+                })
+                .collect();
+            let mut batch = crate::VertexBatch::new();
+            for (&(side, x, y, fp), &(wo, light, ul, u)) in points.iter().zip(&asks) {
+                let b = m.bsdf_for_batch(side, x, y, fp);
+                let shaped = m.bsdf(side, x, y, fp);
+                // Outside a batch: the shaped point's answers, bit for bit.
+                let (alone, want) = (b.vertex(wo, light, ul, u), shaped.vertex(wo, light, ul, u));
+                assert_eq!(format!("{alone:?}"), format!("{want:?}"));
+                unshaped += usize::from(matches!(&b, Bsdf::CloseUp(c) if c.yarn_at().is_some()));
+                batch.push(&b, wo, light, ul, u);
+            }
+            let got = batch.finish();
+            for (k, (&(side, x, y, fp), &(wo, light, ul, u))) in
+                points.iter().zip(&asks).enumerate()
+            {
+                let want = m.bsdf(side, x, y, fp).vertex(wo, light, ul, u);
+                total += 1;
+                match (got[k].light, want.light) {
+                    (None, None) => {}
+                    (Some((f, p)), Some((g, q))) => {
+                        assert!(near(p, q), "light density {p} against {q}");
+                        assert!(close(f, g), "light value {f} against {g}");
+                    }
+                    other => panic!("light {other:?}, vertex {k}"),
+                }
+                match (got[k].sample, want.sample) {
+                    (None, None) => {}
+                    (Some(a), Some(b)) if a.lobe == b.lobe => {
+                        assert!(
+                            (a.wi - b.wi).abs().max_element() <= 1e-4,
+                            "{} {}",
+                            a.wi,
+                            b.wi
+                        );
+                        // Near the edge of what the lobe reaches, its density and value
+                        // move steeply with the frame.
+                        edge += usize::from(!near(a.pdf, b.pdf) || !close(a.f, b.f));
+                    }
+                    // The lobe weights move with the shape: a pick on the edge between two
+                    // lobes may fall the other side.
+                    _ => edge += 1,
+                }
+            }
+        }
+        assert!(edge * 100 <= total, "{edge} of {total} draws moved");
+        assert!(
+            unshaped > total / 3,
+            "{unshaped} of {total} points unshaped"
         );
     }
 }

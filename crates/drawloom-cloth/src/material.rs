@@ -18,7 +18,7 @@ use crate::distant::{ClassMix, Distant, FlatWeft};
 use crate::microfacet::{Population, TwoLobeHg};
 use crate::params::{ClothParams, ParamError};
 use crate::sampling::hash32 as hash;
-use crate::yarn::{Cache, ClassTables, YarnShape, body_factors, shared};
+use crate::yarn::{Cache, ClassTables, YarnShape, shared};
 use crate::{Bsdf, BsdfSample, Rgb, VertexScatter};
 
 /// The footprint of a pixel on the cloth: two axes in fabric millimetres (ray differentials).
@@ -708,21 +708,31 @@ impl ClothMaterial {
         q: &drawloom_weave::PointQuery,
         v: &drawloom_weave::Visible,
     ) -> (usize, crate::yarn::YarnPoint) {
-        let (pop, axis, across) = thread_axes(side, v.kind);
-        let single = matches!(q.region, Region::WarpOnly | Region::WeftOnly);
-        let pt = self.shape.point(
-            v.segment,
-            pop,
-            v.across,
-            v.along_cell,
-            single,
-            [axis, across],
-        );
-        (pop, pt)
+        let at = yarn_at(side, q, v);
+        (usize::from(at.pop), self.shape.point_at(&at))
     }
 
     /// The close-up model at fabric point `(x, y)` mm on `side`.
     pub fn close_up(&self, side: Side, x: f32, y: f32) -> CloseUp<'_> {
+        self.close_up_shaped(side, x, y, true)
+    }
+
+    /// [`ClothMaterial::bsdf`] for a [`crate::VertexBatch`] to answer: the same, but that with
+    /// AVX2 and FMA a close-up thread point is left to take its yarn shape in the batch,
+    /// eight points at once (`lanes::points8`: its sine and cosine within 2·10⁻⁷ of the
+    /// library's, its exponential within 2 ulp). Anything else asked of such a point takes
+    /// its shape first.
+    pub fn bsdf_for_batch(&self, side: Side, x: f32, y: f32, footprint: Footprint) -> Bsdf<'_> {
+        if crate::simd::avx2() && self.far_weight(footprint.radius()) <= 0.0 {
+            return Bsdf::CloseUp(self.close_up_shaped(side, x, y, false));
+        }
+        self.bsdf(side, x, y, footprint)
+    }
+
+    /// [`ClothMaterial::close_up`], a thread point's yarn shape taken now or, unless
+    /// `shape_now`, left to take ([`Surface::Unshaped`]).
+    #[inline(always)]
+    fn close_up_shaped(&self, side: Side, x: f32, y: f32, shape_now: bool) -> CloseUp<'_> {
         let p = &self.params;
         let q = self.maps.query(side, x, y);
         let base = CloseUp {
@@ -760,12 +770,9 @@ impl ClothMaterial {
                 ..base
             };
         }
-        let (pop, pt) = self.yarn_point(side, &q, &v);
+        let at = yarn_at(side, &q, &v);
+        let pop = usize::from(at.pop);
         let below = q.beneath.map(|b| color * Rgb::from(b).min(Rgb::ONE));
-        let x_body = body_factors(pt.mask, pt.t, below.is_some());
-        let cross = below.unwrap_or(Rgb::ZERO);
-        let body_r = color * x_body[0] + cross * x_body[2];
-        let body_t = color * x_body[1] + cross * x_body[3];
         let class = &self.tables.classes[pop][v.segment as usize];
         let hiding = (pop == 0 && self.warp_depth > 0.0).then(|| {
             let [cw, cf] = q.cell_colors.map(|c| Rgb::from(c).min(Rgb::ONE));
@@ -780,23 +787,44 @@ impl ClothMaterial {
                 },
             }
         });
-        CloseUp {
-            surface: Surface::Thread {
-                frame: pt.frame,
+        let mut c = CloseUp {
+            surface: Surface::Unshaped {
+                shape: &self.shape,
+                at,
                 f0: self.f0(color, pop),
                 f0_bound: p.yarn(pop).specular,
-                body_r,
-                body_t,
-                mask: pt.mask,
                 inv_rest: 1.0 / (1.0 - class.coupling_mean),
                 fibre,
                 fibre_albedo,
+                below,
             },
             color,
             fibre_pop: &self.fibre_pops[pop],
             hiding,
             ..base
+        };
+        if shape_now {
+            c.shape_with(&self.shape.point_at(&at));
         }
+        c
+    }
+}
+
+/// Where on its yarn the thread `v` that the point query `q` sees on `side` is met.
+#[inline(always)]
+fn yarn_at(
+    side: Side,
+    q: &drawloom_weave::PointQuery,
+    v: &drawloom_weave::Visible,
+) -> crate::yarn::YarnAt {
+    let (pop, axis, across) = thread_axes(side, v.kind);
+    crate::yarn::YarnAt {
+        segment: v.segment,
+        pop: pop as u8,
+        single: matches!(q.region, Region::WarpOnly | Region::WeftOnly),
+        u: v.across,
+        c: v.along_cell,
+        axes: [axis, across],
     }
 }
 

@@ -82,7 +82,7 @@ use crate::params::{ClothParams, Twist};
 /// Fibre density across a yarn (`u ∈ [−1, 1]`) at twist phase `phase` (turns): thickest on
 /// the axis, where the light's path through the yarn is longest, and ±25 % along the helix.
 #[inline]
-fn fibre_density(density: f32, u: f32, phase: f32) -> f32 {
+pub(crate) fn fibre_density(density: f32, u: f32, phase: f32) -> f32 {
     let path = (1.0 - u * u).max(0.0).sqrt();
     density * (0.35 + 0.65 * path) * (1.0 + 0.25 * (2.0 * PI * phase).cos())
 }
@@ -134,19 +134,35 @@ pub(crate) struct YarnPoint {
     pub t: f32,
 }
 
+/// Where on a yarn a point lies: [`YarnShape::point`]'s arguments.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct YarnAt {
+    pub segment: Segment,
+    /// The population, 0 (warp) or 1 (weft).
+    pub pop: u8,
+    /// Beside a gap (no crossing thread beneath).
+    pub single: bool,
+    /// Across the thread, `[−1, 1]`.
+    pub u: f32,
+    /// Along the cell, `[−1, 1]`.
+    pub c: f32,
+    /// The thread's direction and the direction across it.
+    pub axes: [Vec3; 2],
+}
+
 /// The yarn parameters that shape its points.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct YarnShape {
     /// Each yarn's own, `[warp, weft]`.
-    flatness: [f32; 2],
-    crimp: f32,
-    shadow: f32,
-    cos_psi: [f32; 2],
-    lean_sin_psi: [f32; 2],
+    pub(crate) flatness: [f32; 2],
+    pub(crate) crimp: f32,
+    pub(crate) shadow: f32,
+    pub(crate) cos_psi: [f32; 2],
+    pub(crate) lean_sin_psi: [f32; 2],
     /// Turns of the helix per half cell, `[warp, weft]`.
-    turns: [f32; 2],
-    tau: [f32; 2],
-    density: [f32; 2],
+    pub(crate) turns: [f32; 2],
+    pub(crate) tau: [f32; 2],
+    pub(crate) density: [f32; 2],
 }
 
 impl YarnShape {
@@ -241,6 +257,19 @@ impl YarnShape {
             }
         }
         sum / (n * 16) as f32
+    }
+
+    /// [`YarnShape::point`] at `at`.
+    #[inline(always)]
+    pub(crate) fn point_at(&self, at: &YarnAt) -> YarnPoint {
+        self.point(
+            at.segment,
+            usize::from(at.pop),
+            at.u,
+            at.c,
+            at.single,
+            at.axes,
+        )
     }
 
     /// The point of population `pop` in `segment` at `u` across and `c` along the cell, in the

@@ -622,7 +622,7 @@ impl<'a> PathTracer<'a> {
             };
             let v = samplers[k].vertex(path.vertex);
             path.vertex += 1;
-            let s = scene.shade(&hit, d, self.footprint(&path, ddx, ddy, &hit));
+            let s = scene.shade_for_batch(&hit, d, self.footprint(&path, ddx, ddy, &hit));
             let guide = Guide::at(&s, &hit, d);
             let wo = s.to_local(-d);
             match self.through_gaps(&mut path, &hit, &s, wo, &v, ddx, ddy, &samplers[k]) {

@@ -511,6 +511,17 @@ impl Scene {
 
     /// The shading at `hit` for a viewer along `d` (the ray's direction).
     pub fn shade(&self, hit: &Hit, d: Vec3, footprint_uv: Vec2) -> Shading<'_> {
+        self.shade_as(hit, d, footprint_uv, false)
+    }
+
+    /// [`Scene::shade`] for a [`drawloom_cloth::VertexBatch`] to answer: a cloth's BSDF from
+    /// [`ClothMaterial::bsdf_for_batch`], whose close-up points the batch shapes together.
+    pub fn shade_for_batch(&self, hit: &Hit, d: Vec3, footprint_uv: Vec2) -> Shading<'_> {
+        self.shade_as(hit, d, footprint_uv, true)
+    }
+
+    #[inline(always)]
+    fn shade_as(&self, hit: &Hit, d: Vec3, footprint_uv: Vec2, batch: bool) -> Shading<'_> {
         // The side facing the viewer: the front where the geometric normal faces it.
         let (side, frame) = self.frame(hit, d);
         let ng = if side == Side::Front { hit.ng } else { -hit.ng };
@@ -529,7 +540,11 @@ impl Scene {
                     b: [0.0, footprint_uv.y * mm_per_uv.y],
                 };
                 Shading {
-                    bsdf: cloth.bsdf(side, x, y, fp),
+                    bsdf: if batch {
+                        cloth.bsdf_for_batch(side, x, y, fp)
+                    } else {
+                        cloth.bsdf(side, x, y, fp)
+                    },
                     frame,
                     ng,
                 }
