@@ -1258,8 +1258,11 @@ fn cross8(a: [F8; 3], b: [F8; 3]) -> [F8; 3] {
     ]
 }
 
-/// `fastmath::cos_turns` in lanes, the same operations in the same order (so the same bits
-/// where [`sin_cos8`] and `fastmath::sin_cos_small` agree, which is everywhere).
+/// `cos 2πt`, within 3·10⁻⁷ for `|t| < 2²²` (beyond, a float has no fraction left to turn
+/// by): the whole turns taken away first, exactly (`t − round t`, rounding by adding and
+/// taking away `1.5 · 2²³`), then `cos 2πr = sin 2π(¼ − |r|)`, an angle within `±π/2` for
+/// [`sin_cos8`]. (`cos(2π · t)` loses the digits `2πt` rounds away: 3·10⁻⁵ at the 64 turns a
+/// helix may take.)
 #[inline(always)]
 fn cos_turns8(t: F8) -> F8 {
     const ROUND: f32 = 12_582_912.0;
@@ -1657,6 +1660,33 @@ mod tests {
             lanes > total / 3 && lanes < total,
             "{lanes} of {total} in lanes"
         );
+    }
+
+    /// The lanes' `cos 2πt` is within 3e-7 of the exact one over many turns of both signs
+    /// (every 10⁻⁴ turn to ±70, and the quarters and halves and their neighbours).
+    #[test]
+    fn the_lanes_cosine_in_turns_is_within_3e_7() {
+        if !crate::simd::avx2() {
+            return;
+        }
+        #[target_feature(enable = "avx2,fma")]
+        unsafe fn cos8(t: &[f32; 8]) -> [f32; 8] {
+            cos_turns8(F8::load(t)).store()
+        }
+        let mut ts: Vec<f32> = (-700_000..=700_000).map(|k| k as f32 * 1e-4).collect();
+        for k in -280..=280 {
+            let t = k as f32 * 0.25;
+            ts.extend([t, t.next_up(), t.next_down()]);
+        }
+        let mut worst = 0.0f64;
+        for chunk in ts.chunks_exact(8) {
+            let t: [f32; 8] = chunk.try_into().unwrap();
+            for (got, &t) in unsafe { cos8(&t) }.iter().zip(&t) {
+                let exact = (std::f64::consts::TAU * f64::from(t)).cos();
+                worst = worst.max((f64::from(*got) - exact).abs());
+            }
+        }
+        assert!(worst <= 3e-7, "{worst}");
     }
 
     /// The lanes' yarn points are the scalar ones to within rounding: both populations,

@@ -9,13 +9,9 @@
 //!   Mathematical Functions*, 1989, whose published coefficients are used here), within 3 ulp;
 //! - [`acos`] is Abramowitz and Stegun's 4.4.46, within 10⁻⁶.
 //!
-//! - [`sin_cos_small`] is Cephes's `sinf` and `cosf` polynomials for `|x| ≤ π/2`, with no
-//!   range reduction, within 2·10⁻⁷;
-//! - [`cos_turns`] is `cos 2πt` for any `t`, reduced in turns (exactly) before it takes
-//!   [`sin_cos_small`]: the library's `cos` of `2πt` loses the digits `2πt` rounds away
-//!   (3·10⁻⁵ at 64 turns) and then reduces by `π/2`, a slow path past a few turns.
+//! - [`index`] is `as usize` for a float, without its range checks.
 //!
-//! `sin`, `cos`, `exp` and `log2` of general arguments stay the library's. Cephes's fits for them, inlined, made a
+//! `sin`, `cos`, `exp` and `log2` stay the library's. Cephes's fits for them, inlined, made a
 //! close-up sample 3 % slower (5,960 → 6,086 instructions, and alternating runs at 16 spp
 //! 1.03 in time): glibc's versions for processors with FMA do better than a polynomial
 //! written without it.
@@ -76,42 +72,6 @@ pub fn asin(x: f32) -> f32 {
     let p = p * z * s + s;
     let p = if far { FRAC_PI_2 - 2.0 * p } else { p };
     p.copysign(x)
-}
-
-/// `(sin x, cos x)` for `|x| ≤ π/2` (beyond, the error grows): Cephes's polynomials on
-/// `[0, π/4]`, and beyond, the other's at `π/2 − |x|`, split in two parts so that near `π/2`
-/// it keeps its digits. Within 2·10⁻⁷ of the exact values (tested). The operations are those
-/// of the AVX2 kernel that stands for it lane by lane (`drawloom_cloth`'s lanes), in the same
-/// order, so the two give the same bits.
-#[inline(always)]
-pub fn sin_cos_small(x: f32) -> (f32, f32) {
-    let ax = x.abs();
-    let big = ax > std::f32::consts::FRAC_PI_4;
-    let y = if big {
-        (1.570_796_4 - ax) + -4.371_139e-8
-    } else {
-        ax
-    };
-    let z = y * y;
-    let s = y + y * z * (-1.666_665_5e-1 + z * (8.332_161e-3 + z * -1.951_529_6e-4));
-    let c = 1.0 - 0.5 * z + z * z * (4.166_664_6e-2 + z * (-1.388_731_6e-3 + z * 2.443_315_7e-5));
-    let (sin_a, cos_a) = if big { (c, s) } else { (s, c) };
-    (sin_a.copysign(x), cos_a)
-}
-
-/// `cos 2πt`, within 3·10⁻⁷ for `|t| < 2²²` (beyond, `t`'s own float has no fraction left to
-/// turn by, and the result is 1 or that of a half turn). The whole turns go first, exactly
-/// (`t − round t`, rounding by adding and taking away `1.5 · 2²³`), and `cos 2πr =
-/// sin 2π(¼ − |r|)` leaves an angle within `±π/2` for [`sin_cos_small`].
-#[inline(always)]
-pub fn cos_turns(t: f32) -> f32 {
-    const ROUND: f32 = 12_582_912.0;
-    let r = if t.abs() < 4_194_304.0 {
-        t - ((t + ROUND) - ROUND)
-    } else {
-        0.0
-    };
-    sin_cos_small(std::f32::consts::TAU * (0.25 - r.abs())).0
 }
 
 /// `acos x` for `x ∈ [−1, 1]`: Abramowitz and Stegun's 4.4.46, `√(1 − |x|)` times a
@@ -227,58 +187,6 @@ mod tests {
             assert_eq!(index(v), v as usize, "{v:e}");
             assert_eq!(index(v.next_up()), v.next_up() as usize, "{v:e}");
         }
-    }
-
-    /// The small-angle sine and cosine within 2·10⁻⁷ of the exact ones over `[−π/2, π/2]`
-    /// (every 10⁻⁵, the ends and the switch at π/4), the sine odd and the cosine even.
-    #[test]
-    fn the_small_angle_sine_and_cosine_are_within_2e_7() {
-        let half_pi = std::f64::consts::FRAC_PI_2;
-        let mut xs: Vec<f32> = (0..=157_080).map(|k| k as f32 * 1e-5).collect();
-        let q = std::f32::consts::FRAC_PI_4;
-        xs.extend([
-            q.next_down(),
-            q,
-            q.next_up(),
-            FRAC_PI_2,
-            FRAC_PI_2.next_down(),
-            1e-30,
-        ]);
-        let mut worst = 0.0f64;
-        for x in xs {
-            if f64::from(x) > half_pi + 1e-7 {
-                continue;
-            }
-            let (s, c) = sin_cos_small(x);
-            let (ws, wc) = f64::from(x).sin_cos();
-            worst = worst
-                .max((f64::from(s) - ws).abs())
-                .max((f64::from(c) - wc).abs());
-            let (ns, nc) = sin_cos_small(-x);
-            assert_eq!((ns, nc), (-s, c), "{x}");
-        }
-        assert!(worst <= 2e-7, "{worst}");
-        assert_eq!(sin_cos_small(0.0), (0.0, 1.0));
-    }
-
-    /// `cos 2πt` within 3·10⁻⁷ of the exact one over many turns of both signs (every 10⁻⁴ turn
-    /// to ±70, with the quarters and halves and their neighbours), taking `t` as the float it
-    /// is.
-    #[test]
-    fn cosine_in_turns_is_within_3e_7() {
-        let mut ts: Vec<f32> = (-700_000..=700_000).map(|k| k as f32 * 1e-4).collect();
-        for k in -280..=280 {
-            let t = k as f32 * 0.25;
-            ts.extend([t, t.next_up(), t.next_down()]);
-        }
-        let mut worst = 0.0f64;
-        for t in ts {
-            let exact = (std::f64::consts::TAU * f64::from(t)).cos();
-            worst = worst.max((f64::from(cos_turns(t)) - exact).abs());
-        }
-        assert!(worst <= 3e-7, "{worst}");
-        assert_eq!(cos_turns(0.0), 1.0);
-        assert_eq!(cos_turns(1e9), 1.0);
     }
 
     /// The polynomial `acos` is the library's to a few `f32` ulps of π.
