@@ -340,12 +340,30 @@ impl FibreMask {
 fn padded(bits: &[u64], res: usize) -> Vec<u8> {
     let stride = res + 1;
     let mut out = vec![0u8; (stride * stride).div_ceil(8) + 2];
-    for cy in 0..stride {
-        for cx in 0..stride {
-            let k = (cy % res) * res + cx % res;
-            if bits[k / 64] >> (k % 64) & 1 != 0 {
-                let j = cy * stride + cx;
-                out[j / 8] |= 1 << (j % 8);
+    let mut set = |cx: usize, cy: usize| {
+        let j = cy * stride + cx;
+        out[j / 8] |= 1 << (j % 8);
+    };
+    // Set cells only (the fibres cover a small share), each where it lies and, on the first
+    // row or column, again in the repeated last.
+    for (w, &word) in bits.iter().enumerate() {
+        let mut rest = word;
+        while rest != 0 {
+            let k = 64 * w + rest.trailing_zeros() as usize;
+            rest &= rest - 1;
+            if k >= res * res {
+                break;
+            }
+            let (cx, cy) = (k % res, k / res);
+            set(cx, cy);
+            if cx == 0 {
+                set(res, cy);
+            }
+            if cy == 0 {
+                set(cx, res);
+            }
+            if cx == 0 && cy == 0 {
+                set(res, res);
             }
         }
     }
@@ -842,6 +860,29 @@ fn thread_axes(side: Side, kind: ThreadKind) -> (usize, Vec3, Vec3) {
 mod tests {
     use super::*;
     use crate::testing::Pcg;
+
+    /// The padded cells are the mask's, row by row, with the first row and column repeated
+    /// after the last.
+    #[test]
+    fn padded_cells_repeat_the_first_row_and_column() {
+        let res = 37usize;
+        let mut rng = Pcg::new(3);
+        let bits: Vec<u64> = (0..(res * res).div_ceil(64))
+            .map(|_| u64::from(rng.unit().to_bits()) << 32 | u64::from(rng.unit().to_bits()))
+            .collect();
+        let cells = padded(&bits, res);
+        for cy in 0..=res {
+            for cx in 0..=res {
+                let k = (cy % res) * res + cx % res;
+                let j = cy * (res + 1) + cx;
+                assert_eq!(
+                    cells[j / 8] >> (j % 8) & 1 != 0,
+                    bits[k / 64] >> (k % 64) & 1 != 0,
+                    "cell ({cx}, {cy})"
+                );
+            }
+        }
+    }
 
     /// A fibre-mask cell wraps round the period to the cell the integer remainder gives, for
     /// every size of mask, over both signs, near the limit of exact floats and past it, and
