@@ -66,7 +66,7 @@ pub(crate) struct Hiding<'a> {
 }
 
 /// What a close-up point is.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug)]
 pub(crate) enum Surface<'a> {
     /// A thread, shaded in its own tilted frame.
     Thread {
@@ -87,17 +87,24 @@ pub(crate) enum Surface<'a> {
         fibre_albedo: Rgb,
     },
     /// A thread whose yarn shape is still to be taken: a [`Surface::Thread`] but for its
-    /// frame, shadow mask and body, and where on the yarn it lies, with the colour of the
-    /// crossing beneath (`c_top ⊙ c_below`, where there is one). A [`crate::VertexBatch`]
-    /// takes eight such points' shapes at once (`lanes::points8`); every other use of the
-    /// point takes its shape first ([`CloseUp::shaped`]).
+    /// frame, shadow mask and body and the stray fibres' cover; where on the yarn it lies,
+    /// with the colour of the crossing beneath (`c_top ⊙ c_below`, where there is one), and
+    /// the fibre mask and the point on it (`None` without fibres). A
+    /// [`crate::VertexBatch`] takes eight such points' shapes and covers at once
+    /// (`lanes::points8`, `lanes::covers8`); every other use of the point takes them first
+    /// (`CloseUp::shaped_now`). A point a fibre covers whole becomes a [`Surface::Fibre`].
     Unshaped {
         shape: &'a crate::yarn::YarnShape,
         at: crate::yarn::YarnAt,
         f0: Rgb,
         f0_bound: f32,
         inv_rest: f32,
-        fibre: f32,
+        fibres: Option<(
+            &'a crate::material::FibreMask,
+            drawloom_weave::Side,
+            f32,
+            f32,
+        )>,
         fibre_albedo: Rgb,
         below: Option<Rgb>,
     },
@@ -207,17 +214,33 @@ impl<'a> CloseUp<'a> {
         }
     }
 
-    /// An unshaped point ([`Surface::Unshaped`]) given its yarn shape `pt` there: the thread
-    /// point [`crate::ClothMaterial::close_up`] makes, with the frame and the shadow mask, and
-    /// the body's reflection and transmission (eqs. 6–7) from the yarn's transmittance.
+    /// An unshaped point's fibre mask and point on it ([`Surface::Unshaped`]).
     #[inline(always)]
-    pub(crate) fn shape_with(&mut self, pt: &crate::yarn::YarnPoint) {
+    pub(crate) fn fibres_at(
+        &self,
+    ) -> Option<(
+        &'a crate::material::FibreMask,
+        drawloom_weave::Side,
+        f32,
+        f32,
+    )> {
+        match self.surface {
+            Surface::Unshaped { fibres, .. } => fibres,
+            _ => None,
+        }
+    }
+
+    /// An unshaped point ([`Surface::Unshaped`]) given its yarn shape `pt` there and the
+    /// stray fibres' cover `fibre`: the point [`crate::ClothMaterial::close_up`] makes, a
+    /// fibre where one covers it whole, and otherwise a thread with the frame and the shadow
+    /// mask, and the body's reflection and transmission (eqs. 6–7) from the yarn's
+    /// transmittance.
+    #[inline(always)]
+    pub(crate) fn shape_with(&mut self, pt: &crate::yarn::YarnPoint, fibre: f32) {
         let Surface::Unshaped {
-            at,
             f0,
             f0_bound,
             inv_rest,
-            fibre,
             fibre_albedo,
             below,
             ..
@@ -225,7 +248,12 @@ impl<'a> CloseUp<'a> {
         else {
             return;
         };
-        let _ = at;
+        if fibre >= 1.0 {
+            self.surface = Surface::Fibre {
+                albedo: fibre_albedo,
+            };
+            return;
+        }
         let x_body = crate::yarn::body_factors(pt.mask, pt.t, below.is_some());
         let cross = below.unwrap_or(Rgb::ZERO);
         self.surface = Surface::Thread {
@@ -246,8 +274,15 @@ impl<'a> CloseUp<'a> {
     fn shaped_now(&self) -> Option<CloseUp<'a>> {
         let (shape, at) = self.yarn_at()?;
         let mut c = self.clone();
-        c.shape_with(&shape.point_at(&at));
+        c.shape_with(&shape.point_at(&at), self.fibre_cover());
         Some(c)
+    }
+
+    /// An unshaped point's stray-fibre cover, one point at a time (0 without fibres).
+    #[inline(always)]
+    pub(crate) fn fibre_cover(&self) -> f32 {
+        self.fibres_at()
+            .map_or(0.0, |(mask, side, x, y)| mask.cover(side, x, y))
     }
 }
 

@@ -22,8 +22,10 @@
 //! - before all of that, the yarn's shape at each point the batch was given unshaped
 //!   ([`points8`]: `YarnShape::point`'s tilted frame, shadow mask and transmittance, eqs.
 //!   2–3 and 6, with the lanes' `asin`, sine and cosine, and exponential, and the helix's
-//!   cosine reduced in whole turns first). `ClothMaterial::bsdf_for_batch` leaves a
-//!   close-up thread point so for the batch; anything else asked of it shapes it first.
+//!   cosine reduced in whole turns first), and the stray fibres' cover there ([`covers8`],
+//!   the same bits as one at a time; a point a fibre covers whole is answered alone).
+//!   `ClothMaterial::bsdf_for_batch` leaves a close-up thread point so for the batch;
+//!   anything else asked of it shapes it first.
 //!
 //! One by one stay the lobe pick and `β` (a search of the cumulative masses), light through
 //! the thread (the phase function's draw, value and density), the light's density where it is
@@ -39,7 +41,7 @@
 //! 360 × 288, 8 spp, one thread); the drape, whose bundles meet blends and the distant model
 //! too, from 4,856 to 4,610. The shapes in lanes took them from 5,079 to 4,971 and from 4,578
 //! to 4,524 (`benches/instructions.sh`), and the close-up to 0.966 of its time
-//! (`benches/ab.sh closeup 32 3`).
+//! (`benches/ab.sh closeup 32 3`); the fibre covers in lanes to 4,883 and 4,493.
 #![cfg(target_arch = "x86_64")]
 // The intrinsics need `unsafe` under the crate's minimum Rust (1.85), though not inside a
 // function with their features enabled under newer ones.
@@ -1098,35 +1100,68 @@ impl<'a> Lanes<'a> {
         Part::Lanes { light, sample }
     }
 
-    /// The yarn shapes of the points pushed unshaped ([`crate::closeup::Surface::Unshaped`]),
-    /// eight at a time ([`points8`]) where they share the first one's yarn, one by one
-    /// otherwise; each point is then set in the lanes.
+    /// The yarn shapes and stray-fibre covers of the points pushed unshaped
+    /// ([`crate::closeup::Surface::Unshaped`]), eight at a time ([`points8`], [`covers8`])
+    /// where they share the first one's yarn and mask, one by one otherwise; each thread
+    /// point is then set in the lanes. A point a fibre covers whole is a fibre, answered
+    /// whole here: its answer is returned in its slot.
     #[inline(always)]
-    fn shape_points(&mut self) {
+    fn shape_points(&mut self) -> [Option<crate::VertexScatter>; 8] {
+        let mut done = [None; 8];
         let mut ats = [None; 8];
         let mut first = None;
-        for (at, q) in ats.iter_mut().zip(&self.points) {
+        let (mut on_mask, mut mask, mut covered) = ([(false, 0.0f32, 0.0f32); 8], None, 0u32);
+        for (k, q) in self.points.iter().enumerate() {
             let Some((shape, here)) = q.as_ref().and_then(|q| q.c.yarn_at()) else {
                 continue;
             };
             if std::ptr::eq(shape, *first.get_or_insert(shape)) {
-                *at = Some(here);
+                ats[k] = Some(here);
+            }
+            let fibres = q.as_ref().and_then(|q| q.c.fibres_at());
+            if let Some((m, side, x, y)) = fibres
+                && std::ptr::eq(m, *mask.get_or_insert(m))
+            {
+                on_mask[k] = (side == drawloom_weave::Side::Back, x, y);
+                covered |= 1 << k;
             }
         }
         let Some(shape) = first else {
-            return;
+            return done;
         };
         // SAFETY: `finish`, the caller's caller, runs only with AVX2 and FMA.
         let shaped = unsafe { points8(shape, &ats) };
-        for (k, q) in self.points.iter_mut().enumerate() {
-            let Some(q) = q else { continue };
-            match (&ats[k], q.c.yarn_at()) {
-                (Some(_), _) => q.c.shape_with(&shaped[k]),
-                (None, Some((own, at))) => q.c.shape_with(&own.point_at(&at)),
-                (None, None) => continue,
+        let covers = match mask {
+            // SAFETY: as above.
+            Some(m) => unsafe { covers8(m, &on_mask, covered) },
+            None => [0.0; 8],
+        };
+        for k in 0..8 {
+            let Some(q) = &mut self.points[k] else {
+                continue;
+            };
+            let Some((own, at)) = q.c.yarn_at() else {
+                continue;
+            };
+            let pt = if ats[k].is_some() {
+                shaped[k]
+            } else {
+                own.point_at(&at)
+            };
+            let fibre = if covered >> k & 1 != 0 {
+                covers[k]
+            } else {
+                q.c.fibre_cover()
+            };
+            q.c.shape_with(&pt, fibre);
+            if matches!(q.c.surface, crate::closeup::Surface::Fibre { .. }) {
+                done[k] = Some(q.c.vertex(q.wo, q.light, q.u_lobe, q.u));
+                self.points[k] = None;
+                continue;
             }
             self.t.set_static(k, &q.c, q.wo);
         }
+        done
     }
 
     /// The answers to the `n` vertices `parts` pushed.
@@ -1140,7 +1175,16 @@ impl<'a> Lanes<'a> {
             light: None,
             sample: None,
         }; 8];
-        self.shape_points();
+        // Points a stray fibre turned out to cover whole are answered already.
+        let shaped = self.shape_points();
+        let mut now = [Part::Pending; 8];
+        now[..parts.len()].copy_from_slice(parts);
+        for (part, done) in now.iter_mut().zip(shaped) {
+            if let Some(v) = done {
+                *part = Part::Done(v);
+            }
+        }
+        let parts = &now[..parts.len()];
         // A slot holding a point, to fill the others from.
         let Some(filled) = self.points.iter().position(Option::is_some) else {
             for (k, p) in parts.iter().enumerate() {
@@ -1276,6 +1320,90 @@ fn cos_turns8(t: F8) -> F8 {
 #[inline(always)]
 fn of_pop(weft: F8, pair: [f32; 2]) -> F8 {
     F8::select(weft, F8::splat(pair[1]), F8::splat(pair[0]))
+}
+
+/// `FibreMask::cover` at each slot of `active`'s point `(on the back, x, y)` (mm) on `mask`,
+/// eight at a time, the same bits: the cells and their fractions, and each axis's wrapping
+/// round the period, in lanes (the wrap as `FibreMask::wrap` takes it below 2²³, a slot
+/// beyond taken one by one); the cells' bits read lane by lane, two loads a point; the
+/// bilinear blend in lanes. Other slots give 0.
+///
+/// # Safety
+/// The processor must have AVX2 and FMA.
+#[target_feature(enable = "avx2,fma")]
+pub(crate) unsafe fn covers8(
+    mask: &crate::material::FibreMask,
+    points: &[(bool, f32, f32); 8],
+    active: u32,
+) -> [f32; 8] {
+    let (xs, ys): ([f32; 8], [f32; 8]) = (
+        std::array::from_fn(|k| points[k].1),
+        std::array::from_fn(|k| points[k].2),
+    );
+    let one = F8::splat(1.0);
+    let scale = F8::splat(mask.cells_per_mm);
+    let fx = F8::load(&xs) * scale - F8::splat(0.5);
+    let fy = F8::load(&ys) * scale - F8::splat(0.5);
+    let floor = |v: F8| F8(unsafe { _mm256_floor_ps(v.0) });
+    let (x0, y0) = (floor(fx), floor(fy));
+    let (tx, ty) = (fx - x0, fy - y0);
+    let n = F8::splat(mask.res_f32);
+    let wrap = |c: F8| {
+        let r = c - floor(c * F8::splat(mask.inv_res)) * n;
+        let r = F8::select(F8::splat(0.0).gt(r), r + n, F8::select(n.gt(r), r, r - n));
+        let mut out = [0i32; 8];
+        unsafe { _mm256_storeu_si256(out.as_mut_ptr().cast(), _mm256_cvttps_epi32(r.0)) };
+        out
+    };
+    let (cx, cy) = (wrap(x0), wrap(y0));
+    // Where the wrap in floats is not exact (a coordinate of 2²³ cells or more, or NaN),
+    // the slot is taken one point at a time.
+    let big = F8::splat(8_388_608.0);
+    let exact = big.gt(x0.abs()).and(big.gt(y0.abs())).store();
+    let small_mask = mask.res_f32 < 8_388_608.0;
+    let stride = mask.res + 1;
+    let mut bits = [[0.0f32; 8]; 4];
+    let mut alone = [None; 8];
+    for k in 0..8 {
+        if active >> k & 1 == 0 {
+            continue;
+        }
+        let (back, x, y) = points[k];
+        if !small_mask || exact[k].to_bits() == 0 {
+            let side = if back {
+                drawloom_weave::Side::Back
+            } else {
+                drawloom_weave::Side::Front
+            };
+            alone[k] = Some(mask.cover(side, x, y));
+            continue;
+        }
+        let cells = &mask.cells[usize::from(back)];
+        let pair = |j: usize| {
+            let b: [u8; 2] = cells[j / 8..j / 8 + 2].try_into().expect("two bytes");
+            u16::from_le_bytes(b) >> (j % 8)
+        };
+        let j = cy[k] as usize * stride + cx[k] as usize;
+        let (row, below) = (pair(j), pair(j + stride));
+        let bit = |p: u16, right: u16| f32::from(u8::from(p >> right & 1 != 0));
+        bits[0][k] = bit(row, 0);
+        bits[1][k] = bit(row, 1);
+        bits[2][k] = bit(below, 0);
+        bits[3][k] = bit(below, 1);
+    }
+    let b = |i: usize| F8::load(&bits[i]);
+    let lo = b(0) * (one - tx) + b(1) * tx;
+    let hi = b(2) * (one - tx) + b(3) * tx;
+    let mut out = (lo * (one - ty) + hi * ty).store();
+    for k in 0..8 {
+        if let Some(c) = alone[k] {
+            out[k] = c;
+        }
+        if active >> k & 1 == 0 {
+            out[k] = 0.0;
+        }
+    }
+    out
 }
 
 /// [`crate::yarn::YarnShape::point`] at each slot's `at`, eight at a time: the same
@@ -1687,6 +1815,54 @@ mod tests {
             }
         }
         assert!(worst <= 3e-7, "{worst}");
+    }
+
+    /// The lanes' stray-fibre covers are the mask's, bit for bit: both sides, points over
+    /// many periods of both signs, far past where the wrap in floats is exact, NaN, and
+    /// slots left out.
+    #[test]
+    fn eight_lanes_cover_as_one_point_does() {
+        if !crate::simd::avx2() {
+            return;
+        }
+        let twill = crate::testing::drawdown(&crate::testing::TWILL);
+        let weave =
+            Weave::from_drawdown(&twill, Rgb8([200, 40, 50]), Rgb8([40, 60, 200]), 0.5, 0.85);
+        let m = ClothMaterial::new(&weave, ClothParams::default()).unwrap();
+        let mask = (*m.fibres)
+            .as_ref()
+            .expect("the default cloth has stray fibres");
+        let mut rng = Pcg::new(8);
+        let (mut partial, mut whole) = (0, 0);
+        for round in 0..20_000 {
+            let reach = [4.0, 40.0, 4e3, 1e6, 3e9][round % 5];
+            let points: [(bool, f32, f32); 8] = std::array::from_fn(|k| {
+                let x = (rng.unit() * 2.0 - 1.0) * reach;
+                let y = if round % 997 == 0 && k == 3 {
+                    f32::NAN
+                } else {
+                    (rng.unit() * 2.0 - 1.0) * reach
+                };
+                (rng.unit() < 0.5, x, y)
+            });
+            let active = if round % 3 == 0 { 0b1011_0111 } else { 0xff };
+            let got = unsafe { covers8(mask, &points, active) };
+            for (k, &(back, x, y)) in points.iter().enumerate() {
+                let side = if back { Side::Back } else { Side::Front };
+                let want = if active >> k & 1 != 0 {
+                    mask.cover(side, x, y)
+                } else {
+                    0.0
+                };
+                assert_eq!(got[k].to_bits(), want.to_bits(), "({x}, {y}) on {side:?}");
+                partial += usize::from(want > 0.0 && want < 1.0);
+                whole += usize::from(want >= 1.0);
+            }
+        }
+        assert!(
+            partial > 100 && whole > 100,
+            "{partial} partly covered, {whole} whole"
+        );
     }
 
     /// The lanes' yarn points are the scalar ones to within rounding: both populations,

@@ -162,7 +162,7 @@ pub struct ClothMaterial {
     /// thread, so no thread can lie between two steps unseen.
     pub(crate) probe_step_mm: f32,
     /// The stray fibres, when there are any.
-    fibres: Arc<Option<FibreMask>>,
+    pub(crate) fibres: Arc<Option<FibreMask>>,
     /// The fraction of each side they cover.
     pub(crate) fibre_cover: [f32; 2],
 }
@@ -183,19 +183,19 @@ fn unit(h: u32) -> f32 {
 /// (start, angle, length, bend: short sine-bent strands); the layer repeats every 16 mm or so
 /// (a whole number of tiles), far beyond what reads as a pattern.
 #[derive(Clone, Debug)]
-struct FibreMask {
+pub(crate) struct FibreMask {
     period_mm: f32,
-    res: usize,
+    pub(crate) res: usize,
     /// `res / period_mm` and `1 / res`, worked out once, not at every point.
-    cells_per_mm: f32,
-    inv_res: f32,
+    pub(crate) cells_per_mm: f32,
+    pub(crate) inv_res: f32,
     /// `res` as a float (a conversion of an unsigned integer is ten instructions).
-    res_f32: f32,
+    pub(crate) res_f32: f32,
     /// Per side, the cells row by row, `res + 1` to a row and `res + 1` rows: the last row
     /// and column repeat the first, so that a cell's neighbours right and below are the next
     /// bit and the next row without wrapping, and a cell and its right neighbour are read in
-    /// one load (two bytes, and two bytes of padding at the end).
-    cells: [Vec<u8>; 2],
+    /// one load (two bytes, and four bytes of padding at the end).
+    pub(crate) cells: [Vec<u8>; 2],
     /// The fraction of each side the fibres cover.
     coverage: [f32; 2],
 }
@@ -292,7 +292,7 @@ impl FibreMask {
     /// (the quotient from a product may be one off, which the comparisons put right, and its
     /// product with `res` stays below 2²⁴); beyond, the division.
     #[inline(always)]
-    fn wrap(&self, c: f32) -> usize {
+    pub(crate) fn wrap(&self, c: f32) -> usize {
         let n = self.res_f32;
         // NaN fails the comparison too.
         if !(c.abs() < 8_388_608.0 && n < 8_388_608.0) {
@@ -313,7 +313,7 @@ impl FibreMask {
     /// The share of `(x, y)` a fibre covers: the mask's cells interpolated bilinearly, so a
     /// fibre's edge is soft over one cell (a few µm), and the mean over the layer is the mask's.
     #[inline]
-    fn cover(&self, side: Side, x: f32, y: f32) -> f32 {
+    pub(crate) fn cover(&self, side: Side, x: f32, y: f32) -> f32 {
         let scale = self.cells_per_mm;
         let cells = &self.cells[usize::from(side == Side::Back)];
         let (fx, fy) = (x * scale - 0.5, y * scale - 0.5);
@@ -339,7 +339,8 @@ impl FibreMask {
 /// them: `res + 1` to a row and `res + 1` rows, the last of each repeating the first.
 fn padded(bits: &[u64], res: usize) -> Vec<u8> {
     let stride = res + 1;
-    let mut out = vec![0u8; (stride * stride).div_ceil(8) + 2];
+    // Four bytes of padding: the lanes read a cell's pair as a 32-bit word.
+    let mut out = vec![0u8; (stride * stride).div_ceil(8) + 4];
     let mut set = |cx: usize, cy: usize| {
         let j = cy * stride + cx;
         out[j / 8] |= 1 << (j % 8);
@@ -778,15 +779,19 @@ impl ClothMaterial {
         };
         let color = Rgb::from(v.color).min(Rgb::ONE);
         let fibre_albedo = p.fibre_kr * color * (Rgb::ONE + color) * 0.5;
-        let fibre = self.fibre_cover_at(side, x, y);
-        if fibre >= 1.0 {
-            return CloseUp {
-                surface: Surface::Fibre {
-                    albedo: fibre_albedo,
-                },
-                color,
-                ..base
-            };
+        // The stray fibres' cover, now or (`Unshaped::fibres`) with the yarn's shape.
+        let mut fibre = 0.0;
+        if shape_now {
+            fibre = self.fibre_cover_at(side, x, y);
+            if fibre >= 1.0 {
+                return CloseUp {
+                    surface: Surface::Fibre {
+                        albedo: fibre_albedo,
+                    },
+                    color,
+                    ..base
+                };
+            }
         }
         let at = yarn_at(side, &q, &v);
         let pop = usize::from(at.pop);
@@ -812,7 +817,7 @@ impl ClothMaterial {
                 f0: self.f0(color, pop),
                 f0_bound: p.yarn(pop).specular,
                 inv_rest: 1.0 / (1.0 - class.coupling_mean),
-                fibre,
+                fibres: (*self.fibres).as_ref().map(|m| (m, side, x, y)),
                 fibre_albedo,
                 below,
             },
@@ -822,7 +827,7 @@ impl ClothMaterial {
             ..base
         };
         if shape_now {
-            c.shape_with(&self.shape.point_at(&at));
+            c.shape_with(&self.shape.point_at(&at), fibre);
         }
         c
     }
