@@ -1008,8 +1008,9 @@ impl<'a> PathTracer<'a> {
                             let n = (end - start).min(BUNDLE as u32) as usize;
                             let mut rays = [(Vec3::ZERO, Vec3::ZERO, Vec3::ZERO); BUNDLE];
                             let mut dirs = [Vec3::ZERO; BUNDLE];
+                            let film = pixel.pixels(start);
                             for k in 0..n {
-                                let [jx, jy] = pixel.with_index(start + k as u32).pixel();
+                                let [jx, jy] = film[k];
                                 let (ox, oy) = filter.offset(jx, jy);
                                 rays[k] = self.film_ray_stepped(
                                     x as f32 + 0.5 + ox,

@@ -333,6 +333,18 @@ impl PixelSampler {
         }
     }
 
+    /// [`PixelSampler::pixel`] of samples `start` to `start + 7` of the pixel, the same
+    /// bits: each film dimension's eight points scrambled in one pass (one 8-lane vector each
+    /// with AVX2), where one sample at a time took a pass of four lanes for its two.
+    pub fn pixels(&self, start: u32) -> [[f32; 2]; 8] {
+        let reversed: [u32; 8] =
+            std::array::from_fn(|k| start.wrapping_add(k as u32).reverse_bits());
+        let [f0, f1] = self.film_lanes;
+        let x = scramble(reversed.map(|r| sobol_reversed(r, 0)), [f0; 8]);
+        let y = scramble(reversed.map(|r| sobol_reversed(r, 1)), [f1; 8]);
+        std::array::from_fn(|k| [x[k], y[k]])
+    }
+
     /// A Sobol group's four points, still bit-reversed and unscrambled.
     #[inline]
     fn group_points(&self, seeds: &GroupSeeds) -> [u32; 4] {
@@ -683,6 +695,23 @@ mod tests {
                         );
                     }
                 }
+            }
+        }
+    }
+
+    /// Eight film positions at once are the ones drawn one by one, bit for bit.
+    #[test]
+    fn eight_film_positions_at_once_are_each_alone() {
+        let pixel = PixelSampler::new(7, 13, 21, 0);
+        for start in [0u32, 1, 8, 64, 1000, 4095, u32::MAX - 3] {
+            let together = pixel.pixels(start);
+            for (k, got) in together.iter().enumerate() {
+                let alone = pixel.with_index(start.wrapping_add(k as u32)).pixel();
+                assert_eq!(
+                    got.map(f32::to_bits),
+                    alone.map(f32::to_bits),
+                    "sample {start} + {k}"
+                );
             }
         }
     }
