@@ -1056,7 +1056,9 @@ impl<'a> Lanes<'a> {
         use crate::closeup::{Hidden, Outgoing};
         use crate::distant::WeftFrom;
         // The draw is `finish`'s (in the lanes), from the question's numbers.
-        let Question { c, wo, light, .. } = self.points[k].take().expect("a point pushed");
+        // Read where it lies: taking the question out moved its close-up point, 290 bytes.
+        let Question { c, wo, light, .. } = self.points[k].as_ref().expect("a point pushed");
+        let (wo, light) = (*wo, *light);
         let t = &self.t;
         let out = Outgoing {
             lo: glam::Vec3::new(t.lo[0][k], t.lo[1][k], t.lo[2][k]),
