@@ -530,7 +530,25 @@ impl LightSet {
     /// The nearest rectangle a ray from `o` along `d` meets before `t_max`: its radiance, and
     /// the density with which [`LightSet::sample`] would have drawn that direction (where
     /// `with_pdf` asks for it; 0 otherwise).
+    #[inline]
     pub fn hit(&self, o: Vec3, n: Vec3, d: Vec3, t_max: f32, with_pdf: bool) -> Option<(Rgb, f32)> {
+        // Most scenes have no rectangle: every segment of every path asks (58 instructions
+        // a close-up sample, the call's included, for nothing).
+        if self.areas.is_empty() {
+            return None;
+        }
+        self.hit_areas(o, n, d, t_max, with_pdf)
+    }
+
+    /// [`LightSet::hit`] where there are rectangles.
+    fn hit_areas(
+        &self,
+        o: Vec3,
+        n: Vec3,
+        d: Vec3,
+        t_max: f32,
+        with_pdf: bool,
+    ) -> Option<(Rgb, f32)> {
         let mut best: Option<(f32, Rgb, f32)> = None;
         for &k in &self.areas {
             let before = best.map_or(t_max, |b| b.0);
