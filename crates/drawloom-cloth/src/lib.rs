@@ -517,6 +517,7 @@ impl Bsdf<'_> {
     }
 
     /// The weight of light passing straight through along `−wo`.
+    #[inline]
     pub fn pass_through(&self, wo: Vec3) -> Rgb {
         match self {
             Bsdf::Diffuse(b) => b.pass_through(),
@@ -529,6 +530,7 @@ impl Bsdf<'_> {
     /// The colour a plain texture would show here: the reflectance, or the colour of the
     /// threads seen, weighted by the area each covers (gaps add none). A denoiser's albedo
     /// guide; it costs nothing once the BSDF is built.
+    #[inline]
     pub fn texture_color(&self) -> Rgb {
         match self {
             Bsdf::Diffuse(b) => b.reflectance,
@@ -540,6 +542,7 @@ impl Bsdf<'_> {
 
     /// The distant model's share of the cloth's BSDF: 0 close up, 1 from afar (0 for other
     /// materials).
+    #[inline]
     pub fn far_weight(&self) -> f32 {
         match self {
             Bsdf::Diffuse(_) | Bsdf::CloseUp(_) => 0.0,

@@ -505,7 +505,10 @@ impl Scene {
             // A shading normal turned from the viewer: fall back to the geometric one.
             n = ng;
         }
-        let t_warp = (hit.dpdv - n * n.dot(hit.dpdv)).normalize_or(n.any_orthonormal_vector());
+        // The fallback only where it is needed: `normalize_or` takes it worked out.
+        let t_warp = (hit.dpdv - n * n.dot(hit.dpdv))
+            .try_normalize()
+            .unwrap_or_else(|| n.any_orthonormal_vector());
         (side, [t_warp, t_warp.cross(n), n])
     }
 
