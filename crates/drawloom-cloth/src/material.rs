@@ -742,6 +742,7 @@ impl ClothMaterial {
     /// library's, its exponential within 2 ulp). Anything else asked of such a point takes
     /// its shape first.
     pub fn bsdf_for_batch(&self, side: Side, x: f32, y: f32, footprint: Footprint) -> Bsdf<'_> {
+        #[cfg(target_arch = "x86_64")]
         if crate::simd::avx2() && self.far_weight(footprint.radius()) <= 0.0 {
             return Bsdf::CloseUp(self.close_up_shaped(side, x, y, false));
         }
