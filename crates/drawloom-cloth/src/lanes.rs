@@ -1523,11 +1523,24 @@ mod tests {
     type Case = (Side, f32, f32, Vec3, Vec3);
 
     /// Thread points of the bench's twill, both sides, with a `wo` and a `wi` each.
-    fn cases() -> (ClothMaterial, Vec<Case>) {
+    /// The tests' cloth: the twill, red warp and blue weft, with the default parameters.
+    fn twill_material() -> ClothMaterial {
         let twill = crate::testing::drawdown(&crate::testing::TWILL);
         let weave =
             Weave::from_drawdown(&twill, Rgb8([200, 40, 50]), Rgb8([40, 60, 200]), 0.5, 0.85);
-        let m = ClothMaterial::new(&weave, ClothParams::default()).unwrap();
+        ClothMaterial::new(&weave, ClothParams::default()).unwrap()
+    }
+
+    /// A direction uniform over the sphere.
+    fn sphere_dir(rng: &mut Pcg) -> Vec3 {
+        let z = rng.unit() * 2.0 - 1.0;
+        let phi = rng.unit() * std::f32::consts::TAU;
+        let r = (1.0 - z * z).max(0.0).sqrt();
+        Vec3::new(r * phi.cos(), r * phi.sin(), z)
+    }
+
+    fn cases() -> (ClothMaterial, Vec<Case>) {
+        let m = twill_material();
         let mut rng = Pcg::new(7);
         let mut out = Vec::new();
         while out.len() < 8 * 1024 {
@@ -1685,17 +1698,8 @@ mod tests {
     /// above, below and absent, with and without their density, and batches of one to eight.
     #[test]
     fn a_batch_answers_as_one_vertex_at_a_time_does() {
-        let twill = crate::testing::drawdown(&crate::testing::TWILL);
-        let weave =
-            Weave::from_drawdown(&twill, Rgb8([200, 40, 50]), Rgb8([40, 60, 200]), 0.5, 0.85);
-        let m = ClothMaterial::new(&weave, ClothParams::default()).unwrap();
+        let m = twill_material();
         let mut rng = Pcg::new(11);
-        let dir = |rng: &mut Pcg| {
-            let z = rng.unit() * 2.0 - 1.0;
-            let phi = rng.unit() * std::f32::consts::TAU;
-            let r = (1.0 - z * z).max(0.0).sqrt();
-            Vec3::new(r * phi.cos(), r * phi.sin(), z)
-        };
         let close = |a: crate::Rgb, b: crate::Rgb| {
             (a - b).abs().max_element() <= 1e-4 * b.abs().max_element().max(1e-3)
         };
@@ -1720,12 +1724,12 @@ mod tests {
                 .collect();
             let asks: Vec<_> = (0..n)
                 .map(|_| {
-                    let mut wo = dir(&mut rng);
+                    let mut wo = sphere_dir(&mut rng);
                     if rng.unit() < 0.9 {
                         wo.z = wo.z.abs();
                     }
                     let light = (rng.unit() < 0.9).then(|| {
-                        let mut wl = dir(&mut rng);
+                        let mut wl = sphere_dir(&mut rng);
                         if rng.unit() < 0.8 {
                             wl.z = wl.z.abs();
                         }
@@ -1827,10 +1831,7 @@ mod tests {
         if !crate::simd::avx2() {
             return;
         }
-        let twill = crate::testing::drawdown(&crate::testing::TWILL);
-        let weave =
-            Weave::from_drawdown(&twill, Rgb8([200, 40, 50]), Rgb8([40, 60, 200]), 0.5, 0.85);
-        let m = ClothMaterial::new(&weave, ClothParams::default()).unwrap();
+        let m = twill_material();
         let mask = (*m.fibres)
             .as_ref()
             .expect("the default cloth has stray fibres");
@@ -1877,10 +1878,7 @@ mod tests {
         }
         use crate::yarn::YarnAt;
         use drawloom_weave::Segment;
-        let twill = crate::testing::drawdown(&crate::testing::TWILL);
-        let weave =
-            Weave::from_drawdown(&twill, Rgb8([200, 40, 50]), Rgb8([40, 60, 200]), 0.5, 0.85);
-        let m = ClothMaterial::new(&weave, ClothParams::default()).unwrap();
+        let m = twill_material();
         let shape = &m.shape;
         let mut rng = Pcg::new(5);
         let segments = [Segment::Rise, Segment::Flat, Segment::Dive, Segment::Dip];
@@ -1929,17 +1927,8 @@ mod tests {
     /// bit.
     #[test]
     fn a_batch_shapes_its_points_as_close_up_does() {
-        let twill = crate::testing::drawdown(&crate::testing::TWILL);
-        let weave =
-            Weave::from_drawdown(&twill, Rgb8([200, 40, 50]), Rgb8([40, 60, 200]), 0.5, 0.85);
-        let m = ClothMaterial::new(&weave, ClothParams::default()).unwrap();
+        let m = twill_material();
         let mut rng = Pcg::new(21);
-        let dir = |rng: &mut Pcg| {
-            let z = rng.unit() * 2.0 - 1.0;
-            let phi = rng.unit() * std::f32::consts::TAU;
-            let r = (1.0 - z * z).max(0.0).sqrt();
-            Vec3::new(r * phi.cos(), r * phi.sin(), z)
-        };
         let near = |x: f32, y: f32| (x - y).abs() <= 1e-3 * y.abs().max(1e-3);
         let close = |a: crate::Rgb, b: crate::Rgb| {
             (a - b).abs().max_element() <= 1e-3 * b.abs().max_element().max(1e-3)
@@ -1964,9 +1953,10 @@ mod tests {
                 .collect();
             let asks: Vec<_> = (0..n)
                 .map(|_| {
-                    let mut wo = dir(&mut rng);
+                    let mut wo = sphere_dir(&mut rng);
                     wo.z = wo.z.abs();
-                    let light = (rng.unit() < 0.9).then(|| (dir(&mut rng), rng.unit() < 0.5));
+                    let light =
+                        (rng.unit() < 0.9).then(|| (sphere_dir(&mut rng), rng.unit() < 0.5));
                     (wo, light, rng.unit(), [rng.unit(), rng.unit()])
                 })
                 .collect();
