@@ -45,6 +45,11 @@
 //!   samples that give no direction from 41 % to 5 % and the relative spread of
 //!   `f cos / pdf` at a point from 1.38 to 0.43 (`cargo bench -p drawloom-cloth --bench
 //!   sampling`, which prints each lobe's share of the draws beside its share of the light).
+//! - **Shaped in a batch.** A point built for a [`crate::VertexBatch`]
+//!   (`ClothMaterial::bsdf_for_batch`) waits for its yarn shape and fibre cover
+//!   (`Surface::Unshaped`), which the batch takes for eight points at once; any other
+//!   question put to such a point takes them first, one point at a time, and is answered as
+//!   the shaped point would be, bit for bit.
 
 use std::f32::consts::FRAC_1_PI;
 
