@@ -104,12 +104,7 @@ pub(crate) enum Surface<'a> {
         f0: Rgb,
         f0_bound: f32,
         inv_rest: f32,
-        fibres: Option<(
-            &'a crate::material::FibreMask,
-            drawloom_weave::Side,
-            f32,
-            f32,
-        )>,
+        fibres: Option<crate::material::FibreAt<'a>>,
         fibre_albedo: Rgb,
         below: Option<Rgb>,
     },
@@ -221,14 +216,7 @@ impl<'a> CloseUp<'a> {
 
     /// An unshaped point's fibre mask and point on it ([`Surface::Unshaped`]).
     #[inline(always)]
-    pub(crate) fn fibres_at(
-        &self,
-    ) -> Option<(
-        &'a crate::material::FibreMask,
-        drawloom_weave::Side,
-        f32,
-        f32,
-    )> {
+    pub(crate) fn fibres_at(&self) -> Option<crate::material::FibreAt<'a>> {
         match self.surface {
             Surface::Unshaped { fibres, .. } => fibres,
             _ => None,

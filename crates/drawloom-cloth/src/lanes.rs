@@ -1112,7 +1112,11 @@ impl<'a> Lanes<'a> {
         let mut done = [None; 8];
         let mut ats = [None; 8];
         let mut first = None;
-        let (mut on_mask, mut mask, mut covered) = ([(false, 0.0f32, 0.0f32); 8], None, 0u32);
+        let (mut on_mask, mut mask, mut covered) = (
+            [(drawloom_weave::Side::Front, 0.0f32, 0.0f32); 8],
+            None,
+            0u32,
+        );
         for (k, q) in self.points.iter().enumerate() {
             let Some((shape, here)) = q.as_ref().and_then(|q| q.c.yarn_at()) else {
                 continue;
@@ -1124,7 +1128,7 @@ impl<'a> Lanes<'a> {
             if let Some((m, side, x, y)) = fibres
                 && std::ptr::eq(m, *mask.get_or_insert(m))
             {
-                on_mask[k] = (side == drawloom_weave::Side::Back, x, y);
+                on_mask[k] = (side, x, y);
                 covered |= 1 << k;
             }
         }
@@ -1324,10 +1328,10 @@ fn of_pop(weft: F8, pair: [f32; 2]) -> F8 {
     F8::select(weft, F8::splat(pair[1]), F8::splat(pair[0]))
 }
 
-/// `FibreMask::cover` at each slot of `active`'s point `(on the back, x, y)` (mm) on `mask`,
+/// `FibreMask::cover` at each slot of `active`'s point `(side, x, y)` (mm) on `mask`,
 /// eight at a time, the same bits: the cells and their fractions, and each axis's wrapping
 /// round the period, in lanes (the wrap as `FibreMask::wrap` takes it below 2²³, a slot
-/// beyond taken one by one); the cells' bits read lane by lane, two loads a point; the
+/// beyond taken one by one); the cells' bits read lane by lane (`FibreMask::corners`); the
 /// bilinear blend in lanes. Other slots give 0.
 ///
 /// # Safety
@@ -1335,7 +1339,7 @@ fn of_pop(weft: F8, pair: [f32; 2]) -> F8 {
 #[target_feature(enable = "avx2,fma")]
 pub(crate) unsafe fn covers8(
     mask: &crate::material::FibreMask,
-    points: &[(bool, f32, f32); 8],
+    points: &[(drawloom_weave::Side, f32, f32); 8],
     active: u32,
 ) -> [f32; 8] {
     let (xs, ys): ([f32; 8], [f32; 8]) = (
@@ -1363,35 +1367,21 @@ pub(crate) unsafe fn covers8(
     let big = F8::splat(8_388_608.0);
     let exact = big.gt(x0.abs()).and(big.gt(y0.abs())).store();
     let small_mask = mask.res_f32 < 8_388_608.0;
-    let stride = mask.res + 1;
     let mut bits = [[0.0f32; 8]; 4];
     let mut alone = [None; 8];
     for k in 0..8 {
         if active >> k & 1 == 0 {
             continue;
         }
-        let (back, x, y) = points[k];
+        let (side, x, y) = points[k];
         if !small_mask || exact[k].to_bits() == 0 {
-            let side = if back {
-                drawloom_weave::Side::Back
-            } else {
-                drawloom_weave::Side::Front
-            };
             alone[k] = Some(mask.cover(side, x, y));
             continue;
         }
-        let cells = &mask.cells[usize::from(back)];
-        let pair = |j: usize| {
-            let b: [u8; 2] = cells[j / 8..j / 8 + 2].try_into().expect("two bytes");
-            u16::from_le_bytes(b) >> (j % 8)
-        };
-        let j = cy[k] as usize * stride + cx[k] as usize;
-        let (row, below) = (pair(j), pair(j + stride));
-        let bit = |p: u16, right: u16| f32::from(u8::from(p >> right & 1 != 0));
-        bits[0][k] = bit(row, 0);
-        bits[1][k] = bit(row, 1);
-        bits[2][k] = bit(below, 0);
-        bits[3][k] = bit(below, 1);
+        let corners = mask.corners(side, cx[k] as usize, cy[k] as usize);
+        for (b, c) in bits.iter_mut().zip(corners) {
+            b[k] = c;
+        }
     }
     let b = |i: usize| F8::load(&bits[i]);
     let lo = b(0) * (one - tx) + b(1) * tx;
@@ -1839,19 +1829,23 @@ mod tests {
         let (mut partial, mut whole) = (0, 0);
         for round in 0..20_000 {
             let reach = [4.0, 40.0, 4e3, 1e6, 3e9][round % 5];
-            let points: [(bool, f32, f32); 8] = std::array::from_fn(|k| {
+            let points: [(Side, f32, f32); 8] = std::array::from_fn(|k| {
                 let x = (rng.unit() * 2.0 - 1.0) * reach;
                 let y = if round % 997 == 0 && k == 3 {
                     f32::NAN
                 } else {
                     (rng.unit() * 2.0 - 1.0) * reach
                 };
-                (rng.unit() < 0.5, x, y)
+                let side = if rng.unit() < 0.5 {
+                    Side::Back
+                } else {
+                    Side::Front
+                };
+                (side, x, y)
             });
             let active = if round % 3 == 0 { 0b1011_0111 } else { 0xff };
             let got = unsafe { covers8(mask, &points, active) };
-            for (k, &(back, x, y)) in points.iter().enumerate() {
-                let side = if back { Side::Back } else { Side::Front };
+            for (k, &(side, x, y)) in points.iter().enumerate() {
                 let want = if active >> k & 1 != 0 {
                     mask.cover(side, x, y)
                 } else {

@@ -194,7 +194,7 @@ pub(crate) struct FibreMask {
     /// Per side, the cells row by row, `res + 1` to a row and `res + 1` rows: the last row
     /// and column repeat the first, so that a cell's neighbours right and below are the next
     /// bit and the next row without wrapping, and a cell and its right neighbour are read in
-    /// one load (two bytes, and four bytes of padding at the end).
+    /// one load (two bytes, and two bytes of padding at the end).
     pub(crate) cells: [Vec<u8>; 2],
     /// The fraction of each side the fibres cover.
     coverage: [f32; 2],
@@ -315,13 +315,22 @@ impl FibreMask {
     #[inline]
     pub(crate) fn cover(&self, side: Side, x: f32, y: f32) -> f32 {
         let scale = self.cells_per_mm;
-        let cells = &self.cells[usize::from(side == Side::Back)];
         let (fx, fy) = (x * scale - 0.5, y * scale - 0.5);
         let (x0, y0) = (fast_floor(fx), fast_floor(fy));
         let (tx, ty) = (fx - x0, fy - y0);
         // Each axis wraps once; the padding holds the next cell right and below.
-        let (cx, cy) = (self.wrap(x0), self.wrap(y0));
-        // A cell and its right neighbour: two bits of the two bytes from the cell's on.
+        let [b00, b10, b01, b11] = self.corners(side, self.wrap(x0), self.wrap(y0));
+        let lo = b00 * (1.0 - tx) + b10 * tx;
+        let hi = b01 * (1.0 - tx) + b11 * tx;
+        lo * (1.0 - ty) + hi * ty
+    }
+
+    /// Cell `(cx, cy)` of `side` (each below `res`) and its neighbours right, below, and
+    /// right and below, as 0 or 1: two loads of two bytes, each a cell and its right
+    /// neighbour, from the padded cells.
+    #[inline(always)]
+    pub(crate) fn corners(&self, side: Side, cx: usize, cy: usize) -> [f32; 4] {
+        let cells = &self.cells[usize::from(side == Side::Back)];
         let pair = |k: usize| {
             let b: [u8; 2] = cells[k / 8..k / 8 + 2].try_into().expect("two bytes");
             u16::from_le_bytes(b) >> (k % 8)
@@ -329,18 +338,19 @@ impl FibreMask {
         let k = cy * (self.res + 1) + cx;
         let (row, below) = (pair(k), pair(k + self.res + 1));
         let bit = |pair: u16, right: u16| f32::from(u8::from(pair >> right & 1 != 0));
-        let lo = bit(row, 0) * (1.0 - tx) + bit(row, 1) * tx;
-        let hi = bit(below, 0) * (1.0 - tx) + bit(below, 1) * tx;
-        lo * (1.0 - ty) + hi * ty
+        [bit(row, 0), bit(row, 1), bit(below, 0), bit(below, 1)]
     }
 }
+
+/// A point on the stray-fibre mask: the mask, the side and the point (mm).
+pub(crate) type FibreAt<'a> = (&'a FibreMask, Side, f32, f32);
 
 /// The `res × res` cells of `bits` (row by row, 64 to a word) as [`FibreMask::cells`] holds
 /// them: `res + 1` to a row and `res + 1` rows, the last of each repeating the first.
 fn padded(bits: &[u64], res: usize) -> Vec<u8> {
     let stride = res + 1;
-    // Four bytes of padding: the lanes read a cell's pair as a 32-bit word.
-    let mut out = vec![0u8; (stride * stride).div_ceil(8) + 4];
+    // Two bytes of padding: the last cell's pair is read as two bytes.
+    let mut out = vec![0u8; (stride * stride).div_ceil(8) + 2];
     let mut set = |cx: usize, cy: usize| {
         let j = cy * stride + cx;
         out[j / 8] |= 1 << (j % 8);
