@@ -581,7 +581,12 @@ impl ClothMaterial {
 
     /// The BSDF at fabric point `(x, y)` mm on `side`, for a footprint.
     pub fn bsdf(&self, side: Side, x: f32, y: f32, footprint: Footprint) -> Bsdf<'_> {
-        let w = self.far_weight(footprint.radius());
+        self.bsdf_weighted(side, x, y, footprint, self.far_weight(footprint.radius()))
+    }
+
+    /// [`ClothMaterial::bsdf`] with the distant model's weight `w` for the footprint given.
+    #[inline(always)]
+    fn bsdf_weighted(&self, side: Side, x: f32, y: f32, footprint: Footprint, w: f32) -> Bsdf<'_> {
         if w >= 1.0 {
             Bsdf::Distant(self.distant(side, x, y, footprint))
         } else if w <= 0.0 {
@@ -752,11 +757,12 @@ impl ClothMaterial {
     /// library's, its exponential within 2 ulp). Anything else asked of such a point takes
     /// its shape first.
     pub fn bsdf_for_batch(&self, side: Side, x: f32, y: f32, footprint: Footprint) -> Bsdf<'_> {
+        let w = self.far_weight(footprint.radius());
         #[cfg(target_arch = "x86_64")]
-        if crate::simd::avx2() && self.far_weight(footprint.radius()) <= 0.0 {
+        if crate::simd::avx2() && w <= 0.0 {
             return Bsdf::CloseUp(self.close_up_shaped(side, x, y, false));
         }
-        self.bsdf(side, x, y, footprint)
+        self.bsdf_weighted(side, x, y, footprint, w)
     }
 
     /// [`ClothMaterial::close_up`], a thread point's yarn shape taken now or, unless

@@ -82,7 +82,7 @@ use crate::params::{ClothParams, Twist};
 /// Fibre density across a yarn (`u ∈ [−1, 1]`) at twist phase `phase` (turns): thickest on
 /// the axis, where the light's path through the yarn is longest, and ±25 % along the helix.
 #[inline]
-pub(crate) fn fibre_density(density: f32, u: f32, phase: f32) -> f32 {
+fn fibre_density(density: f32, u: f32, phase: f32) -> f32 {
     let path = (1.0 - u * u).max(0.0).sqrt();
     density * (0.35 + 0.65 * path) * (1.0 + 0.25 * (2.0 * PI * phase).cos())
 }

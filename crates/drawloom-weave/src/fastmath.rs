@@ -7,8 +7,7 @@
 //! - [`floor`] is `f32::floor` bit for bit;
 //! - [`asin`] is Cephes's single-precision fit (Moshier, *Methods and Programs for
 //!   Mathematical Functions*, 1989, whose published coefficients are used here), within 3 ulp;
-//! - [`acos`] is Abramowitz and Stegun's 4.4.46, within 10⁻⁶.
-//!
+//! - [`acos`] is Abramowitz and Stegun's 4.4.46, within 10⁻⁶;
 //! - [`index`] is `as usize` for a float, without its range checks.
 //!
 //! `sin`, `cos`, `exp` and `log2` stay the library's. Cephes's fits for them, inlined, made a
