@@ -622,7 +622,7 @@ fn render<'py>(
     let camera = loaded.camera.with_aspect(w as f32 / h as f32);
     let pixels: Vec<f32> = py.allow_threads(|| {
         let tracer = drawloom_render::PathTracer::new(&loaded.scene, camera, settings);
-        let mut acc = drawloom_render::Accumulator::new(w, h);
+        let mut acc = drawloom_render::Accumulator::unguided(w, h);
         tracer.add_samples(&mut acc, settings.spp.max(1) as u32, &|| {});
         acc.film()
             .pixels

@@ -242,7 +242,10 @@ pub struct Accumulator {
     sum: Vec<Rgb>,
     /// The sum of each sample's luminance squared.
     sum_sq: Vec<f64>,
-    /// The sums of what each sample's ray met first.
+    /// Whether it gathers `guides`.
+    guided: bool,
+    /// The sums of what each sample's ray met first; empty where the accumulator was made
+    /// [`Accumulator::unguided`].
     guides: Vec<Guide>,
     /// Each pixel's samples so far.
     counts: Vec<u32>,
@@ -258,16 +261,33 @@ pub struct Accumulator {
 impl Accumulator {
     /// An empty image of `width × height`.
     pub fn new(width: usize, height: usize) -> Accumulator {
+        Accumulator::gathering(width, height, true)
+    }
+
+    /// [`Accumulator::new`] that gathers no guides: for an image that is not denoised, whose
+    /// [`Accumulator::aovs`] nobody asks for. Its camera rays take nothing from the BSDFs they
+    /// meet beyond what their paths need.
+    pub fn unguided(width: usize, height: usize) -> Accumulator {
+        Accumulator::gathering(width, height, false)
+    }
+
+    fn gathering(width: usize, height: usize, guided: bool) -> Accumulator {
         Accumulator {
             width,
             height,
             sum: vec![Rgb::ZERO; width * height],
             sum_sq: vec![0.0; width * height],
-            guides: vec![Guide::default(); width * height],
+            guided,
+            guides: vec![Guide::default(); if guided { width * height } else { 0 }],
             counts: vec![0; width * height],
             first_block: vec![(0, 0.0); width * height],
             samples: 0,
         }
+    }
+
+    /// Whether the accumulator gathers the guides ([`Accumulator::aovs`]).
+    pub fn is_guided(&self) -> bool {
+        self.guided
     }
 
     /// Each pixel's samples so far, row by row.
@@ -315,7 +335,11 @@ impl Accumulator {
     /// The AOVs of the samples so far: each pixel's albedo, normal and level of detail
     /// averaged over what its samples met first, so that they match the image pixel for
     /// pixel (the denoiser's guides). A normal is the mean of unit normals, not normalised.
+    ///
+    /// # Panics
+    /// Where the accumulator was made [`Accumulator::unguided`].
     pub fn aovs(&self) -> Aovs {
+        assert!(self.guided, "the AOVs of an accumulator made unguided");
         Aovs {
             width: self.width,
             height: self.height,
@@ -568,8 +592,8 @@ impl<'a> PathTracer<'a> {
     /// Radiance along a bundle's camera rays from `o`, `rays[k] = (d, ddx, ddy)` each ray's
     /// direction and differentials (per pixel), with `samplers[k]` its numbers and `hits[k]`
     /// what it meets first (found with the pixel's other rays, [`Scene::intersect_bundle`]),
-    /// and what each meets first for the denoiser's guides, into `found`; `pending[k]` takes
-    /// path `k`'s first light sample (see [`PathTracer::trace`]).
+    /// and, where `guided`, what each meets first for the denoiser's guides, into `found`;
+    /// `pending[k]` takes path `k`'s first light sample (see [`PathTracer::trace`]).
     ///
     /// The first vertices ask their BSDFs together ([`drawloom_cloth::VertexBatch`], which
     /// takes eight close-up points' reflections in AVX2 lanes); each path then goes on alone,
@@ -583,6 +607,7 @@ impl<'a> PathTracer<'a> {
         rays: &[(Vec3, Vec3, Vec3)],
         samplers: &[PixelSampler],
         hits: &[Option<TriHit>],
+        guided: bool,
         found: &mut [(Rgb, Guide); BUNDLE],
         pending: &mut [Option<Shadowed>; BUNDLE],
     ) {
@@ -623,7 +648,11 @@ impl<'a> PathTracer<'a> {
             let v = samplers[k].vertex(path.vertex);
             path.vertex += 1;
             let s = scene.shade_for_batch(&hit, d, self.footprint(&path, ddx, ddy, &hit));
-            let guide = Guide::at(&s, &hit, d);
+            let guide = if guided {
+                Guide::at(&s, &hit, d)
+            } else {
+                Guide::default()
+            };
             let wo = s.to_local(-d);
             match self.through_gaps(&mut path, &hit, &s, wo, &v, ddx, ddy, &samplers[k]) {
                 Gaps::Scatter => {}
@@ -951,7 +980,7 @@ impl<'a> PathTracer<'a> {
     /// thread).
     pub fn render_with_progress(&self, row_done: &(dyn Fn() + Sync)) -> Film {
         let (w, h) = self.size();
-        let mut acc = Accumulator::new(w, h);
+        let mut acc = Accumulator::unguided(w, h);
         self.add_samples(&mut acc, self.settings.spp.max(1) as u32, row_done);
         acc.film()
     }
@@ -978,6 +1007,7 @@ impl<'a> PathTracer<'a> {
             "an accumulator and counts of the image's size"
         );
         let counts = &acc.counts;
+        let guided = acc.guided;
         let filter = self.settings.filter;
         let seed = self.settings.seed;
         let cam = self.camera;
@@ -1033,6 +1063,7 @@ impl<'a> PathTracer<'a> {
                                 &rays[..n],
                                 &samplers[..n],
                                 &hits[..n],
+                                guided,
                                 &mut found,
                                 &mut pending,
                             );
@@ -1080,7 +1111,9 @@ impl<'a> PathTracer<'a> {
             }
             acc.sum[k] += s;
             acc.sum_sq[k] += q;
-            acc.guides[k] += g;
+            if acc.guided {
+                acc.guides[k] += g;
+            }
             acc.counts[k] += extra[k];
         }
         acc.samples = acc.counts.iter().copied().min().unwrap_or(0);

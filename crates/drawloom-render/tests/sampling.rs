@@ -167,6 +167,35 @@ fn passes_add_up_to_one_render() {
     assert!(acc.relative_noise() > 0.0);
 }
 
+/// An accumulator that gathers no guides holds the same image, bit for bit, and the same
+/// noise; one that gathers them has its AOVs.
+#[test]
+fn an_unguided_render_is_the_guided_one() {
+    let (scene, camera) = checker_scene();
+    let tracer = PathTracer::new(&scene, camera, settings(12, 5));
+    let (mut guided, mut unguided) = (Accumulator::new(12, 12), Accumulator::unguided(12, 12));
+    for acc in [&mut guided, &mut unguided] {
+        tracer.add_samples(acc, 8, &|| {});
+    }
+    assert!(guided.is_guided() && !unguided.is_guided());
+    let bits = |acc: &Accumulator| -> Vec<u32> {
+        acc.film()
+            .pixels
+            .iter()
+            .flat_map(|p| p.to_array().map(f32::to_bits))
+            .collect()
+    };
+    assert_eq!(bits(&guided), bits(&unguided));
+    assert_eq!(guided.variance(), unguided.variance());
+    let aovs = guided.aovs();
+    assert!(aovs.albedo.iter().any(|a| a.max_element() > 0.0));
+    let asked = std::panic::catch_unwind(|| unguided.aovs());
+    assert!(
+        asked.is_err(),
+        "an unguided accumulator has no AOVs to give"
+    );
+}
+
 /// Samples added to some pixels only are those pixels' next samples: after a top-up, each
 /// pixel is what a render of its own count gives; the top-up doubles the noisiest pixels
 /// (by the variance of the mean per sample held), within the budget and the cap.

@@ -539,7 +539,7 @@ impl WebStill {
             scene,
             camera,
             settings,
-            acc: drawloom_render::Accumulator::new(width, height),
+            acc: drawloom_render::Accumulator::unguided(width, height),
         })
     }
 

@@ -399,7 +399,7 @@ mod tests {
                 ..drawloom_render::Settings::default()
             };
             let tracer = drawloom_render::PathTracer::new(&scene, camera, settings);
-            let mut acc = drawloom_render::Accumulator::new(w_px, h_px);
+            let mut acc = drawloom_render::Accumulator::unguided(w_px, h_px);
             tracer.add_samples(&mut acc, 4, &|| {});
             let px: Vec<[f32; 3]> = acc.film().pixels.iter().map(|p| p.to_array()).collect();
             let img = turned(Image::from_radiance(

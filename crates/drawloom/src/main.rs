@@ -769,8 +769,8 @@ fn render_command(args: RenderArgs) -> Result<()> {
     let pool = pool(args.threads)?;
     let start = std::time::Instant::now();
     let acc = pool.install(|| match args.time {
-        Some(seconds) => render_for(&tracer, seconds, args.spp),
-        None => render_all(&tracer),
+        Some(seconds) => render_for(&tracer, seconds, args.spp, args.denoise),
+        None => render_all(&tracer, args.denoise),
     });
     // Samples a pixel: every pixel's, or their mean and range after a time-limited render
     // spent the last of its time where the noise was.
@@ -1022,7 +1022,7 @@ fn fabric_command(args: FabricArgs) -> Result<()> {
         camera.with_aspect(width as f32 / height as f32),
         settings,
     );
-    let acc = pool(args.threads)?.install(|| render_all(&tracer));
+    let acc = pool(args.threads)?.install(|| render_all(&tracer, false));
     let film = acc.film();
     let pixels: Vec<[f32; 3]> = film.pixels.iter().map(|p| p.to_array()).collect();
     let cloth = fabric::turned(output::Image::from_radiance(
@@ -1069,22 +1069,38 @@ fn progress_bar(len: u64, template: &str) -> indicatif::ProgressBar {
     bar
 }
 
-/// Every sample the settings ask for, in one pass.
-fn render_all(tracer: &drawloom_render::PathTracer<'_>) -> drawloom_render::Accumulator {
+/// An empty image for `tracer`'s samples, with the denoiser's guides where `guided`.
+fn accumulator(
+    tracer: &drawloom_render::PathTracer<'_>,
+    guided: bool,
+) -> drawloom_render::Accumulator {
+    let s = tracer.settings;
+    if guided {
+        drawloom_render::Accumulator::new(s.width, s.height)
+    } else {
+        drawloom_render::Accumulator::unguided(s.width, s.height)
+    }
+}
+
+/// Every sample the settings ask for, in one pass (with the denoiser's guides where `guided`).
+fn render_all(
+    tracer: &drawloom_render::PathTracer<'_>,
+    guided: bool,
+) -> drawloom_render::Accumulator {
     let s = tracer.settings;
     let bar = progress_bar(
         s.height as u64,
         "rendering {bar:40} {pos}/{len} rows, {elapsed} (about {eta} left)",
     );
-    let mut acc = drawloom_render::Accumulator::new(s.width, s.height);
+    let mut acc = accumulator(tracer, guided);
     tracer.add_samples(&mut acc, s.spp.max(1) as u32, &|| bar.inc(1));
     bar.finish_and_clear();
     acc
 }
 
-/// Passes of samples until `seconds` are spent (or `cap` samples a pixel taken): one sample a
-/// pixel, then each pass doubles the count, so that it stays a power of two (where Sobol
-/// points are best spread), while the time allows. From [`ADAPT_FROM`] samples a pixel on,
+/// Passes of samples until `seconds` are spent (or `cap` samples a pixel taken), with the
+/// denoiser's guides where `guided`: one sample a pixel, then each pass doubles the count, so
+/// that it stays a power of two (where Sobol points are best spread), while the time allows. From [`ADAPT_FROM`] samples a pixel on,
 /// a pass that cannot double every pixel in the time left doubles those whose mean is
 /// noisiest ([`drawloom_render::Accumulator::top_up`]), so that each still holds a power of
 /// two: on the bench close-up at 160 × 120, 14 samples a pixel as 8 + 6 gave 8.2 % relative
@@ -1094,6 +1110,7 @@ fn render_for(
     tracer: &drawloom_render::PathTracer<'_>,
     seconds: f32,
     cap: Option<usize>,
+    guided: bool,
 ) -> drawloom_render::Accumulator {
     let s = tracer.settings;
     let cap = cap.unwrap_or(drawloom_render::limits::SPP.max as usize) as u32;
@@ -1102,7 +1119,7 @@ fn render_for(
         "rendering {bar:40} {elapsed}/{msg}",
     );
     let start = std::time::Instant::now();
-    let mut acc = drawloom_render::Accumulator::new(s.width, s.height);
+    let mut acc = accumulator(tracer, guided);
     let pixels = (s.width * s.height) as u64;
     let mut pass = 0;
     loop {
