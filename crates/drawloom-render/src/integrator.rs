@@ -242,11 +242,9 @@ pub struct Accumulator {
     sum: Vec<Rgb>,
     /// The sum of each sample's luminance squared.
     sum_sq: Vec<f64>,
-    /// Whether it gathers `guides`.
-    guided: bool,
-    /// The sums of what each sample's ray met first; empty where the accumulator was made
-    /// [`Accumulator::unguided`].
-    guides: Vec<Guide>,
+    /// The sums of what each sample's ray met first; `None` where the accumulator gathers
+    /// no guides ([`Accumulator::unguided`]).
+    guides: Option<Vec<Guide>>,
     /// Each pixel's samples so far.
     counts: Vec<u32>,
     /// Each pixel's samples split in two blocks, `(samples, luminance sum)` of the first: all
@@ -261,24 +259,24 @@ pub struct Accumulator {
 impl Accumulator {
     /// An empty image of `width × height`.
     pub fn new(width: usize, height: usize) -> Accumulator {
-        Accumulator::gathering(width, height, true)
+        Accumulator::with_guides(width, height, true)
     }
 
     /// [`Accumulator::new`] that gathers no guides: for an image that is not denoised, whose
     /// [`Accumulator::aovs`] nobody asks for. Its camera rays take nothing from the BSDFs they
     /// meet beyond what their paths need.
     pub fn unguided(width: usize, height: usize) -> Accumulator {
-        Accumulator::gathering(width, height, false)
+        Accumulator::with_guides(width, height, false)
     }
 
-    fn gathering(width: usize, height: usize, guided: bool) -> Accumulator {
+    /// [`Accumulator::new`] where `guided`, [`Accumulator::unguided`] where not.
+    pub fn with_guides(width: usize, height: usize, guided: bool) -> Accumulator {
         Accumulator {
             width,
             height,
             sum: vec![Rgb::ZERO; width * height],
             sum_sq: vec![0.0; width * height],
-            guided,
-            guides: vec![Guide::default(); if guided { width * height } else { 0 }],
+            guides: guided.then(|| vec![Guide::default(); width * height]),
             counts: vec![0; width * height],
             first_block: vec![(0, 0.0); width * height],
             samples: 0,
@@ -287,7 +285,7 @@ impl Accumulator {
 
     /// Whether the accumulator gathers the guides ([`Accumulator::aovs`]).
     pub fn is_guided(&self) -> bool {
-        self.guided
+        self.guides.is_some()
     }
 
     /// Each pixel's samples so far, row by row.
@@ -339,13 +337,13 @@ impl Accumulator {
     /// # Panics
     /// Where the accumulator was made [`Accumulator::unguided`].
     pub fn aovs(&self) -> Aovs {
-        assert!(self.guided, "the AOVs of an accumulator made unguided");
+        let guides = (self.guides.as_ref()).expect("the AOVs of an accumulator made unguided");
         Aovs {
             width: self.width,
             height: self.height,
-            albedo: self.per_sample(&self.guides, |g| g.albedo),
-            normal: self.per_sample(&self.guides, |g| g.normal),
-            level: self.per_sample(&self.guides, |g| g.level),
+            albedo: self.per_sample(guides, |g| g.albedo),
+            normal: self.per_sample(guides, |g| g.normal),
+            level: self.per_sample(guides, |g| g.level),
         }
     }
 
@@ -1007,7 +1005,7 @@ impl<'a> PathTracer<'a> {
             "an accumulator and counts of the image's size"
         );
         let counts = &acc.counts;
-        let guided = acc.guided;
+        let guided = acc.is_guided();
         let filter = self.settings.filter;
         let seed = self.settings.seed;
         let cam = self.camera;
@@ -1111,8 +1109,8 @@ impl<'a> PathTracer<'a> {
             }
             acc.sum[k] += s;
             acc.sum_sq[k] += q;
-            if acc.guided {
-                acc.guides[k] += g;
+            if let Some(guides) = &mut acc.guides {
+                guides[k] += g;
             }
             acc.counts[k] += extra[k];
         }

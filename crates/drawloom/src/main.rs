@@ -1069,19 +1069,6 @@ fn progress_bar(len: u64, template: &str) -> indicatif::ProgressBar {
     bar
 }
 
-/// An empty image for `tracer`'s samples, with the denoiser's guides where `guided`.
-fn accumulator(
-    tracer: &drawloom_render::PathTracer<'_>,
-    guided: bool,
-) -> drawloom_render::Accumulator {
-    let s = tracer.settings;
-    if guided {
-        drawloom_render::Accumulator::new(s.width, s.height)
-    } else {
-        drawloom_render::Accumulator::unguided(s.width, s.height)
-    }
-}
-
 /// Every sample the settings ask for, in one pass (with the denoiser's guides where `guided`).
 fn render_all(
     tracer: &drawloom_render::PathTracer<'_>,
@@ -1092,20 +1079,20 @@ fn render_all(
         s.height as u64,
         "rendering {bar:40} {pos}/{len} rows, {elapsed} (about {eta} left)",
     );
-    let mut acc = accumulator(tracer, guided);
+    let mut acc = drawloom_render::Accumulator::with_guides(s.width, s.height, guided);
     tracer.add_samples(&mut acc, s.spp.max(1) as u32, &|| bar.inc(1));
     bar.finish_and_clear();
     acc
 }
 
 /// Passes of samples until `seconds` are spent (or `cap` samples a pixel taken), with the
-/// denoiser's guides where `guided`: one sample a pixel, then each pass doubles the count, so
-/// that it stays a power of two (where Sobol points are best spread), while the time allows. From [`ADAPT_FROM`] samples a pixel on,
-/// a pass that cannot double every pixel in the time left doubles those whose mean is
-/// noisiest ([`drawloom_render::Accumulator::top_up`]), so that each still holds a power of
-/// two: on the bench close-up at 160 × 120, 14 samples a pixel as 8 + 6 gave 8.2 % relative
-/// RMSE against 4096 spp where 16 gave 6.0 %; in the same 0.22 s, 8.2 % before and 6.0–6.2 %
-/// after. The image after any pass is each pixel's mean of its samples.
+/// denoiser's guides where `guided`: one sample a pixel, then each pass doubles the count, so that
+/// it stays a power of two (where Sobol points are best spread), while the time allows. From
+/// [`ADAPT_FROM`] samples a pixel on, a pass that cannot double every pixel in the time left
+/// doubles those whose mean is noisiest ([`drawloom_render::Accumulator::top_up`]), so that each
+/// still holds a power of two: on the bench close-up at 160 × 120, 14 samples a pixel as 8 + 6 gave
+/// 8.2 % relative RMSE against 4096 spp where 16 gave 6.0 %; in the same 0.22 s, 8.2 % before and
+/// 6.0–6.2 % after. The image after any pass is each pixel's mean of its samples.
 fn render_for(
     tracer: &drawloom_render::PathTracer<'_>,
     seconds: f32,
@@ -1119,7 +1106,7 @@ fn render_for(
         "rendering {bar:40} {elapsed}/{msg}",
     );
     let start = std::time::Instant::now();
-    let mut acc = accumulator(tracer, guided);
+    let mut acc = drawloom_render::Accumulator::with_guides(s.width, s.height, guided);
     let pixels = (s.width * s.height) as u64;
     let mut pass = 0;
     loop {
