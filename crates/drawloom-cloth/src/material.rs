@@ -833,7 +833,7 @@ impl ClothMaterial {
                 at,
                 f0: self.f0(color, pop),
                 f0_bound: p.yarn(pop).specular,
-                inv_rest: 1.0 / (1.0 - class.coupling_mean),
+                inv_rest: class.inv_rest,
                 fibres: (*self.fibres).as_ref().map(|m| (m, side, x, y)),
                 fibre_albedo,
                 below,

@@ -622,9 +622,8 @@ pub(crate) struct ClassTable {
     pub dir: DiskTable<{ GROUPS + 1 }>,
     /// `mean(X_j)` over the points of each group (the sum over groups is the class mean).
     pub x_mean: [[f32; 4]; GROUPS],
-    /// The coupling's normaliser: at most every point's cosine-weighted mean of `Ê`.
-    pub coupling_mean: f32,
-    /// `1 / (1 − coupling_mean)`.
+    /// `1 / (1 − m)`, `m` the coupling's normaliser: at most every point's cosine-weighted
+    /// mean of `Ê` (stored inverted: a point's BSDF takes only the inverse).
     pub inv_rest: f32,
     /// Whether the class has any points (a dip has none without gaps).
     pub empty: bool,
@@ -1272,7 +1271,6 @@ fn class_table(
         d,
         dir,
         x_mean,
-        coupling_mean,
         inv_rest: 1.0 / (1.0 - coupling_mean),
         empty: points.is_empty(),
     }

@@ -471,35 +471,29 @@ impl<'a> PathTracer<'a> {
     /// along the next pixel's ray: what the footprint needs (where those rays meet a plane),
     /// from one normalisation where the two neighbours' own directions took three.
     fn film_ray(&self, fx: f32, fy: f32) -> (Vec3, Vec3, Vec3) {
-        self.film_ray_stepped(fx, fy, self.film_steps())
+        self.film_ray_stepped(fx, fy, &self.film_steps())
     }
 
-    /// How far the film vector moves for a pixel right and a pixel down: the same for every
-    /// ray, worked out once a pass.
-    fn film_steps(&self) -> (Vec3, Vec3) {
+    /// How far the film vector moves for a pixel right and a pixel down, and where it starts
+    /// (the film's top left corner): the same for every ray, worked out once a pass.
+    fn film_steps(&self) -> FilmSteps {
         let (w, h) = self.size();
         let (w, h) = (w as f32, h as f32);
-        (
-            self.camera.film_step(2.0 / w, 0.0),
-            self.camera.film_step(0.0, -2.0 / h),
-        )
+        FilmSteps {
+            corner: self.camera.film_vector(-1.0, 1.0),
+            right: self.camera.film_step(2.0 / w, 0.0),
+            down: self.camera.film_step(0.0, -2.0 / h),
+        }
     }
 
-    /// [`PathTracer::film_ray`] with its [`PathTracer::film_steps`] given.
+    /// [`PathTracer::film_ray`] with its [`PathTracer::film_steps`] given: the film vector
+    /// from the corner by whole steps, where mapping the film point into `[-1, 1]²` first
+    /// took two divisions at the head of every sample's chain of work.
     #[inline]
-    fn film_ray_stepped(
-        &self,
-        fx: f32,
-        fy: f32,
-        (right, down): (Vec3, Vec3),
-    ) -> (Vec3, Vec3, Vec3) {
-        let (w, h) = self.size();
-        let (w, h) = (w as f32, h as f32);
-        let c = self
-            .camera
-            .film_vector(2.0 * fx / w - 1.0, 1.0 - 2.0 * fy / h);
+    fn film_ray_stepped(&self, fx: f32, fy: f32, steps: &FilmSteps) -> (Vec3, Vec3, Vec3) {
+        let c = steps.corner + steps.right * fx + steps.down * fy;
         let inv = c.length_recip();
-        (c * inv, right * inv, down * inv)
+        (c * inv, steps.right * inv, steps.down * inv)
     }
 
     /// The ray through the centre of pixel `(x, y)`, with its differentials.
@@ -894,7 +888,8 @@ impl<'a> PathTracer<'a> {
             return false;
         };
         let wi = frame_to_world(frame, bs.wi);
-        path.throughput *= bs.f * bs.wi.z.abs() / bs.pdf;
+        // One division for the three channels (an `Rgb` over a scalar takes two).
+        path.throughput *= bs.f * (bs.wi.z.abs() / bs.pdf);
         if !path.throughput.is_finite() || path.throughput.max_element() <= 0.0 {
             return false;
         }
@@ -1043,7 +1038,7 @@ impl<'a> PathTracer<'a> {
                                 rays[k] = self.film_ray_stepped(
                                     x as f32 + 0.5 + ox,
                                     y as f32 + 0.5 + oy,
-                                    steps,
+                                    &steps,
                                 );
                                 dirs[k] = rays[k].0;
                             }
@@ -1171,19 +1166,25 @@ impl Through {
 /// The shadow segment `(o, d, t_max)` from `p` (on a surface of geometric normal `ng` on the
 /// light's side) towards a light at `dist` along `d`: started off the surface, and stopped
 /// short of the light.
+/// Where the film vector starts and how far it moves a pixel right and a pixel down
+/// ([`PathTracer::film_steps`]).
+#[derive(Clone, Copy, Debug)]
+struct FilmSteps {
+    corner: Vec3,
+    right: Vec3,
+    down: Vec3,
+}
+
 fn shadow_segment(p: Vec3, ng: Vec3, d: Vec3, dist: f32) -> (Vec3, Vec3, f32) {
     (offset_origin(p, ng, d), d, dist * (1.0 - 1e-4))
 }
 
-/// Solve `dp = du ∂p/∂u + dv ∂p/∂v` in the least-squares sense.
-fn uv_delta(dp: Vec3, dpdu: Vec3, dpdv: Vec3) -> Vec2 {
-    let (aa, ab, bb) = (dpdu.dot(dpdu), dpdu.dot(dpdv), dpdv.dot(dpdv));
-    let det = aa * bb - ab * ab;
-    if det.abs() < 1e-20 {
-        return Vec2::ZERO;
-    }
-    let (r0, r1) = (dpdu.dot(dp), dpdv.dot(dp));
-    Vec2::new((bb * r0 - ab * r1) / det, (aa * r1 - ab * r0) / det)
+/// The UV step of a step `dp` on the surface at `hit`: `dp = du ∂p/∂u + dv ∂p/∂v` solved in
+/// the least-squares sense, by the hit's UV gradients.
+#[inline(always)]
+fn uv_delta(dp: Vec3, hit: &Hit) -> Vec2 {
+    let [gu, gv] = hit.uv_gradient;
+    Vec2::new(gu.dot(dp), gv.dot(dp))
 }
 
 /// The footprint at a primary hit, in UV units: half a pixel's extent each way, from where
@@ -1203,9 +1204,6 @@ fn footprint_uv(o: Vec3, d: Vec3, ddx: Vec3, ddy: Vec3, hit: &Hit) -> Vec2 {
     let (Some(px), Some(py)) = (at(ddx), at(ddy)) else {
         return Vec2::splat(EDGE_ON_FOOTPRINT_UV);
     };
-    let (ux, uy) = (
-        uv_delta(px, hit.dpdu, hit.dpdv),
-        uv_delta(py, hit.dpdu, hit.dpdv),
-    );
+    let (ux, uy) = (uv_delta(px, hit), uv_delta(py, hit));
     Vec2::new(ux.x.abs().max(uy.x.abs()), ux.y.abs().max(uy.y.abs())) * 0.5
 }

@@ -142,10 +142,12 @@ impl Emitter {
                 let v = position - p;
                 let d2 = v.length_squared();
                 let dist = d2.sqrt();
+                // One division where `v / dist` and `intensity / d2` took three.
+                let inv = 1.0 / dist;
                 LightSample {
-                    wi: v / dist,
+                    wi: v * inv,
                     dist,
-                    li: intensity / d2,
+                    li: intensity * (inv * inv),
                     pdf: 1.0,
                     delta: true,
                 }

@@ -238,12 +238,14 @@ pub struct Scene {
 
 /// What every hit on one triangle shares, worked out once when the scene is built: the
 /// normal and the UV derivatives cost a square root and two divisions per hit otherwise, a
-/// tenth of a close-up sample's geometry (36 bytes a triangle, beside the BVH's 120).
+/// tenth of a close-up sample's geometry, and the UV gradients, which turn a camera ray's
+/// footprint into UV with four dot products where solving for it took two divisions and a
+/// dozen products more (48 bytes a triangle, beside the BVH's 120).
 #[derive(Clone, Copy, Debug)]
 struct Face {
     ng: Vec3,
-    dpdu: Vec3,
     dpdv: Vec3,
+    uv_gradient: [Vec3; 2],
 }
 
 impl Face {
@@ -260,8 +262,24 @@ impl Face {
                 let t = ng.any_orthonormal_vector();
                 (t, ng.cross(t))
             });
-        Face { ng, dpdu, dpdv }
+        Face {
+            ng,
+            dpdv,
+            uv_gradient: uv_gradient(dpdu, dpdv),
+        }
     }
+}
+
+/// `∇u` and `∇v` on the plane that `dpdu` and `dpdv` span: the dual basis, whose dot products
+/// with a step `dp` are the least-squares `(du, dv)` of `dp = du ∂p/∂u + dv ∂p/∂v`. Zero
+/// where the two are parallel (a degenerate parametrisation: no UV step can be told).
+fn uv_gradient(dpdu: Vec3, dpdv: Vec3) -> [Vec3; 2] {
+    let (aa, ab, bb) = (dpdu.dot(dpdu), dpdu.dot(dpdv), dpdv.dot(dpdv));
+    let det = aa * bb - ab * ab;
+    if det.abs() < 1e-20 || !det.is_finite() {
+        return [Vec3::ZERO; 2];
+    }
+    [(dpdu * bb - dpdv * ab) / det, (dpdv * aa - dpdu * ab) / det]
 }
 
 /// The geometry of a hit.
@@ -277,10 +295,11 @@ pub struct Hit {
     pub ns: Vec3,
     /// UV.
     pub uv: Vec2,
-    /// `∂p/∂u`.
-    pub dpdu: Vec3,
     /// `∂p/∂v`.
     pub dpdv: Vec3,
+    /// `∇u` and `∇v` on the surface: a step `dp` on it moves UV by their dot products with
+    /// it.
+    pub uv_gradient: [Vec3; 2],
     /// The object.
     pub object: usize,
 }
@@ -415,7 +434,11 @@ impl Scene {
         let (object, index) = (h.object as usize, h.index as usize);
         let mesh = &self.objects[object].mesh;
         let [i0, i1, i2] = mesh.triangles[index].map(|v| v as usize);
-        let Face { ng, dpdu, dpdv } = self.faces[object][index];
+        let Face {
+            ng,
+            dpdv,
+            uv_gradient,
+        } = self.faces[object][index];
         let (b0, b1, b2) = (1.0 - h.b1 - h.b2, h.b1, h.b2);
         let p = b0 * mesh.positions[i0] + b1 * mesh.positions[i1] + b2 * mesh.positions[i2];
         let ns = (b0 * mesh.normals[i0] + b1 * mesh.normals[i1] + b2 * mesh.normals[i2])
@@ -429,8 +452,8 @@ impl Scene {
             ng,
             ns,
             uv,
-            dpdu,
             dpdv,
+            uv_gradient,
             object,
         }
     }

@@ -570,6 +570,10 @@ struct SlotIndex {
     start: Vec<f32>, // n + 1 boundaries, start[n] = period
     bucket: Vec<u32>,
     scale: f32,
+    /// `start[n]`, and its inverse (0 for an empty index): what wrapping a coordinate takes
+    /// at every query, where the division took a close-up sample 14 instructions more.
+    period: f32,
+    inv_period: f32,
 }
 
 impl SlotIndex {
@@ -593,7 +597,10 @@ impl SlotIndex {
             }
             bucket.push(slot as u32);
         }
+        let inv_period = if start[n] > 0.0 { 1.0 / start[n] } else { 0.0 };
         SlotIndex {
+            period: start[n],
+            inv_period,
             start,
             bucket,
             scale,
@@ -601,7 +608,7 @@ impl SlotIndex {
     }
 
     fn period(&self) -> f32 {
-        self.start[self.start.len() - 1]
+        self.period
     }
 
     /// The slots `[a, b)` overlaps, each with the length it shares with it, in order; the
@@ -634,12 +641,18 @@ impl SlotIndex {
     }
 
     /// Wrap `x` into the period and find its slot.
-    #[inline]
+    #[inline(always)]
     fn find(&self, x: f32) -> (usize, f32) {
-        let p = self.period();
+        let p = self.period;
         let mut x = x;
         if !(0.0..p).contains(&x) {
-            x -= p * fast_floor(x / p);
+            x -= p * fast_floor(x * self.inv_period);
+            // The inverse's rounding can leave `x` a period off by an ulp or so.
+            if x < 0.0 {
+                x += p;
+            } else if x >= p {
+                x -= p;
+            }
             if !(0.0..p).contains(&x) {
                 x = 0.0; // rounding at the top edge, or a NaN input
             }
@@ -665,8 +678,38 @@ pub struct WeaveMaps {
     cell_mm: f32,
     ends: usize,
     picks: usize,
-    warp: Vec<(f32, f32, [f32; 3])>, // centre, half thickness, colour
-    weft: Vec<(f32, f32, [f32; 3])>,
+    warp: Vec<SlotThread>,
+    weft: Vec<SlotThread>,
+}
+
+/// The thread of one column (an end) or one row (a pick), as the point query takes it: the
+/// inverses of the two half widths it divides by stored, which took a close-up sample two
+/// divisions.
+#[derive(Clone, Copy, Debug)]
+struct SlotThread {
+    /// Centre across, mm.
+    centre: f32,
+    /// Half the thread's thickness, mm.
+    half: f32,
+    /// `1 / half`, 0 where the thread has no thickness.
+    inv_half: f32,
+    /// One over half the slot's width, 0 where it has none.
+    inv_half_slot: f32,
+    color: [f32; 3],
+}
+
+impl SlotThread {
+    fn new(t: &crate::weave::Thread) -> SlotThread {
+        let half = 0.5 * t.thickness_mm;
+        let inverse = |h: f32| if h > 0.0 { 1.0 / h } else { 0.0 };
+        SlotThread {
+            centre: t.center_mm(),
+            half,
+            inv_half: inverse(half),
+            inv_half_slot: inverse(0.5 * t.spacing_mm),
+            color: t.color,
+        }
+    }
 }
 
 impl WeaveMaps {
@@ -699,7 +742,6 @@ impl WeaveMaps {
             * (rows.period() / picks.max(1) as f32))
             .sqrt()
             .max(f32::MIN_POSITIVE);
-        let thread = |t: &crate::weave::Thread| (t.center_mm(), 0.5 * t.thickness_mm, t.color);
         WeaveMaps {
             levels,
             cols,
@@ -707,8 +749,8 @@ impl WeaveMaps {
             cell_mm,
             ends,
             picks,
-            warp: weave.warp.iter().map(thread).collect(),
-            weft: weave.weft.iter().map(thread).collect(),
+            warp: weave.warp.iter().map(SlotThread::new).collect(),
+            weft: weave.weft.iter().map(SlotThread::new).collect(),
         }
     }
 
@@ -965,45 +1007,39 @@ impl WeaveMaps {
     pub fn query(&self, side: Side, x: f32, y: f32) -> PointQuery {
         let (i, x) = self.cols.find(x);
         let (j, y) = self.rows.find(y);
-        let (cx, hx, warp_color) = self.warp[i];
-        let (cy, hy, weft_color) = self.weft[j];
-        let (dx, dy) = (x - cx, y - cy);
-        let on_warp = dx.abs() <= hx;
-        let on_weft = dy.abs() <= hy;
-        let warp_top = self.bits().get_row(j, i) == (side == Side::Front);
+        let (end, pick) = (&self.warp[i], &self.weft[j]);
+        let (warp_color, weft_color) = (end.color, pick.color);
+        let (dx, dy) = (x - end.centre, y - pick.centre);
+        let on_warp = dx.abs() <= end.half;
+        let on_weft = dy.abs() <= pick.half;
+        let bits = self.bits();
+        let warp_top = bits.get_row(j, i) == (side == Side::Front);
         let region = match (on_warp, on_weft) {
             (true, true) => Region::TwoThreads,
             (true, false) => Region::WarpOnly,
             (false, true) => Region::WeftOnly,
             (false, false) => Region::Gap,
         };
-        let offset = |d: f32, h: f32| {
-            if h > 0.0 {
-                (d / h).clamp(-1.0, 1.0)
-            } else {
-                0.0
-            }
-        };
+        // `d / h` in [-1, 1], 0 where `h` is 0 (its inverse is stored as 0).
+        let offset = |d: f32, inv_h: f32| (d * inv_h).clamp(-1.0, 1.0);
         let visible = (region != Region::Gap).then(|| {
             let warp_seen =
                 region == Region::WarpOnly || (region == Region::TwoThreads && warp_top);
             // A thread not on top dips under the crossing thread and is seen beside it.
             let on_top = warp_seen == warp_top;
             let (kind, index, color, across) = if warp_seen {
-                (ThreadKind::Warp, i, warp_color, offset(dx, hx))
+                (ThreadKind::Warp, i, warp_color, offset(dx, end.inv_half))
             } else {
-                (ThreadKind::Weft, j, weft_color, offset(dy, hy))
+                (ThreadKind::Weft, j, weft_color, offset(dy, pick.inv_half))
             };
             let front = side == Side::Front;
-            let top = |i: usize, j: usize| self.bits().get_row(j, i) == front;
+            let top = |i: usize, j: usize| bits.get_row(j, i) == front;
             let (along_cell, first, last) = if warp_seen {
-                let half = 0.5 * (self.rows.start[j + 1] - self.rows.start[j]);
                 let (prev, next) = (prev_of(j, self.picks), next_of(j, self.picks));
-                (offset(dy, half), !top(i, prev), !top(i, next))
+                (offset(dy, pick.inv_half_slot), !top(i, prev), !top(i, next))
             } else {
-                let half = 0.5 * (self.cols.start[i + 1] - self.cols.start[i]);
                 let (prev, next) = (prev_of(i, self.ends), next_of(i, self.ends));
-                (offset(dx, half), top(prev, j), top(next, j))
+                (offset(dx, end.inv_half_slot), top(prev, j), top(next, j))
             };
             let segment = if !on_top {
                 Segment::Dip
