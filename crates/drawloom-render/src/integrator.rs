@@ -605,13 +605,15 @@ impl<'a> PathTracer<'a> {
     ) {
         /// A path at its first vertex, its BSDF asked: what the rest of the vertex needs.
         #[derive(Clone, Copy)]
+        /// (Only what the rest needs: the hit's point, not the hit, and the roulette's
+        /// number, not all the vertex's numbers, a smaller record to write and read.)
         struct First {
             k: usize,
             path: PathState,
-            hit: Hit,
+            p: Vec3,
             frame: [Vec3; 3],
             ng: Vec3,
-            v: VertexSamples,
+            roulette: f32,
             light: Option<LightSample>,
             towards: Option<(Vec3, bool)>,
             guide: Guide,
@@ -633,7 +635,7 @@ impl<'a> PathTracer<'a> {
                 layers: 0,
             };
             let hit = hits[k].map(|h| scene.hit_geometry(&h));
-            let Some(hit) = self.surface_met(&mut path, hit) else {
+            let Some(hit) = self.surface_met(&mut path, hit.as_ref()) else {
                 found[k] = (path.radiance, Guide::default());
                 continue;
             };
@@ -664,10 +666,10 @@ impl<'a> PathTracer<'a> {
             firsts[m] = Some(First {
                 k,
                 path,
-                hit,
+                p: hit.p,
                 frame: s.frame,
                 ng: s.ng,
-                v,
+                roulette: v.roulette,
                 light,
                 towards,
                 guide,
@@ -680,7 +682,7 @@ impl<'a> PathTracer<'a> {
             let k = f.k;
             self.lit(
                 &mut f.path,
-                &f.hit,
+                f.p,
                 f.ng,
                 &f.light,
                 f.towards,
@@ -688,7 +690,13 @@ impl<'a> PathTracer<'a> {
                 Some(&mut pending[k]),
             );
             let (_, ddx, ddy) = rays[k];
-            found[k] = if self.bounce(&mut f.path, &f.hit, (&f.frame, f.ng), scatter.sample, &f.v) {
+            found[k] = if self.bounce(
+                &mut f.path,
+                f.p,
+                (&f.frame, f.ng),
+                scatter.sample,
+                f.roulette,
+            ) {
                 (self.trace(f.path, ddx, ddy, &samplers[k], None), f.guide)
             } else {
                 (f.path.radiance, f.guide)
@@ -708,38 +716,72 @@ impl<'a> PathTracer<'a> {
         ddx: Vec3,
         ddy: Vec3,
         sampler: &PixelSampler,
+        pending: Option<&mut Option<Shadowed>>,
+    ) -> Rgb {
+        // A segment that leaves the scene, what most bounces off a flat cloth do, is answered
+        // here, before the vertex loop: its setup (the scene's and the settings' fields held
+        // for every vertex) was 50 instructions a close-up sample, for a loop that then never
+        // ran.
+        let hit = self.scene.intersect(path.o, path.d, f32::INFINITY);
+        match self.surface_met(&mut path, hit.as_ref()) {
+            None => path.radiance,
+            Some(hit) => self.trace_from(path, hit, ddx, ddy, sampler, pending),
+        }
+    }
+
+    /// [`PathTracer::trace`] from the surface `hit` that `path`'s segment meets.
+    #[inline(never)]
+    fn trace_from(
+        &self,
+        mut path: PathState,
+        first: &Hit,
+        ddx: Vec3,
+        ddy: Vec3,
+        sampler: &PixelSampler,
         mut pending: Option<&mut Option<Shadowed>>,
     ) -> Rgb {
         let scene = self.scene;
+        let mut next = Some(*first);
         loop {
-            let hit = scene.intersect(path.o, path.d, f32::INFINITY);
-            let Some(hit) = self.surface_met(&mut path, hit) else {
+            let Some(hit) = &next else {
                 break;
             };
             let v = sampler.vertex(path.vertex);
             path.vertex += 1;
-            let s = scene.shade(&hit, path.d, self.footprint(&path, ddx, ddy, &hit));
+            let s = scene.shade(hit, path.d, self.footprint(&path, ddx, ddy, hit));
             let wo = s.to_local(-path.d);
-            match self.through_gaps(&mut path, &hit, &s, wo, &v, ddx, ddy, sampler) {
-                Gaps::Passed => continue,
-                Gaps::End => break,
-                Gaps::Scatter => {}
+            let go_on = match self.through_gaps(&mut path, hit, &s, wo, &v, ddx, ddy, sampler) {
+                Gaps::Passed => true,
+                Gaps::End => false,
+                Gaps::Scatter => {
+                    // One light sample and one BSDF sample, with one call to the BSDF: the
+                    // work of `wo` is shared between them.
+                    let light = self.light_sample(hit, &s, &v);
+                    let towards = light.as_ref().map(|ls| (s.to_local(ls.wi), !ls.delta));
+                    let scatter = s.bsdf.vertex(wo, towards, v.bsdf_lobe, v.bsdf);
+                    self.lit(
+                        &mut path,
+                        hit.p,
+                        s.ng,
+                        &light,
+                        towards,
+                        scatter.light,
+                        pending.take(),
+                    );
+                    self.bounce(
+                        &mut path,
+                        hit.p,
+                        (&s.frame, s.ng),
+                        scatter.sample,
+                        v.roulette,
+                    )
+                }
+            };
+            if !go_on {
+                break;
             }
-            // One light sample and one BSDF sample, with one call to the BSDF: the work of
-            // `wo` is shared between them.
-            let light = self.light_sample(&hit, &s, &v);
-            let towards = light.as_ref().map(|ls| (s.to_local(ls.wi), !ls.delta));
-            let scatter = s.bsdf.vertex(wo, towards, v.bsdf_lobe, v.bsdf);
-            self.lit(
-                &mut path,
-                &hit,
-                s.ng,
-                &light,
-                towards,
-                scatter.light,
-                pending.take(),
-            );
-            if !self.bounce(&mut path, &hit, (&s.frame, s.ng), scatter.sample, &v) {
+            next = scene.intersect(path.o, path.d, f32::INFINITY);
+            if self.surface_met(&mut path, next.as_ref()).is_none() {
                 break;
             }
         }
@@ -747,9 +789,10 @@ impl<'a> PathTracer<'a> {
     }
 
     /// What a path's segment brings where it meets an area light or leaves the scene (then it
-    /// ends: `None`), or the surface it meets.
+    /// ends: `None`), or the surface it meets. By reference: a hit taken and given back by
+    /// value was two copies of it a segment, an escaping ray's included.
     #[inline(always)]
-    fn surface_met(&self, path: &mut PathState, hit: Option<Hit>) -> Option<Hit> {
+    fn surface_met<'h>(&self, path: &mut PathState, hit: Option<&'h Hit>) -> Option<&'h Hit> {
         // Area lights seen along the ray.
         let t_surface = hit.map_or(f32::INFINITY, |h| h.t);
         // A camera ray takes no MIS weight, so it asks for no density.
@@ -848,7 +891,7 @@ impl<'a> PathTracer<'a> {
     fn lit(
         &self,
         path: &mut PathState,
-        hit: &Hit,
+        p: Vec3,
         ng: Vec3,
         light: &Option<LightSample>,
         towards: Option<(Vec3, bool)>,
@@ -856,7 +899,7 @@ impl<'a> PathTracer<'a> {
         pending: Option<&mut Option<Shadowed>>,
     ) {
         if let (Some(ls), Some((wl, _)), Some((f, bsdf_pdf))) = (light, towards, answer)
-            && let Some(lit) = self.direct(hit, ng, ls, wl, f, bsdf_pdf)
+            && let Some(lit) = self.direct(p, ng, ls, wl, f, bsdf_pdf)
         {
             let lit = Shadowed {
                 throughput: path.throughput,
@@ -874,15 +917,16 @@ impl<'a> PathTracer<'a> {
         }
     }
 
-    /// The path's next segment from the BSDF sample at a vertex; whether it goes on.
+    /// The path's next segment from the BSDF sample at a vertex at `p`, with `roulette` its
+    /// number for Russian roulette; whether it goes on.
     #[inline(always)]
     fn bounce(
         &self,
         path: &mut PathState,
-        hit: &Hit,
+        p: Vec3,
         (frame, ng): (&[Vec3; 3], Vec3),
         sample: Option<drawloom_cloth::BsdfSample>,
-        v: &VertexSamples,
+        roulette: f32,
     ) -> bool {
         let Some(bs) = sample else {
             return false;
@@ -895,26 +939,26 @@ impl<'a> PathTracer<'a> {
         }
         path.last_pdf = Some(bs.pdf);
         path.last_n = frame[2];
-        path.o = offset_origin(hit.p, ng, wi);
+        path.o = offset_origin(p, ng, wi);
         path.d = wi;
         path.depth += 1;
         if path.depth >= ROULETTE_DEPTH {
-            let p = path.throughput.max_element().min(ROULETTE_MAX);
-            if v.roulette >= p {
+            let survive = path.throughput.max_element().min(ROULETTE_MAX);
+            if roulette >= survive {
                 return false;
             }
-            path.throughput /= p;
+            path.throughput /= survive;
         }
         true
     }
 
-    /// Light arriving directly at `hit` from the light sample `ls` (local direction `wl`) and
+    /// Light arriving directly at `p` from the light sample `ls` (local direction `wl`) and
     /// scattered to `wo`, given the BSDF's value `f` towards it and its density `bsdf_pdf` (for
     /// MIS against the BSDF, which area lights and the environment take; 0 for a delta light),
     /// before its shadow ray: `None` where it brings nothing.
     fn direct(
         &self,
-        hit: &Hit,
+        p: Vec3,
         ng: Vec3,
         ls: &LightSample,
         wl: Vec3,
@@ -931,7 +975,7 @@ impl<'a> PathTracer<'a> {
             power_heuristic(ls.pdf, bsdf_pdf)
         };
         Some(Shadowed {
-            segment: shadow_segment(hit.p, ng, ls.wi, ls.dist),
+            segment: shadow_segment(p, ng, ls.wi, ls.dist),
             throughput: Rgb::ONE,
             lit: f * wl.z.abs() * ls.li,
             scale: w / ls.pdf,
