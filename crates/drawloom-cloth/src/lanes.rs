@@ -1004,6 +1004,15 @@ impl<'a> Lanes<'a> {
         }
     }
 
+    /// No points pushed, the lanes kept ([`crate::VertexBatch::clear`]).
+    #[inline(always)]
+    pub(crate) fn clear(&mut self) {
+        for point in &mut self.points {
+            *point = None;
+        }
+        self.weft = None;
+    }
+
     /// Vertex `k`: [`crate::Bsdf::vertex`]'s question, answered whole where the lanes do not
     /// take it.
     ///
@@ -1783,6 +1792,83 @@ mod tests {
         assert!(
             lanes > total / 3 && lanes < total,
             "{lanes} of {total} in lanes"
+        );
+    }
+
+    /// A batch cleared and used again answers bit for bit as a new one does: what lanes a
+    /// bundle leaves behind (hidden warp points' weft, directions below the cloth, fibres)
+    /// reach nothing the next one reads.
+    #[test]
+    fn a_cleared_batch_answers_as_a_new_one_does() {
+        let m = twill_material();
+        let mut rng = Pcg::new(23);
+        let mut kept = crate::VertexBatch::new();
+        let bits = |v: &crate::VertexScatter| {
+            let f = |c: crate::Rgb| c.to_array().map(f32::to_bits);
+            (
+                v.light.map(|(c, p)| (f(c), p.to_bits())),
+                v.sample.map(|s| {
+                    (
+                        s.wi.to_array().map(f32::to_bits),
+                        f(s.f),
+                        s.pdf.to_bits(),
+                        s.lobe,
+                    )
+                }),
+            )
+        };
+        let (mut unshaped, mut hidden) = (0, 0);
+        for round in 0..400 {
+            let n = 1 + (round * 5) % 8;
+            let points: Vec<_> = (0..n)
+                .map(|_| {
+                    let side = if rng.unit() < 0.5 {
+                        Side::Front
+                    } else {
+                        Side::Back
+                    };
+                    let fp = Footprint::round(
+                        [0.001, 0.001, 0.05, 3.0][(rng.unit() * 4.0) as usize % 4],
+                    );
+                    let (x, y) = (rng.unit() * 4.0, rng.unit() * 4.0);
+                    let bsdf = if rng.unit() < 0.7 {
+                        m.bsdf_for_batch(side, x, y, fp)
+                    } else {
+                        m.bsdf(side, x, y, fp)
+                    };
+                    let mut wo = sphere_dir(&mut rng);
+                    if rng.unit() < 0.9 {
+                        wo.z = wo.z.abs();
+                    }
+                    let light =
+                        (rng.unit() < 0.9).then(|| (sphere_dir(&mut rng), rng.unit() < 0.5));
+                    (bsdf, wo, light, rng.unit(), [rng.unit(), rng.unit()])
+                })
+                .collect();
+            for (b, wo, ..) in &points {
+                if let Bsdf::CloseUp(c) = b
+                    && matches!(c.surface, Surface::Unshaped { .. })
+                    && wo.z > 0.0
+                {
+                    unshaped += 1;
+                    hidden += usize::from(c.hiding.is_some());
+                }
+            }
+            let mut fresh = crate::VertexBatch::new();
+            kept.clear();
+            for (b, wo, light, ul, u) in &points {
+                fresh.push(b, *wo, *light, *ul, *u);
+                kept.push(b, *wo, *light, *ul, *u);
+            }
+            let (want, got) = (fresh.finish(), kept.finish());
+            for k in 0..n {
+                assert_eq!(bits(&got[k]), bits(&want[k]), "round {round}, vertex {k}");
+            }
+        }
+        // Points in the lanes, hidden warp points among them.
+        assert!(
+            unshaped > 400 && hidden > 40,
+            "{unshaped} unshaped, {hidden} hidden"
         );
     }
 

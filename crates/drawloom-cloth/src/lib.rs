@@ -243,6 +243,17 @@ impl<'a> VertexBatch<'a> {
         }
     }
 
+    /// Empty again, for the next vertices: what a new batch is, but cheaper, since its lanes
+    /// (two kilobytes) are kept as they are rather than made anew; every lane a batch reads
+    /// is written first, by a point pushed or copied from one (a new batch for every bundle
+    /// of eight samples was 34 instructions a close-up sample).
+    #[inline(always)]
+    pub fn clear(&mut self) {
+        self.n = 0;
+        #[cfg(target_arch = "x86_64")]
+        self.lanes.clear();
+    }
+
     /// The next vertex's question (at most eight): [`Bsdf::vertex`]'s arguments.
     pub fn push(
         &mut self,

@@ -373,34 +373,38 @@ struct BundleRays {
 
 #[cfg(target_arch = "x86_64")]
 impl BundleRays {
-    /// Rays `ray(0..n)`, `(o, d, t_max)` each, up to [`BUNDLE`], lane by lane, or `None` where their directions'
-    /// signs differ on some axis (the box tests take each axis's planes in one order).
+    /// No rays: every lane's search ends before it starts.
+    const EMPTY: BundleRays = BundleRays {
+        o: [[0.0; BUNDLE]; 3],
+        d: [[0.0; BUNDLE]; 3],
+        inv_d: [[0.0; BUNDLE]; 3],
+        negative: [false; 3],
+        t_max: [f32::NEG_INFINITY; BUNDLE],
+    };
+
+    /// Set the lanes to rays `ray(0..n)`, `(o, d, t_max)` each, up to [`BUNDLE`]; whether
+    /// their directions share their signs on every axis (the box tests take each axis's
+    /// planes in one order), which a bundle needs. Filled in place, where the bundle made
+    /// and handed back in an `Option` was two copies of its 324 bytes a bundle.
     #[inline(always)]
-    fn new(n: usize, ray: impl Fn(usize) -> (Vec3, Vec3, f32)) -> Option<BundleRays> {
-        let mut lanes = BundleRays {
-            o: [[0.0; BUNDLE]; 3],
-            d: [[0.0; BUNDLE]; 3],
-            inv_d: [[0.0; BUNDLE]; 3],
-            negative: [false; 3],
-            t_max: [f32::NEG_INFINITY; BUNDLE],
-        };
+    fn fill(&mut self, n: usize, ray: impl Fn(usize) -> (Vec3, Vec3, f32)) -> bool {
         let mut shared = true;
         for r in 0..n.min(BUNDLE) {
             let (o, d, t_max) = ray(r);
             let inv_d = safe_inverse(d.into());
             let negative = negative(inv_d);
             if r == 0 {
-                lanes.negative = negative;
+                self.negative = negative;
             }
-            shared &= negative == lanes.negative;
+            shared &= negative == self.negative;
             for axis in 0..3 {
-                lanes.o[axis][r] = o[axis];
-                lanes.d[axis][r] = d[axis];
-                lanes.inv_d[axis][r] = inv_d[axis];
+                self.o[axis][r] = o[axis];
+                self.d[axis][r] = d[axis];
+                self.inv_d[axis][r] = inv_d[axis];
             }
-            lanes.t_max[r] = t_max;
+            self.t_max[r] = t_max;
         }
-        shared.then_some(lanes)
+        shared
     }
 }
 
@@ -629,12 +633,12 @@ impl Bvh {
     pub fn intersect_bundle(&self, o: Vec3, dirs: &[Vec3], t_max: f32) -> [Option<TriHit>; BUNDLE] {
         assert!(dirs.len() <= BUNDLE, "a bundle holds at most {BUNDLE} rays");
         #[cfg(target_arch = "x86_64")]
-        if dirs.len() > 1
-            && std::arch::is_x86_feature_detected!("avx2")
-            && let Some(rays) = BundleRays::new(dirs.len(), |r| (o, dirs[r], t_max))
-        {
-            // SAFETY: the processor has AVX2, checked just above.
-            return unsafe { self.intersect_bundle_avx2(&rays) };
+        if dirs.len() > 1 && std::arch::is_x86_feature_detected!("avx2") {
+            let mut rays = BundleRays::EMPTY;
+            if rays.fill(dirs.len(), |r| (o, dirs[r], t_max)) {
+                // SAFETY: the processor has AVX2, checked just above.
+                return unsafe { self.intersect_bundle_avx2(&rays) };
+            }
         }
         let mut out = [None; BUNDLE];
         for (hit, &d) in out.iter_mut().zip(dirs) {
@@ -666,13 +670,13 @@ impl Bvh {
             "a bundle holds at most {BUNDLE} rays"
         );
         #[cfg(target_arch = "x86_64")]
-        if segments.len() > 1
-            && std::arch::is_x86_feature_detected!("avx2")
-            && let Some(rays) = BundleRays::new(segments.len(), |r| segments[r])
-        {
-            // SAFETY: the processor has AVX2, checked just above.
-            unsafe { self.for_each_hit_bundle_avx2(&rays, segments.len(), visit) };
-            return;
+        if segments.len() > 1 && std::arch::is_x86_feature_detected!("avx2") {
+            let mut rays = BundleRays::EMPTY;
+            if rays.fill(segments.len(), |r| segments[r]) {
+                // SAFETY: the processor has AVX2, checked just above.
+                unsafe { self.for_each_hit_bundle_avx2(&rays, segments.len(), visit) };
+                return;
+            }
         }
         for (k, &(o, d, t_max)) in segments.iter().enumerate() {
             self.for_each_hit(o, d, t_max, &mut |h| visit(k, h));

@@ -600,6 +600,7 @@ impl<'a> PathTracer<'a> {
         samplers: &[PixelSampler],
         hits: &[Option<TriHit>],
         guided: bool,
+        batch: &mut drawloom_cloth::VertexBatch<'a>,
         found: &mut [(Rgb, Guide); BUNDLE],
         pending: &mut [Option<Shadowed>; BUNDLE],
     ) {
@@ -619,7 +620,7 @@ impl<'a> PathTracer<'a> {
             guide: Guide,
         }
         let scene = self.scene;
-        let mut batch = drawloom_cloth::VertexBatch::new();
+        batch.clear();
         let mut firsts = [None::<First>; BUNDLE];
         let mut m = 0;
         for (k, &(d, ddx, ddy)) in rays.iter().enumerate() {
@@ -641,14 +642,14 @@ impl<'a> PathTracer<'a> {
             };
             let v = samplers[k].vertex(path.vertex);
             path.vertex += 1;
-            let s = scene.shade_for_batch(&hit, d, self.footprint(&path, ddx, ddy, &hit));
+            let s = scene.shade_for_batch(hit, d, self.footprint(&path, ddx, ddy, hit));
             let guide = if guided {
-                Guide::at(&s, &hit, d)
+                Guide::at(&s, hit, d)
             } else {
                 Guide::default()
             };
             let wo = s.to_local(-d);
-            match self.through_gaps(&mut path, &hit, &s, wo, &v, ddx, ddy, &samplers[k]) {
+            match self.through_gaps(&mut path, hit, &s, wo, &v, ddx, ddy, &samplers[k]) {
                 Gaps::Scatter => {}
                 Gaps::End => {
                     found[k] = (path.radiance, guide);
@@ -660,7 +661,7 @@ impl<'a> PathTracer<'a> {
                     continue;
                 }
             }
-            let light = self.light_sample(&hit, &s, &v);
+            let light = self.light_sample(hit, &s, &v);
             let towards = light.as_ref().map(|ls| (s.to_local(ls.wi), !ls.delta));
             batch.push(&s.bsdf, wo, towards, v.bsdf_lobe, v.bsdf);
             firsts[m] = Some(First {
@@ -742,10 +743,7 @@ impl<'a> PathTracer<'a> {
     ) -> Rgb {
         let scene = self.scene;
         let mut next = Some(*first);
-        loop {
-            let Some(hit) = &next else {
-                break;
-            };
+        while let Some(hit) = &next {
             let v = sampler.vertex(path.vertex);
             path.vertex += 1;
             let s = scene.shade(hit, path.d, self.footprint(&path, ddx, ddy, hit));
@@ -1052,6 +1050,8 @@ impl<'a> PathTracer<'a> {
         let rows: Vec<Vec<PixelPass>> = (0..h)
             .into_par_iter()
             .map(|y| {
+                // One batch for the row's bundles, cleared for each.
+                let mut batch = drawloom_cloth::VertexBatch::new();
                 (0..w)
                     .map(|x| {
                         let (mut sum, mut sum_sq) = (Rgb::ZERO, 0.0f64);
@@ -1101,6 +1101,7 @@ impl<'a> PathTracer<'a> {
                                 &samplers[..n],
                                 &hits[..n],
                                 guided,
+                                &mut batch,
                                 &mut found,
                                 &mut pending,
                             );
