@@ -1184,22 +1184,21 @@ impl<'a> Lanes<'a> {
     /// # Safety
     /// The processor must have AVX2 and FMA.
     #[target_feature(enable = "avx2,fma")]
-    pub(crate) unsafe fn finish(&mut self, parts: &[Part]) -> [crate::VertexScatter; 8] {
+    pub(crate) unsafe fn finish(&mut self, parts: &mut [Part]) -> [crate::VertexScatter; 8] {
         use crate::{BsdfSample, Rgb, VertexScatter};
         let mut result = [VertexScatter {
             light: None,
             sample: None,
         }; 8];
-        // Points a stray fibre turned out to cover whole are answered already.
+        // Points a stray fibre turned out to cover whole are answered already. (In place:
+        // a copy of the parts was 480 bytes a bundle.)
         let shaped = self.shape_points();
-        let mut now = [Part::Pending; 8];
-        now[..parts.len()].copy_from_slice(parts);
-        for (part, done) in now.iter_mut().zip(shaped) {
+        for (part, done) in parts.iter_mut().zip(shaped) {
             if let Some(v) = done {
                 *part = Part::Done(v);
             }
         }
-        let parts = &now[..parts.len()];
+        let parts = &*parts;
         // A slot holding a point, to fill the others from.
         let Some(filled) = self.points.iter().position(Option::is_some) else {
             for (k, p) in parts.iter().enumerate() {

@@ -280,7 +280,7 @@ impl<'a> VertexBatch<'a> {
         #[cfg(target_arch = "x86_64")]
         if self.simd {
             // SAFETY: as in `push`.
-            return unsafe { self.lanes.finish(&self.parts[..self.n]) };
+            return unsafe { self.lanes.finish(&mut self.parts[..self.n]) };
         }
         self.done
     }

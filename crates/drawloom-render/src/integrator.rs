@@ -678,7 +678,8 @@ impl<'a> PathTracer<'a> {
             m += 1;
         }
         let scatters = batch.finish();
-        for (f, scatter) in firsts[..m].iter_mut().zip(scatters) {
+        // By reference: the answers moved into an iterator were a copy of all eight.
+        for (f, &scatter) in firsts[..m].iter_mut().zip(&scatters) {
             let f = f.as_mut().expect("the first m hold a vertex");
             let k = f.k;
             self.lit(
