@@ -160,7 +160,7 @@ pub struct PathTracer<'a> {
 }
 
 /// The state of one path as it is traced.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct PathState {
     o: Vec3,
     d: Vec3,
@@ -178,6 +178,37 @@ struct PathState {
     vertex: u32,
     /// Gaps passed straight through.
     layers: usize,
+}
+
+impl PathState {
+    /// A camera ray's path from `o` along `d`, before it meets anything.
+    #[inline(always)]
+    fn camera(o: Vec3, d: Vec3) -> PathState {
+        PathState {
+            o,
+            d,
+            throughput: Rgb::ONE,
+            radiance: Rgb::ZERO,
+            last_pdf: None,
+            last_n: Vec3::Z,
+            depth: 0,
+            vertex: 0,
+            layers: 0,
+        }
+    }
+
+    /// A camera path that scatters at its first vertex, having gathered `radiance` there
+    /// (through the gaps): all a first vertex changes of [`PathState::camera`] before it
+    /// scatters (a gap there splits the path, and the branch that scatters keeps its
+    /// throughput).
+    #[inline(always)]
+    fn scattering_first(o: Vec3, d: Vec3, radiance: Rgb) -> PathState {
+        PathState {
+            radiance,
+            vertex: 1,
+            ..PathState::camera(o, d)
+        }
+    }
 }
 
 /// What a vertex does about the gaps: scatters, passed straight through (the path's next
@@ -606,11 +637,13 @@ impl<'a> PathTracer<'a> {
     ) {
         /// A path at its first vertex, its BSDF asked: what the rest of the vertex needs.
         #[derive(Clone, Copy)]
-        /// (Only what the rest needs: the hit's point, not the hit, and the roulette's
-        /// number, not all the vertex's numbers, a smaller record to write and read.)
+        /// (Only what the rest needs: the radiance gathered, not the path, which the rest
+        /// makes again ([`PathState::scattering_first`]); the hit's point, not the hit; the
+        /// roulette's number, not all the vertex's numbers: a smaller record to write and
+        /// read.)
         struct First {
             k: usize,
-            path: PathState,
+            radiance: Rgb,
             p: Vec3,
             frame: [Vec3; 3],
             ng: Vec3,
@@ -624,17 +657,7 @@ impl<'a> PathTracer<'a> {
         let mut firsts = [None::<First>; BUNDLE];
         let mut m = 0;
         for (k, &(d, ddx, ddy)) in rays.iter().enumerate() {
-            let mut path = PathState {
-                o,
-                d,
-                throughput: Rgb::ONE,
-                radiance: Rgb::ZERO,
-                last_pdf: None,
-                last_n: Vec3::Z,
-                depth: 0,
-                vertex: 0,
-                layers: 0,
-            };
+            let mut path = PathState::camera(o, d);
             let hit = hits[k].map(|h| scene.hit_geometry(&h));
             let Some(hit) = self.surface_met(&mut path, hit.as_ref()) else {
                 found[k] = (path.radiance, Guide::default());
@@ -664,9 +687,17 @@ impl<'a> PathTracer<'a> {
             let light = self.light_sample(hit, &s, &v);
             let towards = light.as_ref().map(|ls| (s.to_local(ls.wi), !ls.delta));
             batch.push(&s.bsdf, wo, towards, v.bsdf_lobe, v.bsdf);
+            debug_assert_eq!(
+                PathState {
+                    radiance: Rgb::ZERO,
+                    ..path
+                },
+                PathState::scattering_first(o, d, Rgb::ZERO),
+                "a first vertex that scatters changes only the radiance"
+            );
             firsts[m] = Some(First {
                 k,
-                path,
+                radiance: path.radiance,
                 p: hit.p,
                 frame: s.frame,
                 ng: s.ng,
@@ -680,10 +711,12 @@ impl<'a> PathTracer<'a> {
         let scatters = batch.finish();
         // By reference: the answers moved into an iterator were a copy of all eight.
         for (f, &scatter) in firsts[..m].iter_mut().zip(&scatters) {
-            let f = f.as_mut().expect("the first m hold a vertex");
+            let f = f.as_ref().expect("the first m hold a vertex");
             let k = f.k;
+            let (d, ddx, ddy) = rays[k];
+            let mut path = PathState::scattering_first(o, d, f.radiance);
             self.lit(
-                &mut f.path,
+                &mut path,
                 f.p,
                 f.ng,
                 &f.light,
@@ -691,17 +724,11 @@ impl<'a> PathTracer<'a> {
                 scatter.light,
                 Some(&mut pending[k]),
             );
-            let (_, ddx, ddy) = rays[k];
-            found[k] = if self.bounce(
-                &mut f.path,
-                f.p,
-                (&f.frame, f.ng),
-                scatter.sample,
-                f.roulette,
-            ) {
-                (self.trace(f.path, ddx, ddy, &samplers[k], None), f.guide)
+            found[k] = if self.bounce(&mut path, f.p, (&f.frame, f.ng), scatter.sample, f.roulette)
+            {
+                (self.trace(path, ddx, ddy, &samplers[k], None), f.guide)
             } else {
-                (f.path.radiance, f.guide)
+                (path.radiance, f.guide)
             };
         }
     }
