@@ -790,12 +790,14 @@ fn draw8(t: &EvalLanes, beta: &[f32; 8], u: &[[f32; 8]; 2]) -> ([F8; 3], F8, [F8
 }
 
 /// The reflection (`wi.z > 0`) of eight thread points towards their `wi`: what
-/// `CloseUp::eval_from` gives each, the picks' hiding and the flat weft included.
+/// `CloseUp::eval_from` gives each, the picks' hiding and the flat weft included; and where
+/// `PDF`, the density of drawing each `wi`, zeros otherwise (towards a light sample the
+/// lanes' density is never read: the β bins' arcsine, two roots and two divisions saved).
 ///
 /// # Safety
 /// The processor must have AVX2 and FMA.
 #[target_feature(enable = "avx2,fma")]
-pub(crate) unsafe fn reflect8(
+pub(crate) unsafe fn reflect8<const PDF: bool>(
     weft: Option<&crate::yarn::ClassTable>,
     t: &EvalLanes,
 ) -> ([[f32; 8]; 3], [f32; 8]) {
@@ -861,8 +863,43 @@ pub(crate) unsafe fn reflect8(
     let fibre = F8::load(&t.fibre);
     let thread = one - fibre;
     let kb = coupling * F8::splat(FRAC_1_PI);
-    // The density of drawing `wi`, a reflection (`CloseUp::pdf_from`): the lobe's half
-    // vectors from the fibres seen from `wo` (`Population::pdf_h_seen`), and the cosine.
+    let pdf = if PDF {
+        // SAFETY: as for the function.
+        unsafe { reflect_pdf8(t, lo, w, h, oh_raw, both_up) }
+    } else {
+        [0.0; 8]
+    };
+    let mut out = [[0.0; 8]; 3];
+    for k in 0..3 {
+        let f0 = F8::load(&t.f0[k]);
+        let spec = spec_w * (f0 + (one - f0) * sw);
+        let body = (F8::load(&t.body_r[k]) + F8::load(&t.body_t[k]) * back) * kb;
+        let own = mask * spec + body;
+        let seen = hseen * si * own + hidden_part * weft[k];
+        let v = thread * seen + fibre * F8::splat(FRAC_1_PI) * F8::load(&t.fibre_albedo[k]);
+        out[k] = v.store();
+    }
+    (out, pdf)
+}
+
+/// [`reflect8`]'s density of drawing `wi` (a reflection, `CloseUp::pdf_from`), given the
+/// outgoing and incoming directions in the tilted frame (`lo`; `w` in the cloth's), the half
+/// vector, `lo · h` before its floor, and where both are above the thread: the lobe's half
+/// vectors from the fibres seen from `wo` (`Population::pdf_h_seen`), and the cosine.
+///
+/// # Safety
+/// The processor must have AVX2 and FMA.
+#[inline(always)]
+unsafe fn reflect_pdf8(
+    t: &EvalLanes,
+    lo: [F8; 3],
+    w: [F8; 3],
+    h: [F8; 3],
+    oh_raw: F8,
+    both_up: F8,
+) -> [f32; 8] {
+    let one = F8::splat(1.0);
+    let zero = F8::splat(0.0);
     let qq = h[1] * h[1] + h[2] * h[2];
     let pq = lo[1] * h[1] + lo[2] * h[2];
     let in_window = h[2]
@@ -888,18 +925,7 @@ pub(crate) unsafe fn reflect8(
     );
     let inv_total = F8::load(&t.inv_total);
     let pdf = (spec_pdf + F8::load(&t.w1) * w[2] * F8::splat(FRAC_1_PI)) * inv_total;
-    let pdf = F8::select(inv_total.gt(zero), pdf, zero).store();
-    let mut out = [[0.0; 8]; 3];
-    for k in 0..3 {
-        let f0 = F8::load(&t.f0[k]);
-        let spec = spec_w * (f0 + (one - f0) * sw);
-        let body = (F8::load(&t.body_r[k]) + F8::load(&t.body_t[k]) * back) * kb;
-        let own = mask * spec + body;
-        let seen = hseen * si * own + hidden_part * weft[k];
-        let v = thread * seen + fibre * F8::splat(FRAC_1_PI) * F8::load(&t.fibre_albedo[k]);
-        out[k] = v.store();
-    }
-    (out, pdf)
+    F8::select(inv_total.gt(zero), pdf, zero).store()
 }
 
 /// Slot `to` a copy of slot `from`, every field.
@@ -1278,13 +1304,13 @@ impl<'a> Lanes<'a> {
         let none = ([[0.0; 8]; 3], [0.0; 8]);
         self.t.wi = self.wi_light;
         let (fl, _) = if wants(true) {
-            unsafe { reflect8(self.weft, &self.t) }
+            unsafe { reflect8::<false>(self.weft, &self.t) }
         } else {
             none
         };
         self.t.wi = self.wi_drawn;
         let (fd, pd) = if wants(false) {
-            unsafe { reflect8(self.weft, &self.t) }
+            unsafe { reflect8::<true>(self.weft, &self.t) }
         } else {
             none
         };
@@ -1657,7 +1683,7 @@ mod tests {
         let (mut worst, mut hidden) = (0.0f32, 0);
         for group in cases.chunks(8) {
             let t = lanes_of(&m, group);
-            let (got, pdf) = unsafe { reflect8(weft, &t) };
+            let (got, pdf) = unsafe { reflect8::<true>(weft, &t) };
             for (l, &(side, x, y, wo, wi)) in group.iter().enumerate() {
                 let Bsdf::CloseUp(c) = m.bsdf(side, x, y, Footprint::round(0.001)) else {
                     unreachable!()
