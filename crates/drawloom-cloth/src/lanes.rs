@@ -1555,6 +1555,15 @@ mod tests {
         ClothMaterial::new(&weave, ClothParams::default()).unwrap()
     }
 
+    /// Either side, evenly.
+    fn random_side(rng: &mut Pcg) -> Side {
+        if rng.unit() < 0.5 {
+            Side::Front
+        } else {
+            Side::Back
+        }
+    }
+
     /// A direction uniform over the sphere.
     fn sphere_dir(rng: &mut Pcg) -> Vec3 {
         let z = rng.unit() * 2.0 - 1.0;
@@ -1568,11 +1577,7 @@ mod tests {
         let mut rng = Pcg::new(7);
         let mut out = Vec::new();
         while out.len() < 8 * 1024 {
-            let side = if rng.unit() < 0.5 {
-                Side::Front
-            } else {
-                Side::Back
-            };
+            let side = random_side(&mut rng);
             let (x, y) = (rng.unit() * 4.0, rng.unit() * 4.0);
             let Bsdf::CloseUp(c) = m.bsdf(side, x, y, Footprint::round(0.001)) else {
                 continue;
@@ -1732,11 +1737,7 @@ mod tests {
             let n = 1 + round % 8;
             let bsdfs: Vec<Bsdf<'_>> = (0..n)
                 .map(|_| {
-                    let side = if rng.unit() < 0.5 {
-                        Side::Front
-                    } else {
-                        Side::Back
-                    };
+                    let side = random_side(&mut rng);
                     let fp = [0.001, 0.001, 0.001, 0.05, 3.0][(rng.unit() * 5.0) as usize % 5];
                     m.bsdf(
                         side,
@@ -1847,11 +1848,7 @@ mod tests {
             let n = 1 + (round * 5) % 8;
             let points: Vec<_> = (0..n)
                 .map(|_| {
-                    let side = if rng.unit() < 0.5 {
-                        Side::Front
-                    } else {
-                        Side::Back
-                    };
+                    let side = random_side(&mut rng);
                     let fp = Footprint::round(
                         [0.001, 0.001, 0.05, 3.0][(rng.unit() * 4.0) as usize % 4],
                     );
@@ -2043,11 +2040,7 @@ mod tests {
             let n = 1 + round % 8;
             let points: Vec<_> = (0..n)
                 .map(|_| {
-                    let side = if rng.unit() < 0.5 {
-                        Side::Front
-                    } else {
-                        Side::Back
-                    };
+                    let side = random_side(&mut rng);
                     (
                         side,
                         rng.unit() * 4.0,
