@@ -635,12 +635,11 @@ impl<'a> PathTracer<'a> {
         found: &mut [(Rgb, Guide); BUNDLE],
         pending: &mut [Option<Shadowed>; BUNDLE],
     ) {
-        /// A path at its first vertex, its BSDF asked: what the rest of the vertex needs.
+        /// A path at its first vertex, its BSDF asked: what the rest of the vertex needs, and
+        /// only that: the radiance gathered, not the path, which the rest makes again
+        /// ([`PathState::scattering_first`]); the hit's point, not the hit; the roulette's
+        /// number, not all the vertex's numbers (a smaller record to write and read).
         #[derive(Clone, Copy)]
-        /// (Only what the rest needs: the radiance gathered, not the path, which the rest
-        /// makes again ([`PathState::scattering_first`]); the hit's point, not the hit; the
-        /// roulette's number, not all the vertex's numbers: a smaller record to write and
-        /// read.)
         struct First {
             k: usize,
             radiance: Rgb,
@@ -1236,9 +1235,6 @@ impl Through {
     }
 }
 
-/// The shadow segment `(o, d, t_max)` from `p` (on a surface of geometric normal `ng` on the
-/// light's side) towards a light at `dist` along `d`: started off the surface, and stopped
-/// short of the light.
 /// Where the film vector starts and how far it moves a pixel right and a pixel down
 /// ([`PathTracer::film_steps`]).
 #[derive(Clone, Copy, Debug)]
@@ -1248,6 +1244,9 @@ struct FilmSteps {
     down: Vec3,
 }
 
+/// The shadow segment `(o, d, t_max)` from `p` (on a surface of geometric normal `ng` on the
+/// light's side) towards a light at `dist` along `d`: started off the surface, and stopped
+/// short of the light.
 fn shadow_segment(p: Vec3, ng: Vec3, d: Vec3, dist: f32) -> (Vec3, Vec3, f32) {
     (offset_origin(p, ng, d), d, dist * (1.0 - 1e-4))
 }
